@@ -1,0 +1,1 @@
+"""Subcommands of ``equiv-bench``, one module per stage of the pipeline."""

@@ -1,0 +1,150 @@
+"""Design of the dynamically equivalent system (Sec. VI.A, Tables 2-3; Sec. VI.B, Tables 5-6).
+
+Given system 1 and the values of ``k`` dimensionally independent quantities ``f`` of
+system 2 (``k`` = number of base variables: the paper fixes ``g, m1, J1`` for the Earth arm,
+``E, rho_v, g`` for the moon link), equivalence requires ``Pi_f(2) = Pi_f(1)``, i.e.
+
+    log f(2) - log Pi_f(1) = sum_k e_fk log b_k(2)
+
+a ``k x k`` linear system in the base values of system 2, solvable exactly when the fixed
+quantities are independent. Every parameter of system 2 is then ``Pi_p(1) prod b_k(2)^e_pk``.
+
+A design file looks like::
+
+    system: rigid_arm_moon.yaml      # system 1, relative to this file
+    name: earth_arm                  # name of system 2
+    fix: {g: 9.81 m/s^2, m1: 1.27 kg, J1xx: 0.72 kg*cm^2}
+    base: [m1, k1, Omega]            # optional (default: system 1's)
+    output: rigid_arm_earth.yaml     # optional: where `design --write` puts system 2
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from fractions import Fraction
+from pathlib import Path
+
+from equiv_bench.errors import InputError
+from equiv_bench.pi_groups import matrix_rank, pi_groups, solve_exact, system_base
+from equiv_bench.scaling import ScaleFactors
+from equiv_bench.system import ControllerGains, System, check_keys, load_system, read_yaml
+from equiv_bench.units import Quantity, format_si, parse_quantity
+
+DESIGN_KEYS = ("system", "name", "fix", "base", "output", "description")
+
+
+@dataclass(frozen=True)
+class Design:
+    """System 1, the designed system 2, and the scale factors from 1 to 2."""
+
+    system1: System
+    system2: System
+    scales: ScaleFactors
+    fixed: dict[str, Quantity]
+    output: Path | None = None
+
+
+def design_equivalent(
+    system1: System,
+    fixed: Mapping[str, Quantity],
+    name: str,
+    base: Sequence[str] | None = None,
+    *,
+    source: str = "<design>",
+    description: str = "",
+) -> Design:
+    """Compute every parameter of the system equivalent to ``system1`` with ``fixed`` values."""
+    b1 = system_base(system1, base)
+    k = len(b1.names)
+    quantities = system1.quantities()
+    if len(fixed) != k:
+        raise InputError(source, "fix", sorted(fixed), f"exactly {k} quantities of system 2 (as many as base variables {list(b1.names)})")
+    groups = {g.name: g for g in pi_groups(system1, b1.names)}
+    rows, rhs = [], []
+    for fname, q in fixed.items():
+        if fname not in quantities:
+            raise InputError(source, f"fix.{fname}", q.text, f"a parameter of {system1.source}: {', '.join(quantities)}")
+        dim = quantities[fname][1]
+        if q.dimension != dim:
+            raise InputError(source, f"fix.{fname}", q.text, f"a value of dimension {dim}, not {q.dimension}")
+        if not q.value > 0:
+            raise InputError(source, f"fix.{fname}", q.text, "a positive value (a fixed quantity sets a scale)")
+        if fname in b1.names:
+            exps = tuple(Fraction(int(n == fname)) for n in b1.names)
+            pi = 1.0
+        else:
+            exps, pi = groups[fname].exponents, groups[fname].value
+        if pi <= 0:
+            raise InputError(source, f"fix.{fname}", q.text, f"a quantity that is not zero in system 1 ({fname} = 0 there)")
+        rows.append(exps)
+        rhs.append(math.log(q.value) - math.log(pi))
+    if matrix_rank(rows) < k:
+        detail = ", ".join(f"{n}: {quantities[n][1]}" for n in fixed)
+        raise InputError(source, "fix", sorted(fixed), f"dimensionally independent quantities ({detail} are not)")
+    # Exact inverse of the exponent matrix, column by column: log b2 = E^-1 rhs.
+    log_b2 = [0.0] * k
+    for f in range(k):
+        unit = [Fraction(int(i == f)) for i in range(k)]
+        _, col = solve_exact([[rows[i][c] for i in range(k)] for c in range(k)], unit)
+        for c in range(k):
+            log_b2[c] += float(col[c]) * rhs[f]  # type: ignore[index]
+    b2 = [math.exp(x) for x in log_b2]
+
+    params2: dict[str, Quantity] = {}
+    for pname, q in system1.parameters.items():
+        if pname in fixed:
+            value = fixed[pname].value
+        elif pname in b1.names:
+            value = b2[b1.names.index(pname)]
+        else:
+            g = groups[pname]
+            value = g.value * math.prod(b ** float(e) for b, e in zip(b2, g.exponents, strict=True))
+        params2[pname] = Quantity(value, q.dimension, format_si(value, q.dimension))
+    ratios = tuple(v2 / v1 for v1, v2 in zip(b1.values, b2, strict=True))
+    scales = ScaleFactors(b1.names, b1.dimensions, ratios)
+    controller = None
+    if system1.controller is not None:
+        controller = ControllerGains(
+            system1.controller.kind,
+            {g: tuple(_scaled(q, scales) for q in qs) for g, qs in system1.controller.gains.items()},
+        )
+    system2 = System(
+        kind=system1.kind,
+        name=name,
+        parameters=params2,
+        options=dict(system1.options),
+        base=b1.names,
+        controller=controller,
+        description=description or f"dynamically equivalent to {system1.name}, designed by equiv-bench",
+        source=f"{source} (designed)",
+    )
+    return Design(system1, system2, scales, dict(fixed))
+
+
+def _scaled(q: Quantity, scales: ScaleFactors) -> Quantity:
+    value = q.value * scales.factor(q.dimension)
+    return Quantity(value, q.dimension, format_si(value, q.dimension))
+
+
+def load_design(path: str | Path) -> Design:
+    """Load a design file, load its system 1, and design system 2."""
+    p = Path(path)
+    data = read_yaml(p)
+    check_keys(data, DESIGN_KEYS, p)
+    for key in ("system", "name", "fix"):
+        if key not in data:
+            raise InputError(p, key, None, f"the key '{key}' (a design needs system, name and fix)")
+    system_path = p.parent / str(data["system"])
+    system1 = load_system(system_path)
+    fix_raw = data["fix"]
+    if not isinstance(fix_raw, dict):
+        raise InputError(p, "fix", fix_raw, "a mapping of system-2 quantities to values with units")
+    fixed = {str(k): parse_quantity(v, file=p, key=f"fix.{k}") for k, v in fix_raw.items()}
+    base = data.get("base")
+    if base is not None:
+        system1 = replace(system1, base=tuple(base))
+    design = design_equivalent(system1, fixed, str(data["name"]), base, source=str(p), description=str(data.get("description", "")))
+    output = p.parent / str(data["output"]) if data.get("output") else None
+    return replace(design, output=output)

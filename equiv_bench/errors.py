@@ -1,0 +1,47 @@
+"""Typed errors: every bad input becomes one clear line and exit status 2.
+
+The message names the file, the key, the value and what was expected
+(python-control's ``ControlArgument`` style), so a user can fix the input without
+reading a traceback.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class EquivBenchError(Exception):
+    """Base class of every error the command line reports as one line, exit 2."""
+
+    exit_code = 2
+
+
+class InputError(EquivBenchError, ValueError):
+    """A value in an input file (or argument) is not what was expected.
+
+    Parameters
+    ----------
+    file
+        The file the value came from (or ``"<argument>"``).
+    key
+        The dotted key path inside the file, e.g. ``parameters.m1``.
+    value
+        The offending value as written.
+    expected
+        What would have been accepted.
+    """
+
+    def __init__(self, file: str | Path | None, key: str, value: object, expected: str) -> None:
+        self.file = str(file) if file is not None else "<input>"
+        self.key = key
+        self.value = value
+        self.expected = expected
+        super().__init__(f"{self.file}: {key}: got {value!r}; expected {expected}")
+
+
+class SimulationError(EquivBenchError, RuntimeError):
+    """A simulation diverged, produced NaN, or was reset by MuJoCo."""
+
+
+class OutputExistsError(EquivBenchError, FileExistsError):
+    """Refusing to overwrite an earlier result."""

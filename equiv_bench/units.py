@@ -1,0 +1,149 @@
+"""Physical quantities as people write them, parsed by pint into SI and a dimension.
+
+A :class:`Dimension` holds exact rational exponents of the five fundamental
+dimensions the paper uses (Sec. V): mass M, length L, time T, current A and
+temperature Theta. ``0.72 kg*cm^2`` parses to ``7.2e-05`` with dimension ``M L^2``.
+Angles (rad, deg) are dimensionless, as in pint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from functools import cache
+from pathlib import Path
+
+import pint
+
+from equiv_bench.errors import InputError
+
+#: The fundamental dimensions, in the order of :attr:`Dimension.exponents`.
+BASE_DIMENSIONS: tuple[str, ...] = ("M", "L", "T", "A", "Theta")
+_PINT_NAMES: dict[str, str] = {
+    "[mass]": "M",
+    "[length]": "L",
+    "[time]": "T",
+    "[current]": "A",
+    "[temperature]": "Theta",
+}
+
+
+@cache
+def unit_registry() -> pint.UnitRegistry:
+    """The one pint registry of the package (pint quantities of two registries never mix)."""
+    return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """Exact exponents ``(a, b, c, d, e)`` of ``M^a L^b T^c A^d Theta^e``."""
+
+    exponents: tuple[Fraction, Fraction, Fraction, Fraction, Fraction] = (
+        Fraction(0),
+        Fraction(0),
+        Fraction(0),
+        Fraction(0),
+        Fraction(0),
+    )
+
+    @classmethod
+    def of(cls, M: float = 0, L: float = 0, T: float = 0, A: float = 0, Theta: float = 0) -> Dimension:
+        """Build from exponents given as ints, Fractions or strings like ``"1/2"``."""
+        return cls(tuple(Fraction(x) for x in (M, L, T, A, Theta)))  # type: ignore[arg-type]
+
+    @classmethod
+    def parse(cls, text: str) -> Dimension:
+        """Parse ``"M L^2 T^-2"`` (the form :meth:`__str__` writes); ``"1"`` is dimensionless."""
+        exps = dict.fromkeys(BASE_DIMENSIONS, Fraction(0))
+        for token in text.split():
+            if token == "1":
+                continue
+            name, _, power = token.partition("^")
+            if name not in exps:
+                raise ValueError(f"unknown dimension {name!r} in {text!r}; expected one of {BASE_DIMENSIONS}")
+            exps[name] += Fraction(power) if power else Fraction(1)
+        return cls(tuple(exps[n] for n in BASE_DIMENSIONS))  # type: ignore[arg-type]
+
+    def __mul__(self, other: Dimension) -> Dimension:
+        return Dimension(tuple(a + b for a, b in zip(self.exponents, other.exponents, strict=True)))  # type: ignore[arg-type]
+
+    def __truediv__(self, other: Dimension) -> Dimension:
+        return Dimension(tuple(a - b for a, b in zip(self.exponents, other.exponents, strict=True)))  # type: ignore[arg-type]
+
+    def __pow__(self, power: int | Fraction) -> Dimension:
+        p = Fraction(power)
+        return Dimension(tuple(a * p for a in self.exponents))  # type: ignore[arg-type]
+
+    @property
+    def dimensionless(self) -> bool:
+        return all(e == 0 for e in self.exponents)
+
+    def __str__(self) -> str:
+        parts = [
+            name if e == 1 else f"{name}^{e}"
+            for name, e in zip(BASE_DIMENSIONS, self.exponents, strict=True)
+            if e != 0
+        ]
+        return " ".join(parts) if parts else "1"
+
+
+DIMENSIONLESS = Dimension()
+MASS = Dimension.of(M=1)
+LENGTH = Dimension.of(L=1)
+TIME = Dimension.of(T=1)
+FREQUENCY = Dimension.of(T=-1)
+INERTIA = Dimension.of(M=1, L=2)
+TORQUE = Dimension.of(M=1, L=2, T=-2)
+FORCE = Dimension.of(M=1, L=1, T=-2)
+ACCELERATION = Dimension.of(L=1, T=-2)
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A parsed value: SI magnitude, its dimension, and the text it came from."""
+
+    value: float
+    dimension: Dimension
+    text: str
+
+    def __str__(self) -> str:
+        return self.text
+
+
+def _dimension_of(q: pint.Quantity, file: str | Path | None, key: str, text: object) -> Dimension:
+    exps = dict.fromkeys(BASE_DIMENSIONS, Fraction(0))
+    for pint_name, power in q.dimensionality.items():
+        if pint_name not in _PINT_NAMES:
+            raise InputError(file, key, text, "a unit built from kg, m, s, A and K (got dimension " f"{pint_name})")
+        frac = Fraction(power).limit_denominator(1000)
+        exps[_PINT_NAMES[pint_name]] = frac
+    return Dimension(tuple(exps[n] for n in BASE_DIMENSIONS))  # type: ignore[arg-type]
+
+
+def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "value") -> Quantity:
+    """Parse ``"0.72 kg*cm^2"`` (or a bare number, which is dimensionless) into SI.
+
+    Raises :class:`InputError` naming ``file`` and ``key`` when the text is not a quantity.
+    """
+    if isinstance(text, bool) or not isinstance(text, (str, int, float)):
+        raise InputError(file, key, text, "a number with a unit, e.g. '60 kg' or '1.64 m/s^2'")
+    ureg = unit_registry()
+    try:
+        q = ureg.Quantity(text) if isinstance(text, str) else ureg.Quantity(float(text))
+        q = q.to_base_units()
+        magnitude = float(q.magnitude)
+    except (pint.errors.PintError, ValueError, TypeError, AttributeError, SyntaxError) as exc:
+        raise InputError(file, key, text, f"a number with a unit pint understands ({exc})") from None
+    return Quantity(magnitude, _dimension_of(q, file, key, text), str(text))
+
+
+def format_si(value: float, dimension: Dimension) -> str:
+    """Write an SI value with its base units, e.g. ``7.2e-05 kg m^2``."""
+    units = {"M": "kg", "L": "m", "T": "s", "A": "A", "Theta": "K"}
+    parts = []
+    for name, e in zip(BASE_DIMENSIONS, dimension.exponents, strict=True):
+        if e == 0:
+            continue
+        power = str(e) if e.denominator == 1 else f"({e})"
+        parts.append(units[name] if e == 1 else f"{units[name]}^{power}")
+    return f"{value:.10g}" + (" " + "*".join(parts) if parts else "")
