@@ -267,6 +267,15 @@ def _check_complete(kind: str, params: dict[str, Quantity], options: dict[str, A
         for name in names:
             if name not in params:
                 raise InputError(source, f"parameters.{name}", None, f"the parameter {name} ({spec.description})")
+    if kind == "rigid_arm":
+        for i in indices:
+            jxx, jyy, jzz = (params[f"J{i}{a}"].value for a in ("xx", "yy", "zz"))
+            for a, b, c, name in ((jxx, jyy, jzz, "zz"), (jyy, jzz, jxx, "xx"), (jzz, jxx, jyy, "yy")):
+                if a + b < c * (1 - 1e-12):
+                    raise InputError(
+                        source, f"parameters.J{i}{name}", params[f"J{i}{name}"].text,
+                        f"principal inertias of a real body (each at most the sum of the other two: J{i}xx, J{i}yy, J{i}zz)",
+                    )
     if kind == "rigid_arm" and options["J1"] not in params:
         raise InputError(source, "options.J1", options["J1"], "a parameter of this system")
 

@@ -146,4 +146,4 @@ def format_si(value: float, dimension: Dimension) -> str:
             continue
         power = str(e) if e.denominator == 1 else f"({e})"
         parts.append(units[name] if e == 1 else f"{units[name]}^{power}")
-    return f"{value:.10g}" + (" " + "*".join(parts) if parts else "")
+    return repr(float(value)) + (" " + "*".join(parts) if parts else "")

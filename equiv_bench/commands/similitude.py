@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("audit", help="check two systems' published controller gains against the scaling law (Eq. 27)")
     p.add_argument("system1", type=Path)
     p.add_argument("system2", type=Path)
-    p.add_argument("--rtol", type=float, default=1e-3, help="relative error above which a gain breaks equivalence")
+    p.add_argument("--rtol", type=float, default=1e-2, help="relative error above which a gain breaks equivalence (default 1%%: printed values are rounded)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_audit)
 

@@ -1,0 +1,39 @@
+"""``build``: write the MJCF model of a system file."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+from pathlib import Path
+
+from equiv_bench.errors import InputError, OutputExistsError
+from equiv_bench.models import build_xml
+from equiv_bench.system import load_system
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("build", help="write the MJCF model of a system file")
+    p.add_argument("system", type=Path)
+    p.add_argument("-o", "--output", type=Path, help="output .xml (default: print to stdout)")
+    p.add_argument("--segments", type=int, help="flexible link: number of segments (default: the file's option)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing, different file")
+    p.set_defaults(func=cmd_build)
+
+
+def cmd_build(args: argparse.Namespace) -> int:
+    system = load_system(args.system)
+    if args.segments is not None:
+        if system.kind != "flexible_link" or args.segments < 1:
+            raise InputError("<argument>", "--segments", args.segments, "a whole number >= 1, for a flexible_link system")
+        system = replace(system, options=system.options | {"segments": args.segments})
+    xml = build_xml(system)
+    if args.output is None:
+        print(xml, end="")
+        return 0
+    out: Path = args.output
+    if out.exists() and out.read_text() != xml and not args.force:
+        raise OutputExistsError(f"{out} exists and differs from the model of {args.system}; pass --force to overwrite it")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(xml)
+    print(f"wrote {out}")
+    return 0

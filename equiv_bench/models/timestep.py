@@ -1,0 +1,78 @@
+"""A stable default timestep by construction, and the divergence check.
+
+MuJoCo integrates joint stiffness explicitly with every integrator (``implicit`` and
+``implicitfast`` make only damping implicit), so the step must satisfy
+``h < c / omega_max`` with ``c = 2`` (Euler, implicit, implicitfast) or ``2.785`` (RK4),
+where ``omega_max`` is the model's fastest natural frequency (MUJOCO_NOTES.md). The default
+is a quarter of that limit, and never coarser than ``1e-3 / Omega`` (a thousand steps per
+unit of nondimensional time), so it scales with ``1/Omega`` and two equivalent models get
+steps in the ratio of their time scales.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from equiv_bench.errors import SimulationError
+
+#: Stability limit ``omega_max h`` of each integrator for an undamped linear spring.
+STABILITY_LIMIT: dict[str, float] = {"Euler": 2.0, "implicit": 2.0, "implicitfast": 2.0, "RK4": 2.785}
+#: Fraction of the stability limit used by the default step.
+SAFETY = 0.25
+#: Nondimensional step ``Omega h`` used when nothing stiffer limits it.
+MAX_TAU_STEP = 1e-3
+DEFAULT_INTEGRATOR = "implicitfast"
+
+_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
+
+
+def stable_limit(omega_max: float, integrator: str = DEFAULT_INTEGRATOR) -> float:
+    """Largest stable step ``c / omega_max`` (infinite when nothing is stiff)."""
+    return STABILITY_LIMIT[integrator] / omega_max if omega_max > 0 else math.inf
+
+
+def default_timestep(omega_max: float, Omega: float, integrator: str = DEFAULT_INTEGRATOR) -> float:
+    """``min(SAFETY c / omega_max, MAX_TAU_STEP / Omega)`` in seconds."""
+    return min(SAFETY * stable_limit(omega_max, integrator), MAX_TAU_STEP / Omega)
+
+
+def integrator_name(model: mujoco.MjModel) -> str:
+    return {
+        mujoco.mjtIntegrator.mjINT_EULER: "Euler",
+        mujoco.mjtIntegrator.mjINT_RK4: "RK4",
+        mujoco.mjtIntegrator.mjINT_IMPLICIT: "implicit",
+        mujoco.mjtIntegrator.mjINT_IMPLICITFAST: "implicitfast",
+    }.get(model.opt.integrator, "implicitfast")
+
+
+def disable_autoreset(model: mujoco.MjModel) -> None:
+    """Keep a diverged state (NaN) instead of MuJoCo's silent reset, so it can be reported."""
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+
+
+def check_healthy(model: mujoco.MjModel, data: mujoco.MjData, where: str) -> None:
+    """Raise :class:`SimulationError` if the run diverged (MuJoCo warning or non-finite state).
+
+    The message names the step used, the model's fastest mode and a stable step.
+    """
+    warned = [mujoco.mjtWarning(w).name for w in _BAD_WARNINGS if data.warning[w].number > 0]
+    finite = bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
+    if not warned and finite:
+        return
+    from equiv_bench.modes import natural_frequencies
+
+    omega_max = float(natural_frequencies(model).max(initial=0.0))
+    integ = integrator_name(model)
+    limit = stable_limit(omega_max, integ)
+    why = ", ".join(warned) if warned else "non-finite state"
+    if math.isfinite(limit):
+        advice = (
+            f"the fastest mode is {omega_max:.6g} rad/s, so {integ} is stable only for steps below {limit:.3g} s; "
+            f"use timestep {SAFETY * limit:.3g} s or less"
+        )
+    else:
+        advice = "the model has no stiff mode; the controller or the inputs drive it unstable (try a smaller timestep or gains)"
+    raise SimulationError(f"{where}: simulation diverged at t = {data.time:.6g} s ({why}) with timestep {model.opt.timestep:.3g} s: {advice}")

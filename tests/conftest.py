@@ -1,0 +1,29 @@
+"""Shared fixtures: the paper's systems and designs, loaded once per session."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from equiv_bench.design import Design, load_design
+from equiv_bench.system import System, load_system
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENTS = ROOT / "experiments"
+MODELS = ROOT / "models"
+
+
+@pytest.fixture(scope="session")
+def moon_arm() -> System:
+    return load_system(EXPERIMENTS / "systems" / "rigid_arm_moon.yaml")
+
+
+@pytest.fixture(scope="session")
+def arm_design() -> Design:
+    return load_design(EXPERIMENTS / "designs" / "rigid_arm_earth.yaml")
+
+
+@pytest.fixture(scope="session")
+def link_design() -> Design:
+    return load_design(EXPERIMENTS / "designs" / "flexible_link_moon.yaml")
