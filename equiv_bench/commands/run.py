@@ -1,0 +1,49 @@
+"""``run``: simulate both systems of an experiment, compare, decide, write the run folder."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from equiv_bench.experiment import load_experiment
+from equiv_bench.report import write_run
+from equiv_bench.runner import RunResult, run
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="run an experiment: both systems in MuJoCo, nondimensional comparison, verdict")
+    p.add_argument("experiment", type=Path)
+    p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
+    p.add_argument("--check", action="store_true", help="exit 1 unless the verdict matches the file's expect_equivalent")
+    p.add_argument("--json", action="store_true", help="print the report summary as JSON")
+    p.set_defaults(func=cmd_run)
+
+
+def summary(result: RunResult, folder: Path) -> list[str]:
+    exp = result.prepared.experiment
+    s1, s2 = (result.prepared.sides[k] for k in ("system1", "system2"))
+    err = result.comparison.errors
+    lines = [
+        f"{exp.name}: {s1.plant.name} vs {s2.plant.name}: {'EQUIVALENT' if result.equivalent else 'NOT EQUIVALENT'}",
+        f"  max |q_hat error| = {err['q'].max_abs:.3e} (tolerance {exp.tolerance:g}); torque_hat {err['torque'].max_abs:.3e}",
+        f"  time scale (1/2) {1 / result.prepared.scales.time:.6g}, torque scale (1/2) {1 / result.prepared.scales.torque:.6g}",
+    ]
+    if result.differing:
+        lines.append("  pi groups that differ: " + ", ".join(f"Pi_{m.name} ({m.relative:.2%})" for m in result.differing))
+    lines += [f"  report: {folder / 'report.json'}", f"  plots:  {folder}/*.png"]
+    return lines
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    exp = load_experiment(args.experiment)
+    result = run(exp)
+    folder = write_run(result, args.results)
+    if args.json:
+        print(json.dumps({"equivalent": result.equivalent, "run_dir": str(folder), "max_q_error": result.comparison.max_error("q")}))
+    else:
+        print("\n".join(summary(result, folder)))
+    if args.check and exp.expect_equivalent is not None and exp.expect_equivalent != result.equivalent:
+        print(f"equiv-bench: check failed: expected equivalent={exp.expect_equivalent}, got {result.equivalent}")
+        return 1
+    return 0

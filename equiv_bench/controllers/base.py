@@ -1,0 +1,83 @@
+"""The controller interface, and the scaling law that maps a controller between systems.
+
+A controller declares the dimension of each of its parameters in ``PARAMS``. The scaling
+law (Eq. 27) then maps any controller designed on one system to the equivalent system with
+no hand-written conversion: ``phi_2 = phi_1 * prod_k r_k^e_k`` for ``phi`` of dimension
+``prod_k D(b_k)^e_k`` (:meth:`ScaleFactors.factor`).
+
+To add a controller of your own, subclass :class:`Controller`, declare ``PARAMS`` and write
+:meth:`Controller.torque`; name it in an experiment as ``kind: "package.module:ClassName"``
+(or register it in :data:`equiv_bench.controllers.CONTROLLERS`).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+
+from equiv_bench.scaling import ScaleFactors
+from equiv_bench.units import TORQUE, Dimension
+
+
+@dataclass(frozen=True)
+class Target:
+    """The reference at one instant, in the system's own units: rad, rad/s, rad/s^2."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+
+class Controller(ABC):
+    """A joint-torque feedback law ``u = torque(t, q, qd, target)``.
+
+    Parameters
+    ----------
+    gains
+        Every name in ``PARAMS`` (and any of ``OPTIONAL``), SI values, one per actuated joint.
+    design_model
+        The nominal MuJoCo model of the system the controller runs on (model-based laws use
+        its ``M(q)`` and bias forces); it need not be the plant.
+    """
+
+    #: Parameter name -> dimension (Eq. 27). Every one is required.
+    PARAMS: ClassVar[dict[str, Dimension]] = {}
+    #: Optional parameter name -> dimension. ``tau_max`` clips the torque of every law.
+    OPTIONAL: ClassVar[dict[str, Dimension]] = {"tau_max": TORQUE}
+    #: Whether the law needs ``design_model``.
+    NEEDS_MODEL: ClassVar[bool] = False
+
+    def __init__(self, gains: Mapping[str, np.ndarray], n_joints: int, design_model: mujoco.MjModel | None = None) -> None:
+        self.gains = {k: np.broadcast_to(np.asarray(v, dtype=float), (n_joints,)).copy() for k, v in gains.items()}
+        self.n_joints = n_joints
+        self.design_model = design_model
+        self._tau_max = self.gains.get("tau_max")
+        self.reset()
+
+    @classmethod
+    def dimensions(cls) -> dict[str, Dimension]:
+        return cls.PARAMS | cls.OPTIONAL
+
+    def reset(self) -> None:  # noqa: B027 - stateless laws need no reset
+        """Clear internal state (integrators) before a run."""
+
+    @abstractmethod
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        """Joint torques (N m) at time ``t``; ``dt`` is the time since the previous call."""
+
+    def __call__(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        u = self.torque(t, q, qd, target, dt)
+        if self._tau_max is not None:
+            u = np.clip(u, -self._tau_max, self._tau_max)
+        return u
+
+
+def scale_gains(cls: type[Controller], gains: Mapping[str, np.ndarray], scales: ScaleFactors) -> dict[str, np.ndarray]:
+    """Gains for the equivalent system: each times the factor of its declared dimension (Eq. 27)."""
+    dims = cls.dimensions()
+    return {k: np.asarray(v, dtype=float) * scales.factor(dims[k]) for k, v in gains.items()}

@@ -1,0 +1,57 @@
+"""Sliding-mode control with a saturation boundary layer (Eq. 28-31, sign as in NOTES.md).
+
+With ``x = (q, qd)``, ``xdot = f(x) + B u``, ``f = (qd, M^-1 (qfrc_passive - qfrc_bias))``,
+``B = (0, M^-1)`` and ``S = [diag(lambda), I]``, the sliding variable is
+``sigma = lambda (q - q_ref) + (qd - qd_ref)`` and the law
+
+    u = (S B)^-1 (-S f + S xdot_ref - K sat(sigma / Delta))
+      = qfrc_bias - qfrc_passive + M (qdd_ref - lambda (qd - qd_ref) - K sat(sigma / Delta))
+
+gives ``sigma_dot = -K sat(sigma/Delta)`` on the design model. ``lambda [T^-1]``,
+``K [T^-2]``, ``Delta [T^-1]``: their pi groups are ``lambda/Omega``, ``K/Omega^2``,
+``Delta/Omega`` (Eq. 31). ``M`` and the bias forces come from the *design model*.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+
+from equiv_bench.controllers.base import Controller, Target
+from equiv_bench.units import Dimension
+
+
+def sat(x: np.ndarray) -> np.ndarray:
+    """The saturation of Eq. 30: ``x`` clipped to ``[-1, 1]``."""
+    return np.clip(x, -1.0, 1.0)
+
+
+class SlidingMode(Controller):
+    """Sliding mode with boundary layer; model terms from the design model."""
+
+    PARAMS: ClassVar = {"lambda": Dimension.of(T=-1), "K": Dimension.of(T=-2), "Delta": Dimension.of(T=-1)}
+    NEEDS_MODEL: ClassVar[bool] = True
+
+    def reset(self) -> None:
+        if self.design_model is None:
+            raise ValueError("SlidingMode needs the design model of the system it runs on")
+        self._data = mujoco.MjData(self.design_model)
+        self._M = np.zeros((self.design_model.nv, self.design_model.nv))
+        self._dofs = np.arange(self.n_joints)
+
+    def sliding_variable(self, q: np.ndarray, qd: np.ndarray, target: Target) -> np.ndarray:
+        """``sigma = lambda (q - q_ref) + (qd - qd_ref)``."""
+        return self.gains["lambda"] * (q - target.q) + (qd - target.qd)
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        m, d = self.design_model, self._data
+        d.qpos[: self.n_joints] = q
+        d.qvel[: self.n_joints] = qd
+        mujoco.mj_forward(m, d)
+        mujoco.mj_fullM(m, d, self._M)
+        sigma = self.sliding_variable(q, qd, target)
+        acc = target.qdd - self.gains["lambda"] * (qd - target.qd) - self.gains["K"] * sat(sigma / self.gains["Delta"])
+        n = self.n_joints
+        return (d.qfrc_bias - d.qfrc_passive)[:n] + self._M[:n, :n] @ acc

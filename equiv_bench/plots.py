@@ -1,0 +1,100 @@
+"""Overlay plots of a run (PNG): nondimensional angles, torques, tip signals, and the error.
+
+System 1 is drawn solid, system 2 dashed on top: equivalent systems show one curve.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from equiv_bench.runner import RunResult  # noqa: E402
+
+_TINY = 1e-18  # floor of the log-scale error plot
+
+
+def _names(result: RunResult) -> dict[str, str]:
+    return {label: side.plant.name for label, side in result.prepared.sides.items()}
+
+
+def _overlay(result: RunResult, channel: str, ylabel: str, title: str, path: Path, labels: list[str] | None = None) -> Path:
+    nd1, nd2 = result.nondimensional["system1"], result.nondimensional["system2"]
+    names = _names(result)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    n = nd1[channel].shape[1]
+    for c in range(n):
+        lab = labels[c] if labels else f"{channel} {c + 1}"
+        (line,) = ax.plot(nd1["tau"], nd1[channel][:, c], lw=2.5, alpha=0.6, label=f"{lab}: {names['system1']}")
+        ax.plot(nd2["tau"], nd2[channel][:, c], "--", color="k", lw=1.0, label=f"{lab}: {names['system2']}")
+        line.set_zorder(1)
+    ax.set_xlabel(r"nondimensional time $\tau = \Omega t$")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _dimensional_torques(result: RunResult, path: Path) -> Path:
+    """Paper Fig. 4: each system's torque against its own time, on its own axes."""
+    names = _names(result)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, label in zip(axes, ("system1", "system2"), strict=True):
+        tr = result.trajectories[label]
+        for c in range(tr.u.shape[1]):
+            ax.plot(tr.t, tr.u[:, c], label=f"joint {c + 1}")
+        ax.set_title(f"{names[label]} (g = {result.prepared.sides[label].plant.value('g'):.4g} m/s$^2$)")
+        ax.set_xlabel("time, s")
+        ax.set_ylabel("torque, N m")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _errors(result: RunResult, path: Path) -> Path:
+    comp = result.comparison
+    nd1 = result.nondimensional["system1"]
+    keep = np.isin(nd1["tau"], comp.tau)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for name, v2 in comp.system2_on_grid.items():
+        v1 = nd1[name][keep] if len(nd1[name]) != len(comp.tau) else nd1[name]
+        err = np.max(np.abs(v2 - v1).reshape(len(comp.tau), -1), axis=1)
+        ax.semilogy(comp.tau, np.maximum(err, _TINY), label=f"{name} (max {comp.errors[name].max_abs:.2e})")
+    ax.axhline(result.prepared.experiment.tolerance, color="r", ls=":", label="tolerance (joint angles)")
+    verdict = "EQUIVALENT" if result.equivalent else "NOT equivalent"
+    ax.set_title(f"|system 2 - system 1|, nondimensional: {verdict}")
+    ax.set_xlabel(r"$\tau$")
+    ax.set_ylabel("max abs error")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_plots(result: RunResult, folder: Path) -> list[Path]:
+    """All plots of a run; returns their paths."""
+    paths = [
+        _overlay(result, "q", r"joint angle $\hat q$, rad", "Joint angles (paper Fig. 3 / 8 / 9)", folder / "angles.png"),
+        _overlay(result, "torque", r"torque $\hat H = H / (m l^2 \Omega^2)$", "Control torques, nondimensional (Fig. 4 / 7)", folder / "torques.png"),
+        _dimensional_torques(result, folder / "torques_dimensional.png"),
+        _errors(result, folder / "error.png"),
+    ]
+    nd1 = result.nondimensional["system1"]
+    if "deflection" in nd1:
+        xyz = ["x", "y", "z"]
+        paths.append(_overlay(result, "deflection", "tip deflection / l", "Tip deflection (paper Fig. 5)", folder / "tip_deflection.png", xyz))
+        paths.append(_overlay(result, "tip", "tip position / l", "Tip position (paper Fig. 6)", folder / "tip_position.png", xyz))
+    return paths

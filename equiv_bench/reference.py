@@ -1,0 +1,40 @@
+"""Joint references in nondimensional time: a set-point, or a minimum-jerk move then hold.
+
+A reference gives ``q_hat(tau)`` (angles are already dimensionless) and its tau-derivatives;
+:meth:`JointReference.target` turns them into one system's units with ``qd = Omega dq/dtau``
+and ``qdd = Omega^2 d2q/dtau2``, so both systems follow the same nondimensional reference.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from equiv_bench.controllers.base import Target
+
+
+@dataclass(frozen=True)
+class JointReference:
+    """``q(tau)``: from ``start`` to ``goal``; a step at ``tau = 0`` when ``move_tau`` is 0."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    move_tau: float = 0.0  #: duration of the minimum-jerk move, nondimensional
+
+    def nondimensional(self, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, dq/dtau, d2q/dtau2)`` at ``tau``."""
+        if self.move_tau <= 0 or tau >= self.move_tau:
+            z = np.zeros_like(self.goal)
+            return self.goal.copy(), z, z.copy()
+        s = max(tau, 0.0) / self.move_tau
+        delta = self.goal - self.start
+        pos = 10 * s**3 - 15 * s**4 + 6 * s**5
+        vel = (30 * s**2 - 60 * s**3 + 30 * s**4) / self.move_tau
+        acc = (60 * s - 180 * s**2 + 120 * s**3) / self.move_tau**2
+        return self.start + delta * pos, delta * vel, delta * acc
+
+    def target(self, t: float, Omega: float) -> Target:
+        """The reference at a system's own time ``t`` (s), in its units."""
+        q, dq, ddq = self.nondimensional(Omega * t)
+        return Target(q=q, qd=Omega * dq, qdd=Omega**2 * ddq)

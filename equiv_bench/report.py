@@ -1,0 +1,144 @@
+"""Writing a run: ``results/<experiment>/<run-id>/`` with report, trajectories and plots.
+
+The folder is written under a hidden temporary name and renamed into place only when
+complete, so a failed run leaves no half-written result, and a new run never reuses an
+existing run id.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import platform
+import shutil
+import time
+from dataclasses import asdict
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from equiv_bench.errors import OutputExistsError
+from equiv_bench.pi_groups import pi_groups
+from equiv_bench.runner import LABELS, RunResult
+
+
+def package_versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for pkg in ("equiv-bench", "mujoco", "dm-control", "numpy", "pint", "pydantic", "matplotlib"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def report_dict(result: RunResult) -> dict[str, Any]:
+    """Everything ``report.json`` holds."""
+    prep = result.prepared
+    exp = prep.experiment
+    sides = prep.sides
+    return {
+        "experiment": exp.name,
+        "source": exp.source,
+        "equivalent": result.equivalent,
+        "expect_equivalent": exp.expect_equivalent,
+        "expectation_met": None if exp.expect_equivalent is None else exp.expect_equivalent == result.equivalent,
+        "tolerance": exp.tolerance,
+        "decided_on": "max |q_hat_2 - q_hat_1| over the common tau grid",
+        "errors": {name: asdict(err) for name, err in result.comparison.errors.items()},
+        "tau_grid": {"start": float(result.comparison.tau[0]), "end": float(result.comparison.tau[-1]), "samples": len(result.comparison.tau)},
+        "scale_factors": prep.scales.to_dict(),
+        "pi_groups": {label: [g.to_dict() for g in pi_groups(sides[label].plant, sides["system1"].nominal.base)] for label in LABELS},
+        "differing_groups": [m.to_dict() for m in result.differing],
+        "systems": {
+            label: {
+                "name": s.plant.name,
+                "nominal": s.nominal.name,
+                "as_built_differs_from_nominal": s.plant is not s.nominal,
+                "parameters": s.plant.to_dict()["parameters"],
+                "timestep_s": s.timestep,
+                "sample_steps": s.sample_steps,
+                "duration_s": s.duration,
+                "steps": result.trajectories[label].steps,
+                "gains": {k: v.tolist() for k, v in s.gains.items()},
+                "wall_seconds": result.wall_seconds.get(label),
+            }
+            for label, s in sides.items()
+        },
+        "controller": {"kind": exp.controller.kind, "designed_on": exp.controller.designed_on},
+        "settings": exp.model_dump(mode="json"),
+        "versions": package_versions(),
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+
+
+def new_run_dir(results_root: Path, experiment: str) -> tuple[Path, Path]:
+    """``(temporary dir, final dir)`` for a new run; the final name is never reused."""
+    parent = results_root / experiment
+    parent.mkdir(parents=True, exist_ok=True)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    for i in range(1000):
+        run_id = stamp if i == 0 else f"{stamp}-{i}"
+        final = parent / run_id
+        tmp = parent / f".{run_id}.partial"
+        if final.exists() or tmp.exists():
+            continue
+        tmp.mkdir()
+        return tmp, final
+    raise OutputExistsError(f"no free run id under {parent}")
+
+
+def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
+    """``trajectories.npz`` (both systems, dimensional and nondimensional) and one CSV per system."""
+    arrays: dict[str, np.ndarray] = {}
+    for label in LABELS:
+        traj = result.trajectories[label]
+        for name in ("t", "q", "qd", "u", "tip", "deflection"):
+            value = getattr(traj, name)
+            if value is not None:
+                arrays[f"{label}/{name}"] = value
+        for name, value in result.nondimensional[label].items():
+            arrays[f"{label}/hat_{name}"] = value
+    npz = folder / "trajectories.npz"
+    np.savez_compressed(npz, **arrays)
+    paths = [npz]
+    for label in LABELS:
+        nd = result.nondimensional[label]
+        traj = result.trajectories[label]
+        path = folder / f"{label}.csv"
+        cols: list[tuple[str, np.ndarray]] = [("t_s", traj.t), ("tau", nd["tau"])]
+        for name in ("q", "qd", "torque", "tip", "deflection"):
+            if name in nd:
+                for c in range(nd[name].shape[1]):
+                    cols.append((f"{name}_hat_{c + 1}", nd[name][:, c]))
+        for c in range(traj.u.shape[1]):
+            cols.append((f"torque_Nm_{c + 1}", traj.u[:, c]))
+        with path.open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow([c[0] for c in cols])
+            w.writerows(zip(*(c[1].tolist() for c in cols), strict=True))
+        paths.append(path)
+    return paths
+
+
+def write_run(result: RunResult, results_root: Path) -> Path:
+    """Write the whole run folder; returns its final path."""
+    exp = result.prepared.experiment
+    tmp, final = new_run_dir(results_root, exp.name)
+    try:
+        (tmp / "report.json").write_text(json.dumps(report_dict(result), indent=2) + "\n")
+        for label, side in result.prepared.sides.items():
+            (tmp / f"{label}.xml").write_text(side.xml)
+        if exp.output.trajectories:
+            write_trajectories(result, tmp)
+        if exp.output.plots:
+            from equiv_bench.plots import write_plots
+
+            write_plots(result, tmp)
+        tmp.rename(final)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return final
