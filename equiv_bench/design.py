@@ -143,6 +143,8 @@ def load_design(path: str | Path) -> Design:
         raise InputError(p, "fix", fix_raw, "a mapping of system-2 quantities to values with units")
     fixed = {str(k): parse_quantity(v, file=p, key=f"fix.{k}") for k, v in fix_raw.items()}
     base = data.get("base")
+    if base is not None and (not isinstance(base, list) or not all(isinstance(b, str) for b in base)):
+        raise InputError(p, "base", base, "a list of parameter names, e.g. [m1, k1, Omega]")
     if base is not None:
         system1 = replace(system1, base=tuple(base))
     design = design_equivalent(system1, fixed, str(data["name"]), base, source=str(p), description=str(data.get("description", "")))

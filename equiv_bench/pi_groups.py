@@ -71,6 +71,7 @@ def format_exponent(e: Fraction) -> str:
 
 def format_form(name: str, base: Sequence[str], exps: Exponents) -> str:
     """``J1yy / (m1 k1^2)``: the written form of a pi group."""
+
     def term(b: str, e: Fraction) -> str:
         return b if e == 1 else f"{b}^{format_exponent(e)}"
 

@@ -10,10 +10,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from equiv_bench.runner import RunResult  # noqa: E402
+from equiv_bench.runner import RunResult
 
 _TINY = 1e-18  # floor of the log-scale error plot
 
@@ -88,13 +88,21 @@ def write_plots(result: RunResult, folder: Path) -> list[Path]:
     """All plots of a run; returns their paths."""
     paths = [
         _overlay(result, "q", r"joint angle $\hat q$, rad", "Joint angles (paper Fig. 3 / 8 / 9)", folder / "angles.png"),
-        _overlay(result, "torque", r"torque $\hat H = H / (m l^2 \Omega^2)$", "Control torques, nondimensional (Fig. 4 / 7)", folder / "torques.png"),
+        _overlay(
+            result,
+            "torque",
+            r"torque $\hat H = H / (m l^2 \Omega^2)$",
+            "Control torques, nondimensional (Fig. 4 / 7)",
+            folder / "torques.png",
+        ),
         _dimensional_torques(result, folder / "torques_dimensional.png"),
         _errors(result, folder / "error.png"),
     ]
     nd1 = result.nondimensional["system1"]
     if "deflection" in nd1:
         xyz = ["x", "y", "z"]
-        paths.append(_overlay(result, "deflection", "tip deflection / l", "Tip deflection (paper Fig. 5)", folder / "tip_deflection.png", xyz))
+        paths.append(
+            _overlay(result, "deflection", "tip deflection / l", "Tip deflection (paper Fig. 5)", folder / "tip_deflection.png", xyz)
+        )
         paths.append(_overlay(result, "tip", "tip position / l", "Tip position (paper Fig. 6)", folder / "tip_position.png", xyz))
     return paths

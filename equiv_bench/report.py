@@ -48,7 +48,11 @@ def report_dict(result: RunResult) -> dict[str, Any]:
         "tolerance": exp.tolerance,
         "decided_on": "max |q_hat_2 - q_hat_1| over the common tau grid",
         "errors": {name: asdict(err) for name, err in result.comparison.errors.items()},
-        "tau_grid": {"start": float(result.comparison.tau[0]), "end": float(result.comparison.tau[-1]), "samples": len(result.comparison.tau)},
+        "tau_grid": {
+            "start": float(result.comparison.tau[0]),
+            "end": float(result.comparison.tau[-1]),
+            "samples": len(result.comparison.tau),
+        },
         "scale_factors": prep.scales.to_dict(),
         "pi_groups": {label: [g.to_dict() for g in pi_groups(sides[label].plant, sides["system1"].nominal.base)] for label in LABELS},
         "differing_groups": [m.to_dict() for m in result.differing],

@@ -124,8 +124,7 @@ def _angles(values: list[str | float], n: int, exp: Experiment, key: str) -> np.
         raise InputError(exp.source, key, values, f"{n} joint angles (one per actuated joint)")
     out = []
     for i, v in enumerate(values):
-        text = v if isinstance(v, (int, float)) else v
-        q = parse_quantity(text, file=exp.source, key=f"{key}[{i}]")
+        q = parse_quantity(v, file=exp.source, key=f"{key}[{i}]")
         if not q.dimension.dimensionless:
             raise InputError(exp.source, f"{key}[{i}]", v, "an angle (rad, deg, or a number such as pi/2)")
         out.append(q.value)
@@ -138,7 +137,9 @@ def parse_gains(cls: type[Controller], exp: Experiment, n: int) -> dict[str, np.
     raw = exp.controller.gains
     for name in cls.PARAMS:
         if name not in raw:
-            raise InputError(exp.source, f"controller.gains.{name}", None, f"the gain {name} of {exp.controller.kind} ({', '.join(cls.PARAMS)})")
+            raise InputError(
+                exp.source, f"controller.gains.{name}", None, f"the gain {name} of {exp.controller.kind} ({', '.join(cls.PARAMS)})"
+            )
     gains = {}
     for name, value in raw.items():
         key = f"controller.gains.{name}"
@@ -160,9 +161,14 @@ def parse_gains(cls: type[Controller], exp: Experiment, n: int) -> dict[str, np.
 def prepare(exp: Experiment) -> Prepared:
     """Resolve everything a run needs, before any simulation (so bad input fails fast)."""
     systems = {label: load_side(getattr(exp, label), exp, label) for label in LABELS}
-    (nom1, plant1), (nom2, plant2) = systems["system1"], systems["system2"]
+    nom1, nom2 = systems["system1"][0], systems["system2"][0]
     if nom1.kind != nom2.kind or nom1.n_joints != nom2.n_joints:
-        raise InputError(exp.source, "system2", nom2.name, f"a system of the same kind and joint count as {nom1.name} ({nom1.kind}, {nom1.n_joints} joints)")
+        raise InputError(
+            exp.source,
+            "system2",
+            nom2.name,
+            f"a system of the same kind and joint count as {nom1.name} ({nom1.kind}, {nom1.n_joints} joints)",
+        )
     scales = ScaleFactors.of_systems(nom1, nom2)
     n = nom1.n_joints
     cls = load_controller_class(exp.controller.kind, file=exp.source)
@@ -194,7 +200,9 @@ def prepare(exp: Experiment) -> Prepared:
         else:
             h = _seconds(ts.seconds, exp, "simulation.timestep.seconds")  # type: ignore[union-attr]
         if h > model_step * (1 + 1e-9):
-            raise InputError(exp.source, "simulation.timestep", h, f"a step no larger than {plant.name}'s stable default {model_step:.4g} s")
+            raise InputError(
+                exp.source, "simulation.timestep", h, f"a step no larger than {plant.name}'s stable default {model_step:.4g} s"
+            )
         sample_steps = 1
         if period_tau is not None:
             ratio = period_tau / Omega / h

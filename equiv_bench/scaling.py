@@ -179,7 +179,9 @@ def audit_controllers(system1: System, system2: System, base: Sequence[str] | No
     for gain, qs1 in c1.gains.items():
         qs2 = c2.gains[gain]
         if qs1[0].dimension != qs2[0].dimension:
-            raise InputError(system2.source, f"controller.gains.{gain}", qs2[0].text, f"dimension {qs1[0].dimension} as in {system1.source}")
+            raise InputError(
+                system2.source, f"controller.gains.{gain}", qs2[0].text, f"dimension {qs1[0].dimension} as in {system1.source}"
+            )
         n = max(len(qs1), len(qs2))
         for j in range(n):
             q1, q2 = qs1[min(j, len(qs1) - 1)], qs2[min(j, len(qs2) - 1)]

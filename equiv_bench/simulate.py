@@ -69,7 +69,7 @@ def simulate(
     mujoco.mj_forward(model, d)
     h = model.opt.timestep
     n_steps = round(duration / h)
-    n_log = n_steps // log_stride + 1
+    n_log = n_steps // log_stride + 2  # every log_stride-th step, and the final state
     t_log = np.empty(n_log)
     q_log, qd_log, u_log = (np.empty((n_log, n)) for _ in range(3))
     tip_info = _rigid_tip_local(model)
@@ -81,7 +81,7 @@ def simulate(
     for k in range(n_steps + 1):
         if k % sample_steps == 0 and k < n_steps:
             d.ctrl[:n] = controller(d.time, d.qpos[:n].copy(), d.qvel[:n].copy(), reference(d.time), dt)
-        logging = k % log_stride == 0
+        logging = k % log_stride == 0 or k == n_steps
         if logging:
             t_log[j] = d.time
             q_log[j] = d.qpos[:n]

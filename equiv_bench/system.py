@@ -138,6 +138,8 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
         data = yaml.safe_load(p.read_text())
     except FileNotFoundError:
         raise InputError(p, "<file>", str(p), "an existing YAML file") from None
+    except (OSError, UnicodeDecodeError) as exc:  # a directory, no permission, not UTF-8 text
+        raise InputError(p, "<file>", str(p), f"a readable UTF-8 YAML file ({type(exc).__name__})") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "<file>"
@@ -273,7 +275,9 @@ def _check_complete(kind: str, params: dict[str, Quantity], options: dict[str, A
             for a, b, c, name in ((jxx, jyy, jzz, "zz"), (jyy, jzz, jxx, "xx"), (jzz, jxx, jyy, "yy")):
                 if a + b < c * (1 - 1e-12):
                     raise InputError(
-                        source, f"parameters.J{i}{name}", params[f"J{i}{name}"].text,
+                        source,
+                        f"parameters.J{i}{name}",
+                        params[f"J{i}{name}"].text,
                         f"principal inertias of a real body (each at most the sum of the other two: J{i}xx, J{i}yy, J{i}zz)",
                     )
     if kind == "rigid_arm" and options["J1"] not in params:
@@ -293,6 +297,8 @@ def _parse_controller(raw: object, source: str) -> ControllerGains:
     gains: dict[str, tuple[Quantity, ...]] = {}
     for k, v in gains_raw.items():
         items = v if isinstance(v, list) else [v]
+        if not items:
+            raise InputError(source, f"controller.gains.{k}", v, "a value with a unit, or a list of one per joint")
         gains[str(k)] = tuple(parse_quantity(x, file=source, key=f"controller.gains.{k}") for x in items)
         dims = {q.dimension for q in gains[str(k)]}
         if len(dims) > 1:

@@ -8,6 +8,7 @@ Angles (rad, deg) are dimensionless, as in pint.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
@@ -79,11 +80,7 @@ class Dimension:
         return all(e == 0 for e in self.exponents)
 
     def __str__(self) -> str:
-        parts = [
-            name if e == 1 else f"{name}^{e}"
-            for name, e in zip(BASE_DIMENSIONS, self.exponents, strict=True)
-            if e != 0
-        ]
+        parts = [name if e == 1 else f"{name}^{e}" for name, e in zip(BASE_DIMENSIONS, self.exponents, strict=True) if e != 0]
         return " ".join(parts) if parts else "1"
 
 
@@ -114,7 +111,7 @@ def _dimension_of(q: pint.Quantity, file: str | Path | None, key: str, text: obj
     exps = dict.fromkeys(BASE_DIMENSIONS, Fraction(0))
     for pint_name, power in q.dimensionality.items():
         if pint_name not in _PINT_NAMES:
-            raise InputError(file, key, text, "a unit built from kg, m, s, A and K (got dimension " f"{pint_name})")
+            raise InputError(file, key, text, f"a unit built from kg, m, s, A and K (got dimension {pint_name})")
         frac = Fraction(power).limit_denominator(1000)
         exps[_PINT_NAMES[pint_name]] = frac
     return Dimension(tuple(exps[n] for n in BASE_DIMENSIONS))  # type: ignore[arg-type]
@@ -132,8 +129,10 @@ def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "
         q = ureg.Quantity(text) if isinstance(text, str) else ureg.Quantity(float(text))
         q = q.to_base_units()
         magnitude = float(q.magnitude)
-    except (pint.errors.PintError, ValueError, TypeError, AttributeError, SyntaxError) as exc:
-        raise InputError(file, key, text, f"a number with a unit pint understands ({exc})") from None
+    except Exception as exc:  # pint's parser raises assorted errors on malformed text (TokenError, AssertionError, ...)
+        raise InputError(file, key, text, f"a number with a unit pint understands ({str(exc) or type(exc).__name__})") from None
+    if not math.isfinite(magnitude):
+        raise InputError(file, key, text, "a finite number")
     return Quantity(magnitude, _dimension_of(q, file, key, text), str(text))
 
 

@@ -25,14 +25,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("design", type=Path)
     p.add_argument("--write", nargs="?", const="", metavar="PATH", help="write system 2 as a system file (default: the design's output)")
     p.add_argument("--force", action="store_true", help="overwrite an existing system file")
-    p.add_argument("--factor", action="append", default=[], metavar="UNIT", help="also print the scale factor of a quantity with this unit, e.g. 'N*m*s'")
+    p.add_argument(
+        "--factor",
+        action="append",
+        default=[],
+        metavar="UNIT",
+        help="also print the scale factor of a quantity with this unit, e.g. 'N*m*s'",
+    )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_design)
 
     p = sub.add_parser("audit", help="check two systems' published controller gains against the scaling law (Eq. 27)")
     p.add_argument("system1", type=Path)
     p.add_argument("system2", type=Path)
-    p.add_argument("--rtol", type=float, default=1e-2, help="relative error above which a gain breaks equivalence (default 1%%: printed values are rounded)")
+    p.add_argument(
+        "--rtol",
+        type=float,
+        default=1e-2,
+        help="relative error above which a gain breaks equivalence (default 1%%: printed values are rounded)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_audit)
 
@@ -96,11 +107,19 @@ def cmd_design(args: argparse.Namespace) -> int:
         print(f"system 1: {s1.name}    system 2: {s2.name}    fixed: " + ", ".join(f"{k} = {v}" for k, v in data["fixed"].items()))
         rows = [(k, s1.parameters[k].text, q.text) for k, q in s2.parameters.items()]
         if s1.controller and s2.controller:
-            rows += [(f"{g} (controller)", ", ".join(q.text for q in s1.controller.gains[g]), ", ".join(q.text for q in qs)) for g, qs in s2.controller.gains.items()]
+            rows += [
+                (f"{g} (controller)", ", ".join(q.text for q in s1.controller.gains[g]), ", ".join(q.text for q in qs))
+                for g, qs in s2.controller.gains.items()
+            ]
         print(format_table(["parameter", s1.name, s2.name], rows))
         print()
         sc = data["scales"]
-        print(format_table(["scale factor", "system2/system1", "system1/system2"], [(k, sc["system2_over_system1"][k], sc["system1_over_system2"][k]) for k in [*NAMED_DIMENSIONS, *args.factor]]))
+        print(
+            format_table(
+                ["scale factor", "system2/system1", "system1/system2"],
+                [(k, sc["system2_over_system1"][k], sc["system1_over_system2"][k]) for k in [*NAMED_DIMENSIONS, *args.factor]],
+            )
+        )
     if target is not None:
         design.system2.write(target)
         print(f"wrote {target}")
@@ -118,7 +137,20 @@ def cmd_audit(args: argparse.Namespace) -> int:
         print(
             format_table(
                 ["gain", "joint", s1.name, s2.name, "required", "Pi (1)", "Pi (2)", "rel. error", "verdict"],
-                [(r.gain, r.joint, r.value1, r.value2, r.required2, r.pi1, r.pi2, r.relative_error, "BREAKS" if r.relative_error > args.rtol else "ok") for r in rows],
+                [
+                    (
+                        r.gain,
+                        r.joint,
+                        r.value1,
+                        r.value2,
+                        r.required2,
+                        r.pi1,
+                        r.pi2,
+                        r.relative_error,
+                        "BREAKS" if r.relative_error > args.rtol else "ok",
+                    )
+                    for r in rows
+                ],
             )
         )
         print(f"{len(broken)} of {len(rows)} gains break equivalence")

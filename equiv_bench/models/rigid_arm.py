@@ -72,7 +72,15 @@ def rigid_arm_spec(system: System, integrator: str = DEFAULT_INTEGRATOR) -> mujo
 
     parent = spec.worldbody.add_body(name="base")
     r1 = link_radius(system, 1)
-    parent.add_geom(name="base_geom", type=mujoco.mjtGeom.mjGEOM_BOX, pos=(0, 0, -3 * r1), size=(3 * r1, 3 * r1, 3 * r1), rgba=(0.3, 0.3, 0.3, 1), contype=0, conaffinity=0)
+    parent.add_geom(
+        name="base_geom",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=(0, 0, -3 * r1),
+        size=(3 * r1, 3 * r1, 3 * r1),
+        rgba=(0.3, 0.3, 0.3, 1),
+        contype=0,
+        conaffinity=0,
+    )
     joint_pos = (0.0, 0.0, 0.0)
     for i in range(1, n + 1):
         length = system.value(f"l{i}")
@@ -83,7 +91,9 @@ def rigid_arm_spec(system: System, integrator: str = DEFAULT_INTEGRATOR) -> mujo
         jm.ipos = (0.0, 0.0, 0.0)
         jm.inertia = (0.0, 0.0, 0.0)
         jm.explicitinertial = True
-        jm.add_geom(name=f"joint{i}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=(1.6 * radius, 0, 0), rgba=_JOINT_RGBA, contype=0, conaffinity=0)
+        jm.add_geom(
+            name=f"joint{i}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=(1.6 * radius, 0, 0), rgba=_JOINT_RGBA, contype=0, conaffinity=0
+        )
 
         link = parent.add_body(name=f"link{i}", pos=joint_pos)
         link.mass = system.value(f"m{i}")

@@ -75,4 +75,6 @@ def check_healthy(model: mujoco.MjModel, data: mujoco.MjData, where: str) -> Non
         )
     else:
         advice = "the model has no stiff mode; the controller or the inputs drive it unstable (try a smaller timestep or gains)"
-    raise SimulationError(f"{where}: simulation diverged at t = {data.time:.6g} s ({why}) with timestep {model.opt.timestep:.3g} s: {advice}")
+    raise SimulationError(
+        f"{where}: simulation diverged at t = {data.time:.6g} s ({why}) with timestep {model.opt.timestep:.3g} s: {advice}"
+    )

@@ -1,0 +1,88 @@
+"""The four committed models: fresh, loadable, warning-free, and scaled exactly as designed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from conftest import EXPERIMENTS, MODELS
+
+from equiv_bench.design import load_design
+from equiv_bench.models import build_xml
+from equiv_bench.system import load_system
+from equiv_bench.units import Dimension
+
+#: committed model -> the system file it is built from
+COMMITTED = {
+    "rigid_arm_moon": "rigid_arm_moon",
+    "rigid_arm_earth": "rigid_arm_earth",
+    "flexible_link_earth": "flexible_link_earth",
+    "flexible_link_moon": "flexible_link_moon",
+}
+#: (system-1 model, system-2 model, design file): pairs that must differ by the scale factors
+PAIRS = [
+    ("rigid_arm_moon", "rigid_arm_earth", "rigid_arm_earth"),
+    ("flexible_link_earth", "flexible_link_moon", "flexible_link_moon"),
+]
+L, M, T = Dimension.of(L=1), Dimension.of(M=1), Dimension.of(T=1)
+#: compiled fields and the dimension of each entry
+SCALED_FIELDS: dict[str, Dimension] = {
+    "body_mass": M,
+    "body_inertia": M * L**2,
+    "body_pos": L,
+    "body_ipos": L,
+    "geom_pos": L,
+    "geom_size": L,
+    "site_pos": L,
+    "site_size": L,
+    "cam_pos": L,
+    "light_pos": L,
+    "dof_armature": M * L**2,
+    "dof_damping": M * L**2 / T,
+    "jnt_stiffness": M * L**2 / T**2,
+    "actuator_ctrlrange": M * L**2 / T**2,
+    "numeric_data": T**-1,
+}
+UNSCALED_FIELDS = ("body_quat", "body_iquat", "geom_quat", "jnt_axis", "jnt_type", "body_parentid", "actuator_gear")
+
+
+def _model_path(name: str) -> Path:
+    return MODELS / f"{name}.xml"
+
+
+@pytest.mark.parametrize("name", COMMITTED)
+def test_committed_model_is_fresh(name: str) -> None:
+    """Regenerating from the system file gives the committed XML byte for byte."""
+    system = load_system(EXPERIMENTS / "systems" / f"{COMMITTED[name]}.yaml")
+    assert _model_path(name).read_text() == build_xml(system), f"models/{name}.xml is stale: run equiv-bench build"
+
+
+@pytest.mark.parametrize("name", COMMITTED)
+def test_committed_model_runs_one_second_without_warnings(name: str) -> None:
+    """Plain MjModel.from_xml_path loads it; 1 s of its own time under fixed torques: no warning, finite."""
+    m = mujoco.MjModel.from_xml_path(str(_model_path(name)))
+    d = mujoco.MjData(m)
+    torque_scale = float(m.body_mass.sum() * m.stat.extent * 9.81)
+    d.ctrl[:] = 0.01 * torque_scale
+    mujoco.mj_step(m, d, nstep=round(1.0 / m.opt.timestep))
+    assert all(w.number == 0 for w in d.warning), [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number]
+    assert np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()
+    assert d.time == pytest.approx(1.0, abs=2 * m.opt.timestep)
+
+
+@pytest.mark.parametrize(("name1", "name2", "design_file"), PAIRS)
+def test_pair_differs_exactly_by_scale_factors(name1: str, name2: str, design_file: str) -> None:
+    """Every dimensional compiled field of model 2 is model 1's times the design's factor (1e-9)."""
+    m1 = mujoco.MjModel.from_xml_path(str(_model_path(name1)))
+    m2 = mujoco.MjModel.from_xml_path(str(_model_path(name2)))
+    scales = load_design(EXPERIMENTS / "designs" / f"{design_file}.yaml").scales
+    for field, dim in SCALED_FIELDS.items():
+        a, b = getattr(m1, field), getattr(m2, field)
+        assert a.shape == b.shape, field
+        np.testing.assert_allclose(b, a * scales.factor(dim), rtol=1e-9, atol=0, err_msg=field)
+    for field in UNSCALED_FIELDS:
+        np.testing.assert_allclose(getattr(m2, field), getattr(m1, field), rtol=0, atol=1e-12, err_msg=field)
+    np.testing.assert_allclose(m2.opt.gravity, m1.opt.gravity * scales.factor(L / T**2), rtol=1e-9)
+    assert m2.opt.timestep == pytest.approx(m1.opt.timestep * scales.time, rel=1e-9)

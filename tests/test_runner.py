@@ -1,0 +1,104 @@
+"""The experiment runner on the shipped experiments: equivalence to rounding, the paper's
+figures in shape, the negative control, and the run folder."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from conftest import EXPERIMENTS
+
+from equiv_bench.cli import main
+from equiv_bench.experiment import load_experiment
+from equiv_bench.report import write_run
+from equiv_bench.runner import RunResult, run
+
+RIGID_EQUIVALENT = ["rigid_arm_sliding_mode", "rigid_arm_pid"]
+
+
+@pytest.fixture(scope="module")
+def results() -> dict[str, RunResult]:
+    names = [*RIGID_EQUIVALENT, "rigid_arm_negative_control"]
+    return {n: run(load_experiment(EXPERIMENTS / f"{n}.yaml")) for n in names}
+
+
+@pytest.mark.parametrize("name", RIGID_EQUIVALENT)
+def test_rigid_experiments_agree_to_rounding(results: dict[str, RunResult], name: str) -> None:
+    """With steps and sample periods scaled by the time scale, q_hat agrees to 1e-9 max abs."""
+    r = results[name]
+    assert r.comparison.max_error("q") <= 1e-9
+    assert r.equivalent
+    assert r.differing == []
+
+
+def test_negative_control_fails_by_a_wide_margin(results: dict[str, RunResult]) -> None:
+    """M2 10% off: not equivalent, the error is orders of magnitude above the tolerance, Pi_M2 named."""
+    r = results["rigid_arm_negative_control"]
+    assert not r.equivalent
+    assert r.comparison.max_error("q") > 1e4 * r.prepared.experiment.tolerance
+    assert [m.name for m in r.differing] == ["M2"]
+    assert r.differing[0].relative == pytest.approx(0.1 / 1.1, rel=1e-9)
+
+
+def test_fig3_moon_run_lasts_4_66_times_the_earth_run(results: dict[str, RunResult]) -> None:
+    """Fig. 3: the joints reach (pi/2, -pi/2); the Moon run lasts 1/time-scale (about 4.66) times longer."""
+    r = results["rigid_arm_sliding_mode"]
+    t1, t2 = r.trajectories["system1"].t, r.trajectories["system2"].t
+    np.testing.assert_allclose(r.trajectories["system2"].q[-1], [np.pi / 2, -np.pi / 2], atol=1e-3)
+    assert t2[-1] == pytest.approx(5.0, abs=r.prepared.sides["system2"].timestep)
+    assert t1[-1] / t2[-1] == pytest.approx(1 / r.prepared.scales.time, rel=1e-9)
+    assert t1[-1] / t2[-1] == pytest.approx(4.66, rel=0.01)  # paper rounding, NOTES.md
+
+
+def test_fig4_moon_torque_is_28_46_times_earth_torque(results: dict[str, RunResult]) -> None:
+    """Fig. 4: at matching tau the Moon torque is the torque scale (about 28.46) times the Earth torque."""
+    r = results["rigid_arm_sliding_mode"]
+    u1, u2 = r.trajectories["system1"].u, r.trajectories["system2"].u
+    big = np.abs(u2) > 1e-3 * np.abs(u2).max()
+    ratio = u1[big] / u2[big]
+    np.testing.assert_allclose(ratio, 1 / r.prepared.scales.torque, rtol=1e-8)
+    assert 1 / r.prepared.scales.torque == pytest.approx(28.46, rel=0.01)
+
+
+def test_unscaled_step_error_is_set_by_the_integrator(tmp_path: Path) -> None:
+    """The same step in seconds on both systems: the error is integrator error, first order in h."""
+    base = yaml.safe_load((EXPERIMENTS / "rigid_arm_sliding_mode.yaml").read_text())
+    errors = []
+    for h in ("2e-4 s", "1e-4 s"):
+        data = base | {"simulation": {"timestep": {"seconds": h}}, "system1": str(EXPERIMENTS / "systems/rigid_arm_moon.yaml"),
+                       "system2": {"design": str(EXPERIMENTS / "designs/rigid_arm_earth.yaml")}}  # fmt: skip
+        path = tmp_path / f"unscaled_{h[:4]}.yaml"
+        path.write_text(yaml.safe_dump(data))
+        errors.append(run(load_experiment(path)).comparison.max_error("q"))
+    assert errors[0] > 1e-6, "an unscaled step should not reproduce the scaled-step agreement"
+    assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.15), errors  # implicitfast is first order
+
+
+def test_run_folder_contents_and_no_overwrite(results: dict[str, RunResult], tmp_path: Path) -> None:
+    """report.json holds the verdict, errors, scales and pi groups; a second run gets a new folder."""
+    r = results["rigid_arm_negative_control"]
+    first, second = write_run(r, tmp_path), write_run(r, tmp_path)
+    assert first != second and first.exists() and second.exists()
+    report = json.loads((first / "report.json").read_text())
+    assert report["equivalent"] is False and report["expectation_met"] is True
+    assert {"q", "qd", "torque"} <= set(report["errors"])
+    assert report["differing_groups"][0]["group"] == "Pi_M2"
+    assert report["scale_factors"]["system1_over_system2"]["time"] == pytest.approx(4.638, rel=1e-3)
+    assert {g["name"] for g in report["pi_groups"]["system1"]} >= {"Pi_g", "Pi_M2"}
+    assert "mujoco" in report["versions"]
+    for f in ("trajectories.npz", "system1.csv", "system2.csv", "angles.png", "torques.png", "error.png", "system1.xml"):
+        assert (first / f).is_file(), f
+    npz = np.load(first / "trajectories.npz")
+    np.testing.assert_array_equal(npz["system1/q"], r.trajectories["system1"].q)
+    assert not list(tmp_path.rglob("*.partial"))
+
+
+def test_cli_run_prints_paths_and_checks_expectation(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`equiv-bench run --check` prints the verdict and the report path; exit 0 when as expected."""
+    rc = main(["run", str(EXPERIMENTS / "rigid_arm_negative_control.yaml"), "--results", str(tmp_path), "--check"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "NOT EQUIVALENT" in out and "Pi_M2" in out and "report.json" in out
