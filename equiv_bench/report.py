@@ -99,7 +99,7 @@ def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
     arrays: dict[str, np.ndarray] = {}
     for label in LABELS:
         traj = result.trajectories[label]
-        for name in ("t", "q", "qd", "u", "tip", "deflection"):
+        for name in ("t", "q", "qd", "u", "tip", "deflection", "qpos"):
             value = getattr(traj, name)
             if value is not None:
                 arrays[f"{label}/{name}"] = value

@@ -31,6 +31,7 @@ class Trajectory:
     u: np.ndarray  #: (N, n) N m, the actuator torque applied over the step
     tip: np.ndarray | None = None  #: (N, 3) m, tip site position
     deflection: np.ndarray | None = None  #: (N, 3) m, tip minus where a rigid link's tip would be
+    qpos: np.ndarray | None = None  #: (N, nq) the whole configuration (for rendering)
     timestep: float = 0.0
     sample_steps: int = 1
     steps: int = 0
@@ -72,6 +73,7 @@ def simulate(
     n_log = n_steps // log_stride + 2  # every log_stride-th step, and the final state
     t_log = np.empty(n_log)
     q_log, qd_log, u_log = (np.empty((n_log, n)) for _ in range(3))
+    qpos_log = np.empty((n_log, model.nq))
     tip_info = _rigid_tip_local(model)
     tip_log = np.empty((n_log, 3)) if tip_info else None
     defl_log = np.empty((n_log, 3)) if tip_info and tip_info[1] >= 0 else None
@@ -85,6 +87,7 @@ def simulate(
         if logging:
             t_log[j] = d.time
             q_log[j] = d.qpos[:n]
+            qpos_log[j] = d.qpos
             qd_log[j] = d.qvel[:n]
         if k < n_steps:
             mujoco.mj_step(model, d)  # its forward pass computes forces and positions at state k
@@ -105,5 +108,6 @@ def simulate(
         t=t_log[:j], q=q_log[:j], qd=qd_log[:j], u=u_log[:j],
         tip=None if tip_log is None else tip_log[:j],
         deflection=None if defl_log is None else defl_log[:j],
+        qpos=qpos_log[:j],
         timestep=h, sample_steps=sample_steps, steps=n_steps,
     )  # fmt: skip
