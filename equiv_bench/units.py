@@ -9,6 +9,7 @@ Angles (rad, deg) are dimensionless, as in pint.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
@@ -117,6 +118,30 @@ def _dimension_of(q: pint.Quantity, file: str | Path | None, key: str, text: obj
     return Dimension(tuple(exps[n] for n in BASE_DIMENSIONS))  # type: ignore[arg-type]
 
 
+_TOKEN = re.compile(r"\d+\.?\d*(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?|[A-Za-z_][A-Za-z_0-9]*|\*\*|\S")
+
+
+def _check_written_form(text: str, file: str | Path | None, key: str) -> None:
+    """Reject what pint would silently multiply: ``'60 kg 3'`` (180 kg), ``'60 kg, 3'``, a bare ``'kg'``.
+
+    A number may start the text or follow an operator or an opening parenthesis (or be the
+    ``1`` of a reciprocal unit such as ``1/s``); a unit
+    expression must come with a number (``pi`` counts as one).
+    """
+    tokens = _TOKEN.findall(text)
+    if not any(t[0].isdigit() or t[0] == "." or t == "pi" for t in tokens):
+        raise InputError(file, key, text, "a number with a unit, e.g. '60 kg' (no number was given)")
+    previous = None
+    for i, t in enumerate(tokens):
+        if t in {",", ";"}:
+            raise InputError(file, key, text, "one number with a unit (found a separator)")
+        is_number = t[0].isdigit() or t[0] == "."
+        reciprocal_unit = t == "1" and tokens[i + 1 : i + 2] == ["/"]  # '1 1/s'
+        if is_number and not reciprocal_unit and previous is not None and previous not in {"*", "**", "/", "^", "(", "-", "+"}:
+            raise InputError(file, key, text, "one number with a unit (a second number follows without an operator)")
+        previous = t
+
+
 def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "value") -> Quantity:
     """Parse ``"0.72 kg*cm^2"`` (or a bare number, which is dimensionless) into SI.
 
@@ -124,6 +149,8 @@ def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "
     """
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise InputError(file, key, text, "a number with a unit, e.g. '60 kg' or '1.64 m/s^2'")
+    if isinstance(text, str):
+        _check_written_form(text, file, key)
     ureg = unit_registry()
     try:
         q = ureg.Quantity(text) if isinstance(text, str) else ureg.Quantity(float(text))

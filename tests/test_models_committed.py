@@ -11,6 +11,7 @@ from conftest import EXPERIMENTS, MODELS
 
 from equiv_bench.design import load_design
 from equiv_bench.models import build_xml
+from equiv_bench.models.flexible_link import NUMERIC_DIMENSIONS as FLEXIBLE_NUMERIC
 from equiv_bench.system import load_system
 from equiv_bench.units import Dimension
 
@@ -43,8 +44,9 @@ SCALED_FIELDS: dict[str, Dimension] = {
     "dof_damping": M * L**2 / T,
     "jnt_stiffness": M * L**2 / T**2,
     "actuator_ctrlrange": M * L**2 / T**2,
-    "numeric_data": T**-1,
 }
+#: dimension of each <custom> numeric field (``equiv_<name>``) of the generated models
+NUMERIC = {"Omega": T**-1} | FLEXIBLE_NUMERIC
 UNSCALED_FIELDS = ("body_quat", "body_iquat", "geom_quat", "jnt_axis", "jnt_type", "body_parentid", "actuator_gear")
 
 
@@ -82,6 +84,11 @@ def test_pair_differs_exactly_by_scale_factors(name1: str, name2: str, design_fi
         a, b = getattr(m1, field), getattr(m2, field)
         assert a.shape == b.shape, field
         np.testing.assert_allclose(b, a * scales.factor(dim), rtol=1e-9, atol=0, err_msg=field)
+    assert m1.nnumeric == m2.nnumeric
+    for i in range(m1.nnumeric):
+        name = m1.numeric(i).name
+        dim = NUMERIC[name.removeprefix("equiv_")]
+        np.testing.assert_allclose(m2.numeric(i).data, m1.numeric(i).data * scales.factor(dim), rtol=1e-9, err_msg=name)
     for field in UNSCALED_FIELDS:
         np.testing.assert_allclose(getattr(m2, field), getattr(m1, field), rtol=0, atol=1e-12, err_msg=field)
     np.testing.assert_allclose(m2.opt.gravity, m1.opt.gravity * scales.factor(L / T**2), rtol=1e-9)

@@ -77,7 +77,10 @@ def design_dict(design: Design, extra: dict[str, str]) -> dict:
     s1, s2 = design.system1, design.system2
     scales = design.scales.to_dict()
     for unit in extra:
-        q = parse_quantity(unit, file="<argument>", key="--factor")
+        try:
+            q = parse_quantity(f"1 {unit}", file="<argument>", key="--factor")  # a unit alone, e.g. N*m*s
+        except InputError as exc:
+            raise InputError("<argument>", "--factor", unit, exc.expected) from None
         f = design.scales.factor(q.dimension)
         scales["system2_over_system1"][unit] = f  # type: ignore[index]
         scales["system1_over_system2"][unit] = 1 / f  # type: ignore[index]
