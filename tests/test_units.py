@@ -161,5 +161,5 @@ def test_parse_quantity_rejects_bad_text_with_input_error(text):
 @pytest.mark.parametrize("text", ["60 kg 3", "60 kg, 3", "60 kg; 3", "kg", "60 kg 3/s"])
 def test_what_pint_would_silently_multiply_is_an_error(text: str) -> None:
     """pint reads '60 kg 3' as 180 kg and 'kg' as 1 kg; a typo must not become a wrong value."""
-    with pytest.raises(InputError, match="expected (one|a) number with a unit"):
+    with pytest.raises(InputError, match=r"expected (one|a) number with a unit"):
         parse_quantity(text, file="f.yaml", key="parameters.m1")
