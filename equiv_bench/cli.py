@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -41,6 +42,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except EquivBenchError as exc:
         print(f"equiv-bench: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except BrokenPipeError:  # output piped into e.g. `head`: not an error of ours
+        sys.stdout = open(os.devnull, "w")  # silence the interpreter's flush at exit
+        return 0
     except KeyboardInterrupt:
         print("equiv-bench: interrupted", file=sys.stderr)
         return 130

@@ -102,7 +102,14 @@ def write_plots(result: RunResult, folder: Path) -> list[Path]:
     if "deflection" in nd1:
         xyz = ["x", "y", "z"]
         paths.append(
-            _overlay(result, "deflection", "tip deflection / l", "Tip deflection (paper Fig. 5)", folder / "tip_deflection.png", xyz)
+            _overlay(
+                result,
+                "deflection",
+                "tip deflection / l (hub frame)",
+                "Tip deflection (paper Fig. 5)",
+                folder / "tip_deflection.png",
+                ["axial", "horizontal", "vertical"],
+            )
         )
         paths.append(_overlay(result, "tip", "tip position / l", "Tip position (paper Fig. 6)", folder / "tip_position.png", xyz))
     return paths

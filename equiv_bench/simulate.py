@@ -30,7 +30,7 @@ class Trajectory:
     qd: np.ndarray  #: (N, n) rad/s
     u: np.ndarray  #: (N, n) N m, the actuator torque applied over the step
     tip: np.ndarray | None = None  #: (N, 3) m, tip site position
-    deflection: np.ndarray | None = None  #: (N, 3) m, tip minus where a rigid link's tip would be
+    deflection: np.ndarray | None = None  #: (N, 3) m, tip minus a rigid link's tip, in the hub frame (axial, horizontal, vertical)
     qpos: np.ndarray | None = None  #: (N, nq) the whole configuration (for rendering)
     timestep: float = 0.0
     sample_steps: int = 1
@@ -99,7 +99,8 @@ def simulate(
                 site, hub, local = tip_info
                 tip_log[j] = d.site_xpos[site]  # type: ignore[index]
                 if defl_log is not None:
-                    defl_log[j] = d.site_xpos[site] - (d.xpos[hub] + d.xmat[hub].reshape(3, 3) @ local)
+                    R = d.xmat[hub].reshape(3, 3)
+                    defl_log[j] = R.T @ (d.site_xpos[site] - d.xpos[hub]) - local
             j += 1
         if k % _CHECK_EVERY == 0:
             check_healthy(model, d, where)

@@ -102,3 +102,30 @@ def test_cli_run_prints_paths_and_checks_expectation(tmp_path: Path, capsys: pyt
     out = capsys.readouterr().out
     assert rc == 0
     assert "NOT EQUIVALENT" in out and "Pi_M2" in out and "report.json" in out
+
+
+@pytest.fixture(scope="module")
+def flexible() -> RunResult:
+    return run(load_experiment(EXPERIMENTS / "flexible_link_pd.yaml"))
+
+
+def test_flexible_link_pair_agrees_to_1e_7(flexible: RunResult) -> None:
+    """VI.B with scaled steps: joint angles, tip position and deflection agree to 1e-7 nondimensional."""
+    errors = flexible.comparison.errors
+    assert errors["q"].max_abs <= 1e-7
+    assert errors["tip"].max_abs <= 1e-7 and errors["deflection"].max_abs <= 1e-7
+    assert flexible.equivalent and flexible.differing == []
+
+
+def test_figs_5_to_7_scale_time_length_torque(flexible: RunResult) -> None:
+    """Figs. 5-7: Moon time = 5.85 x Earth time, lengths x 5.70, torques x 32.51 at matching tau."""
+    t1, t2 = flexible.trajectories["system1"], flexible.trajectories["system2"]
+    sc = flexible.prepared.scales
+    assert t2.t[-1] / t1.t[-1] == pytest.approx(sc.time, rel=1e-9)
+    assert sc.time == pytest.approx(5.85, rel=5e-3)
+    assert sc.length == pytest.approx(5.70, rel=5e-3)
+    assert sc.torque == pytest.approx(32.51, rel=5e-3)
+    np.testing.assert_allclose(t2.tip, t1.tip * sc.length, atol=1e-9 * sc.length)
+    np.testing.assert_allclose(t2.deflection, t1.deflection * sc.length, atol=1e-9 * sc.length)
+    np.testing.assert_allclose(t2.u, t1.u * sc.torque, atol=1e-8 * np.abs(t2.u).max())
+    assert np.abs(t1.deflection[:, 1:]).max() > 1e-3, "the step should excite visible bending in both planes"
