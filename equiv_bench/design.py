@@ -16,6 +16,7 @@ A design file looks like::
     fix: {g: 9.81 m/s^2, m1: 1.27 kg, J1xx: 0.72 kg*cm^2}
     base: [m1, k1, Omega]            # optional (default: system 1's)
     output: rigid_arm_earth.yaml     # optional: where `design --write` puts system 2
+    add: {cv1: 50 kg*m^2/s}          # optional: parameters added to system 1 before designing
 """
 
 from __future__ import annotations
@@ -29,10 +30,10 @@ from pathlib import Path
 from equiv_bench.errors import InputError
 from equiv_bench.pi_groups import matrix_rank, pi_groups, solve_exact, system_base
 from equiv_bench.scaling import ScaleFactors
-from equiv_bench.system import ControllerGains, System, check_keys, load_system, read_yaml
+from equiv_bench.system import ControllerGains, System, check_keys, load_system, read_yaml, system_from_dict
 from equiv_bench.units import Quantity, format_si, parse_quantity
 
-DESIGN_KEYS = ("system", "name", "fix", "base", "output", "description")
+DESIGN_KEYS = ("system", "name", "fix", "add", "base", "output", "description")
 
 
 @dataclass(frozen=True)
@@ -138,6 +139,16 @@ def load_design(path: str | Path) -> Design:
             raise InputError(p, key, None, f"the key '{key}' (a design needs system, name and fix)")
     system_path = p.parent / str(data["system"])
     system1 = load_system(system_path)
+    add = data.get("add")
+    if add is not None:
+        if not isinstance(add, dict):
+            raise InputError(p, "add", add, "a mapping of parameters to add to system 1, with units")
+        merged = system1.to_dict()
+        for k in add:
+            if k in merged["parameters"]:
+                raise InputError(p, f"add.{k}", add[k], f"a parameter that {system_path} does not already have")
+        merged["parameters"] |= add
+        system1 = system_from_dict(merged, source=f"{p} (system 1 with add)")
     fix_raw = data["fix"]
     if not isinstance(fix_raw, dict):
         raise InputError(p, "fix", fix_raw, "a mapping of system-2 quantities to values with units")

@@ -52,12 +52,39 @@ class SystemRef(_Strict):
     """As-built relative errors: parameter -> e, the built value is ``(1 + e)`` times nominal."""
     set: dict[str, str] = Field(default_factory=dict)
     """As-built values that replace nominal ones, with units (e.g. ``cv1: 50 kg*m^2/s``)."""
+    side: SystemLabel = "system2"
+    """With ``design``: which system of the design file this is (default its designed system 2)."""
 
     @model_validator(mode="after")
     def _one_source(self) -> SystemRef:
         if (self.file is None) == (self.design is None):
             raise ValueError("exactly one of 'file' or 'design'")
         return self
+
+
+class ToleranceSpec(_Strict):
+    """A manufacturing tolerance on one parameter: ``uniform`` in +-width, or ``normal`` with sigma = width."""
+
+    distribution: Literal["uniform", "normal"] = "uniform"
+    relative: float | None = Field(default=None, ge=0)
+    """Width as a fraction of the nominal value."""
+    absolute: str | None = None
+    """Width with units (same dimension as the parameter)."""
+
+    @model_validator(mode="after")
+    def _one_width(self) -> ToleranceSpec:
+        if (self.relative is None) == (self.absolute is None):
+            raise ValueError("exactly one of relative or absolute")
+        return self
+
+
+class Tolerances(_Strict):
+    """Monte Carlo tolerance sweep: which system is built with errors, how many samples, which seed."""
+
+    system: SystemLabel = "system2"
+    samples: int = Field(default=200, ge=1)
+    seed: int = 0
+    parameters: dict[str, ToleranceSpec]
 
 
 class Duration(_Strict):
@@ -84,6 +111,9 @@ class ControllerConfig(_Strict):
     """Gain name -> value with units (one, or one per joint)."""
     period: Duration | None = None
     """Zero-order-hold sample period (default: every physics step). Scales with ``1/Omega``."""
+    compensation: bool = False
+    """Wrap the law in the double-inverse-dynamics compensation (Eq. 25) on every system whose
+    as-built parameters differ from its nominal ones (Sec. IV.B)."""
 
 
 class Setpoint(_Strict):
@@ -123,6 +153,9 @@ class TimestepSeconds(_Strict):
 class Simulation(_Strict):
     timestep: Literal["model"] | TimestepTau | TimestepSeconds = "model"
     """``model``: each model's default step (which scales with ``1/Omega``)."""
+    integrator: Literal["model", "Euler", "euler_explicit", "implicit", "implicitfast", "RK4"] = "model"
+    """``model``: the model's (implicitfast); ``euler_explicit``: Euler with damping explicit too
+    (what compensation needs, and what it gets when this is ``model``)."""
     log_samples: int = Field(default=20000, ge=10)
     """At most this many logged samples per run (decimated from the physics steps)."""
 
@@ -147,6 +180,8 @@ class Experiment(_Strict):
     expect_equivalent: bool | None = None
     """What the experiment is expected to show (for CI assertions); ``None``: no expectation."""
     output: Output = Output()
+    tolerances: Tolerances | None = None
+    """Manufacturing tolerances for ``equiv-bench sweep``."""
     # Set by the loader, not the file:
     source: str = Field(default="<memory>", exclude=True)
 

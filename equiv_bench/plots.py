@@ -84,6 +84,29 @@ def _errors(result: RunResult, path: Path) -> Path:
     return path
 
 
+def _compensation(result: RunResult, path: Path) -> Path | None:
+    """Paper Fig. 10: the compensation torques F_x = F - w of each compensated system."""
+    labels = [label for label, tr in result.trajectories.items() if "compensation" in tr.extra]
+    if not labels:
+        return None
+    names = _names(result)
+    fig, axes = plt.subplots(1, len(labels), figsize=(8 * len(labels), 4), squeeze=False)
+    for ax, label in zip(axes[0], labels, strict=True):
+        tr = result.trajectories[label]
+        for c in range(tr.u.shape[1]):
+            ax.plot(tr.t, tr.extra["compensation"][:, c], label=f"joint {c + 1}: $F_x$ (compensation)")
+            ax.plot(tr.t, tr.extra["inner"][:, c], ":", label=f"joint {c + 1}: $w$ (controller)")
+        ax.set_title(f"{names[label]}: compensation torques (Eq. 26, Fig. 10)")
+        ax.set_xlabel("time, s")
+        ax.set_ylabel("torque, N m")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def write_plots(result: RunResult, folder: Path) -> list[Path]:
     """All plots of a run; returns their paths."""
     paths = [
@@ -98,6 +121,9 @@ def write_plots(result: RunResult, folder: Path) -> list[Path]:
         _dimensional_torques(result, folder / "torques_dimensional.png"),
         _errors(result, folder / "error.png"),
     ]
+    comp = _compensation(result, folder / "compensation.png")
+    if comp is not None:
+        paths.append(comp)
     nd1 = result.nondimensional["system1"]
     if "deflection" in nd1:
         xyz = ["x", "y", "z"]

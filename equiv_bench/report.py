@@ -34,6 +34,31 @@ def package_versions() -> dict[str, str]:
     return out
 
 
+def compensation_summary(result: RunResult) -> dict[str, Any]:
+    """Per compensated system: the largest extra effort F_x (Eq. 26) and whether F exceeds tau_max."""
+    out: dict[str, Any] = {}
+    for label, side in result.prepared.sides.items():
+        traj = result.trajectories[label]
+        if "compensation" not in traj.extra:
+            continue
+        fx = np.abs(traj.extra["compensation"]).max(axis=0)
+        total = np.abs(traj.u).max(axis=0)
+        joints = []
+        for j in range(len(fx)):
+            limit = side.plant.get(f"tau_max{j + 1}", float("inf"))
+            joints.append(
+                {
+                    "joint": j + 1,
+                    "max_abs_extra_effort_Nm": float(fx[j]),
+                    "max_abs_torque_Nm": float(total[j]),
+                    "tau_max_Nm": None if limit == float("inf") else limit,
+                    "exceeds_actuator_limit": bool(total[j] > limit),
+                }
+            )
+        out[label] = {"integrator": side.integrator, "joints": joints}
+    return out
+
+
 def report_dict(result: RunResult) -> dict[str, Any]:
     """Everything ``report.json`` holds."""
     prep = result.prepared
@@ -71,7 +96,8 @@ def report_dict(result: RunResult) -> dict[str, Any]:
             }
             for label, s in sides.items()
         },
-        "controller": {"kind": exp.controller.kind, "designed_on": exp.controller.designed_on},
+        "controller": {"kind": exp.controller.kind, "designed_on": exp.controller.designed_on, "compensation": exp.controller.compensation},
+        "compensation": compensation_summary(result),
         "settings": exp.model_dump(mode="json"),
         "versions": package_versions(),
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -105,6 +131,8 @@ def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
                 arrays[f"{label}/{name}"] = value
         for name, value in result.nondimensional[label].items():
             arrays[f"{label}/hat_{name}"] = value
+        for name, value in traj.extra.items():
+            arrays[f"{label}/{name}"] = value
     npz = folder / "trajectories.npz"
     np.savez_compressed(npz, **arrays)
     paths = [npz]

@@ -24,6 +24,7 @@ import numpy as np
 
 from equiv_bench.compare import Comparison, References, compare, nondimensionalize
 from equiv_bench.controllers import Controller, load_controller_class, scale_gains
+from equiv_bench.controllers.compensation import Compensated
 from equiv_bench.design import load_design
 from equiv_bench.errors import InputError
 from equiv_bench.experiment import Duration, Experiment, SystemRef
@@ -51,6 +52,8 @@ class SideSetup:
     timestep: float  #: s
     sample_steps: int
     log_stride: int
+    integrator: str = "model"  #: as in ``simulation.integrator``
+    compensate: bool = False  #: wrap the controller in Eq. 25 (plant differs from nominal)
 
     @property
     def Omega(self) -> float:
@@ -85,7 +88,11 @@ def _exp_dir(exp: Experiment) -> Path:
 def load_side(ref: SystemRef, exp: Experiment, label: str) -> tuple[System, System]:
     """``(nominal, as built)`` for one system reference of an experiment."""
     base = _exp_dir(exp)
-    nominal = load_system(base / ref.file) if ref.file else load_design(base / str(ref.design)).system2
+    if ref.file:
+        nominal = load_system(base / ref.file)
+    else:
+        design = load_design(base / str(ref.design))
+        nominal = design.system2 if ref.side == "system2" else design.system1
     if not ref.errors and not ref.set:
         return nominal, nominal
     data = nominal.to_dict()
@@ -225,20 +232,50 @@ def prepare(exp: Experiment) -> Prepared:
         )
     # The same logging instants on both systems when their steps scale.
     stride = max(s.log_stride for s in sides.values())
-    sides = {k: replace(s, log_stride=stride) for k, s in sides.items()}
+    integrator = exp.simulation.integrator
+    if integrator == "model" and exp.controller.compensation:
+        integrator = "euler_explicit"  # Eq. 25 cancels the damping only if it is explicit too
+    sides = {
+        k: replace(s, log_stride=stride, integrator=integrator, compensate=exp.controller.compensation and s.plant is not s.nominal)
+        for k, s in sides.items()
+    }
     return Prepared(exp, cls, scales, reference, sides)
 
 
 # ------------------------------------------------------------------ simulate
 def make_controller(prepared: Prepared, side: SideSetup) -> Controller:
-    design_model = mujoco.MjModel.from_xml_string(side.design_xml) if prepared.controller_cls.NEEDS_MODEL else None
-    return prepared.controller_cls(side.gains, side.nominal.n_joints, design_model)
+    """The side's controller; wrapped in the compensation of Eq. 25 when the side asks for it."""
+    needs_design = prepared.controller_cls.NEEDS_MODEL or side.compensate
+    design_model = mujoco.MjModel.from_xml_string(side.design_xml) if needs_design else None
+    law = prepared.controller_cls(side.gains, side.nominal.n_joints, design_model)
+    if not side.compensate:
+        return law
+    return Compensated(law, desired_model=design_model, built_model=mujoco.MjModel.from_xml_string(side.xml))  # type: ignore[arg-type]
+
+
+_INTEGRATORS = {
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "euler_explicit": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+
+
+def apply_integrator(model: mujoco.MjModel, integrator: str) -> None:
+    """Set the integrator; ``euler_explicit`` also integrates joint damping explicitly."""
+    if integrator == "model":
+        return
+    model.opt.integrator = _INTEGRATORS[integrator]
+    if integrator == "euler_explicit":
+        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
 
 
 def simulate_side(prepared: Prepared, side: SideSetup) -> Trajectory:
     """Compile the side's own MJCF and run it closed loop."""
     model = mujoco.MjModel.from_xml_string(side.xml)
     model.opt.timestep = side.timestep
+    apply_integrator(model, side.integrator)
     controller = make_controller(prepared, side)
     Omega = side.Omega
     return simulate(

@@ -9,7 +9,7 @@ a diverged run raises :class:`SimulationError` (:func:`check_healthy`).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -32,6 +32,7 @@ class Trajectory:
     tip: np.ndarray | None = None  #: (N, 3) m, tip site position
     deflection: np.ndarray | None = None  #: (N, 3) m, tip minus a rigid link's tip, in the hub frame (axial, horizontal, vertical)
     qpos: np.ndarray | None = None  #: (N, nq) the whole configuration (for rendering)
+    extra: dict[str, np.ndarray] = field(default_factory=dict)  #: the controller's logged signals
     timestep: float = 0.0
     sample_steps: int = 1
     steps: int = 0
@@ -74,6 +75,7 @@ def simulate(
     t_log = np.empty(n_log)
     q_log, qd_log, u_log = (np.empty((n_log, n)) for _ in range(3))
     qpos_log = np.empty((n_log, model.nq))
+    extra_log = {name: np.zeros((n_log, n)) for name in controller.logged}
     tip_info = _rigid_tip_local(model)
     tip_log = np.empty((n_log, 3)) if tip_info else None
     defl_log = np.empty((n_log, 3)) if tip_info and tip_info[1] >= 0 else None
@@ -88,6 +90,8 @@ def simulate(
             t_log[j] = d.time
             q_log[j] = d.qpos[:n]
             qpos_log[j] = d.qpos
+            for name, arr in extra_log.items():
+                arr[j] = controller.last[name]
             qd_log[j] = d.qvel[:n]
         if k < n_steps:
             mujoco.mj_step(model, d)  # its forward pass computes forces and positions at state k
@@ -110,5 +114,6 @@ def simulate(
         tip=None if tip_log is None else tip_log[:j],
         deflection=None if defl_log is None else defl_log[:j],
         qpos=qpos_log[:j],
+        extra={k: v[:j] for k, v in extra_log.items()},
         timestep=h, sample_steps=sample_steps, steps=n_steps,
     )  # fmt: skip

@@ -51,6 +51,8 @@ class Controller(ABC):
     OPTIONAL: ClassVar[dict[str, Dimension]] = {"tau_max": TORQUE}
     #: Whether the law needs ``design_model``.
     NEEDS_MODEL: ClassVar[bool] = False
+    #: Names of internal signals (each ``(n_joints,)``) in ``self.last`` that runs log.
+    logged: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, gains: Mapping[str, np.ndarray], n_joints: int, design_model: mujoco.MjModel | None = None) -> None:
         self.gains = {k: np.broadcast_to(np.asarray(v, dtype=float), (n_joints,)).copy() for k, v in gains.items()}
