@@ -34,7 +34,14 @@ class JointReference:
         acc = (60 * s - 180 * s**2 + 120 * s**3) / self.move_tau**2
         return self.start + delta * pos, delta * vel, delta * acc
 
+    def __post_init__(self) -> None:
+        zero = np.zeros_like(self.goal, dtype=float)
+        object.__setattr__(self, "_hold", Target(q=np.asarray(self.goal, dtype=float), qd=zero, qdd=zero))
+
     def target(self, t: float, Omega: float) -> Target:
-        """The reference at a system's own time ``t`` (s), in its units."""
-        q, dq, ddq = self.nondimensional(Omega * t)
+        """The reference at a system's own time ``t`` (s), in its units (read-only arrays)."""
+        tau = Omega * t
+        if self.move_tau <= 0 or tau >= self.move_tau:
+            return self._hold  # type: ignore[attr-defined]
+        q, dq, ddq = self.nondimensional(tau)
         return Target(q=q, qd=Omega * dq, qdd=Omega**2 * ddq)

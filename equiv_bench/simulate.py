@@ -17,8 +17,8 @@ import numpy as np
 from equiv_bench.controllers.base import Controller, Target
 from equiv_bench.models.timestep import check_healthy, disable_autoreset
 
-#: Steps between divergence checks inside the loop (a diverged run stops early).
-_CHECK_EVERY = 5000
+#: Logged samples between divergence checks inside the loop (a diverged run stops early).
+_CHECK_EVERY_LOGS = 500
 
 
 @dataclass
@@ -81,22 +81,25 @@ def simulate(
     defl_log = np.empty((n_log, 3)) if tip_info and tip_info[1] >= 0 else None
     controller.reset()
     dt = sample_steps * h
+    # Views into MjData stay valid for its lifetime; binding them once keeps the loop lean.
+    q_view, qd_view, ctrl_view = d.qpos[:n], d.qvel[:n], d.ctrl[:n]
+    step, forward = mujoco.mj_step, mujoco.mj_forward
     j = 0
     for k in range(n_steps + 1):
         if k % sample_steps == 0 and k < n_steps:
-            d.ctrl[:n] = controller(d.time, d.qpos[:n].copy(), d.qvel[:n].copy(), reference(d.time), dt)
+            ctrl_view[:] = controller(d.time, q_view, qd_view, reference(d.time), dt)
         logging = k % log_stride == 0 or k == n_steps
         if logging:
             t_log[j] = d.time
-            q_log[j] = d.qpos[:n]
+            q_log[j] = q_view
+            qd_log[j] = qd_view
             qpos_log[j] = d.qpos
             for name, arr in extra_log.items():
                 arr[j] = controller.last[name]
-            qd_log[j] = d.qvel[:n]
         if k < n_steps:
-            mujoco.mj_step(model, d)  # its forward pass computes forces and positions at state k
+            step(model, d)  # its forward pass computes forces and positions at state k
         else:
-            mujoco.mj_forward(model, d)
+            forward(model, d)
         if logging:
             u_log[j] = d.actuator_force[:n]
             if tip_info is not None:
@@ -106,8 +109,8 @@ def simulate(
                     R = d.xmat[hub].reshape(3, 3)
                     defl_log[j] = R.T @ (d.site_xpos[site] - d.xpos[hub]) - local
             j += 1
-        if k % _CHECK_EVERY == 0:
-            check_healthy(model, d, where)
+            if j % _CHECK_EVERY_LOGS == 0:
+                check_healthy(model, d, where)
     check_healthy(model, d, where)
     return Trajectory(
         t=t_log[:j], q=q_log[:j], qd=qd_log[:j], u=u_log[:j],

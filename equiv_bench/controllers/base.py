@@ -70,7 +70,10 @@ class Controller(ABC):
 
     @abstractmethod
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
-        """Joint torques (N m) at time ``t``; ``dt`` is the time since the previous call."""
+        """Joint torques (N m) at time ``t``; ``dt`` is the time since the previous call.
+
+        ``q``, ``qd`` and the target's arrays are read-only views, valid during the call only.
+        """
 
     def __call__(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
         u = self.torque(t, q, qd, target, dt)
