@@ -6,9 +6,11 @@ import argparse
 import json
 from pathlib import Path
 
+from equiv_bench.commands.render import add_video_options, video_options
 from equiv_bench.experiment import load_experiment
 from equiv_bench.report import write_run
 from equiv_bench.runner import RunResult, run
+from equiv_bench.video import describe, render_result, select_backend
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -17,6 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--check", action="store_true", help="exit 1 unless the verdict matches the file's expect_equivalent")
     p.add_argument("--json", action="store_true", help="print the report summary as JSON")
+    p.add_argument("--video", action="store_true", help="also render video.mp4 and key frames into the run folder (as output.video: true)")
+    add_video_options(p, seconds_flag="--video-seconds")
     p.set_defaults(func=cmd_run)
 
 
@@ -37,12 +41,22 @@ def summary(result: RunResult, folder: Path) -> list[str]:
 
 def cmd_run(args: argparse.Namespace) -> int:
     exp = load_experiment(args.experiment)
+    options = video_options(args) if args.video or exp.output.video else None
+    if options is not None:
+        options.check()
+        select_backend()  # no OpenGL: fail before simulating
     result = run(exp)
     folder = write_run(result, args.results)
+    video = None
+    if options is not None:
+        video = render_result(result, folder, options)
     if args.json:
-        print(json.dumps({"equivalent": result.equivalent, "run_dir": str(folder), "max_q_error": result.comparison.max_error("q")}))
+        out = {"equivalent": result.equivalent, "run_dir": str(folder), "max_q_error": result.comparison.max_error("q")}
+        print(json.dumps(out | ({"video": str(video.video)} if video else {})))
     else:
         print("\n".join(summary(result, folder)))
+        if video is not None:
+            print("\n".join(describe(video)))
     if args.check and exp.expect_equivalent is not None and exp.expect_equivalent != result.equivalent:
         print(f"equiv-bench: check failed: expected equivalent={exp.expect_equivalent}, got {result.equivalent}")
         return 1

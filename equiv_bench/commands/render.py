@@ -1,0 +1,63 @@
+"""``render``: the side-by-side video (and PNG key frames) of a run folder."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from equiv_bench.video import VideoOptions, describe, render_run
+
+_DEFAULTS = VideoOptions()
+
+
+def add_video_options(p: argparse.ArgumentParser, seconds_flag: str = "--seconds") -> None:
+    """The options of the video, shared by ``render`` and ``run --video``."""
+    p.add_argument("--fps", type=float, default=_DEFAULTS.fps, help=f"frame rate (default {_DEFAULTS.fps:g})")
+    p.add_argument("--width", type=int, default=_DEFAULTS.width, help=f"width of each half in pixels (default {_DEFAULTS.width})")
+    p.add_argument(
+        "--height",
+        type=int,
+        default=_DEFAULTS.height,
+        help=f"height of each half's view, caption band excluded (default {_DEFAULTS.height})",
+    )
+    p.add_argument(
+        seconds_flag,
+        dest="video_seconds",
+        type=float,
+        default=_DEFAULTS.seconds,
+        help=f"length of the clip, which always shows the whole run (default {_DEFAULTS.seconds:g} s)",
+    )
+    p.add_argument("--keyframes", type=int, default=_DEFAULTS.keyframes, help=f"PNG key frames to write (default {_DEFAULTS.keyframes})")
+    p.add_argument(
+        "--min-radius",
+        type=float,
+        default=_DEFAULTS.min_radius,
+        help=f"draw links at least this thick, as a fraction of the camera distance (default {_DEFAULTS.min_radius:g}; 0: as modelled)",
+    )
+
+
+def video_options(args: argparse.Namespace) -> VideoOptions:
+    return VideoOptions(
+        fps=args.fps,
+        width=args.width,
+        height=args.height,
+        seconds=args.video_seconds,
+        keyframes=args.keyframes,
+        min_radius=args.min_radius,
+    )
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("render", help="render a run folder's systems side by side, in step in tau, to video.mp4 and key frames")
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a folder written by 'equiv-bench run'")
+    add_video_options(p)
+    p.add_argument("--force", action="store_true", help="overwrite an existing video.mp4 and key frames")
+    p.set_defaults(func=cmd_render)
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    options = video_options(args)
+    options.check()
+    result = render_run(args.run_dir, options, force=args.force)
+    print("\n".join(describe(result)))
+    return 0
