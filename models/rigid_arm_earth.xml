@@ -3,6 +3,11 @@
 
   <option timestep="0.0002155977666205522" integrator="implicitfast"/>
 
+  <default>
+    <joint solreflimit="0.004311955332411044" solreffriction="0.004311955332411044"/>
+    <geom friction="1 0.01390220470405685 0.00027804409408113706" solref="0.004311955332411044"/>
+  </default>
+
   <worldbody>
     <geom name="scene_floor" size="8.34132282243411 8.34132282243411 0.278044094081137" pos="0 0 -2.9194629878519387" type="plane" contype="0" conaffinity="0" rgba="0.35 0.35 0.38 1"/>
     <camera name="side" quat="0.7071067811865476 0.7071067811865475 0 0" pos="0 -8.897411010596384 0"/>

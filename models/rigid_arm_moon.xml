@@ -3,6 +3,10 @@
 
   <option timestep="0.001" gravity="0 0 -1.64" integrator="implicitfast"/>
 
+  <default>
+    <geom friction="1 0.05 0.001"/>
+  </default>
+
   <worldbody>
     <geom name="scene_floor" size="30 30 1" pos="0 0 -10.5" type="plane" contype="0" conaffinity="0" rgba="0.35 0.35 0.38 1"/>
     <camera name="side" quat="0.7071067811865476 0.7071067811865475 0 0" pos="0 -32 0"/>

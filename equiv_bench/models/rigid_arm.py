@@ -68,6 +68,13 @@ def rigid_arm_spec(system: System, integrator: str = DEFAULT_INTEGRATOR) -> mujo
     spec.option.gravity = (0.0, 0.0, -system.value("g"))
     spec.option.integrator = _INTEGRATORS[integrator]
     reach = sum(system.value(f"l{i}") for i in range(1, n + 1))
+    # MuJoCo's defaults that carry units (a 0.02 s contact time constant, rolling and torsional
+    # friction lengths) are tied to 1/Omega and the arm's reach, so they scale too.
+    t0 = 1.0 / system.value("Omega")
+    spec.default.geom.solref = [0.02 * t0, 1.0]
+    spec.default.geom.friction = [1.0, 0.005 * reach, 1e-4 * reach]
+    spec.default.joint.solref_limit = [0.02 * t0, 1.0]
+    spec.default.joint.solref_friction = [0.02 * t0, 1.0]
     add_scene(spec, reach, floor_depth=1.05 * reach)
 
     parent = spec.worldbody.add_body(name="base")
