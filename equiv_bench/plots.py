@@ -22,6 +22,21 @@ def _names(result: RunResult) -> dict[str, str]:
     return {label: side.plant.name for label, side in result.prepared.sides.items()}
 
 
+def _save(fig: plt.Figure, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _style(ax: plt.Axes, title: str, xlabel: str, ylabel: str, **legend: object) -> None:
+    ax.set_title(title)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, **legend)
+
+
 def _overlay(result: RunResult, channel: str, ylabel: str, title: str, path: Path, labels: list[str] | None = None) -> Path:
     nd1, nd2 = result.nondimensional["system1"], result.nondimensional["system2"]
     names = _names(result)
@@ -32,15 +47,8 @@ def _overlay(result: RunResult, channel: str, ylabel: str, title: str, path: Pat
         (line,) = ax.plot(nd1["tau"], nd1[channel][:, c], lw=2.5, alpha=0.6, label=f"{lab}: {names['system1']}")
         ax.plot(nd2["tau"], nd2[channel][:, c], "--", color="k", lw=1.0, label=f"{lab}: {names['system2']}")
         line.set_zorder(1)
-    ax.set_xlabel(r"nondimensional time $\tau = \Omega t$")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    _style(ax, title, r"nondimensional time $\tau = \Omega t$", ylabel, ncol=2)
+    return _save(fig, path)
 
 
 def _dimensional_torques(result: RunResult, path: Path) -> Path:
@@ -51,15 +59,8 @@ def _dimensional_torques(result: RunResult, path: Path) -> Path:
         tr = result.trajectories[label]
         for c in range(tr.u.shape[1]):
             ax.plot(tr.t, tr.u[:, c], label=f"joint {c + 1}")
-        ax.set_title(f"{names[label]} (g = {result.prepared.sides[label].plant.value('g'):.4g} m/s$^2$)")
-        ax.set_xlabel("time, s")
-        ax.set_ylabel("torque, N m")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+        _style(ax, f"{names[label]} (g = {result.prepared.sides[label].plant.value('g'):.4g} m/s$^2$)", "time, s", "torque, N m")
+    return _save(fig, path)
 
 
 def _errors(result: RunResult, path: Path) -> Path:
@@ -73,15 +74,8 @@ def _errors(result: RunResult, path: Path) -> Path:
         ax.semilogy(comp.tau, np.maximum(err, _TINY), label=f"{name} (max {comp.errors[name].max_abs:.2e})")
     ax.axhline(result.prepared.experiment.tolerance, color="r", ls=":", label="tolerance (joint angles)")
     verdict = "EQUIVALENT" if result.equivalent else "NOT equivalent"
-    ax.set_title(f"|system 2 - system 1|, nondimensional: {verdict}")
-    ax.set_xlabel(r"$\tau$")
-    ax.set_ylabel("max abs error")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    _style(ax, f"|system 2 - system 1|, nondimensional: {verdict}", r"$\tau$", "max abs error")
+    return _save(fig, path)
 
 
 def _compensation(result: RunResult, path: Path) -> Path | None:
@@ -96,15 +90,8 @@ def _compensation(result: RunResult, path: Path) -> Path | None:
         for c in range(tr.u.shape[1]):
             ax.plot(tr.t, tr.extra["compensation"][:, c], label=f"joint {c + 1}: $F_x$ (compensation)")
             ax.plot(tr.t, tr.extra["inner"][:, c], ":", label=f"joint {c + 1}: $w$ (controller)")
-        ax.set_title(f"{names[label]}: compensation torques (Eq. 26, Fig. 10)")
-        ax.set_xlabel("time, s")
-        ax.set_ylabel("torque, N m")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+        _style(ax, f"{names[label]}: compensation torques (Eq. 26, Fig. 10)", "time, s", "torque, N m")
+    return _save(fig, path)
 
 
 def write_plots(result: RunResult, folder: Path) -> list[Path]:
