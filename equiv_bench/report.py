@@ -104,11 +104,13 @@ def report_dict(result: RunResult) -> dict[str, Any]:
     }
 
 
-def new_run_dir(results_root: Path, experiment: str) -> tuple[Path, Path]:
-    """``(temporary dir, final dir)`` for a new run; the final name is never reused."""
+def new_run_dir(results_root: Path, experiment: str, prefix: str = "") -> tuple[Path, Path]:
+    """``(temporary dir, final dir)`` for a new run; the final name is never reused.
+
+    ``prefix`` starts the run id (``sensitivity-``, ``sweep-``)."""
     parent = results_root / experiment
     parent.mkdir(parents=True, exist_ok=True)
-    stamp = time.strftime("%Y%m%d-%H%M%S")
+    stamp = prefix + time.strftime("%Y%m%d-%H%M%S")
     for i in range(1000):
         run_id = stamp if i == 0 else f"{stamp}-{i}"
         final = parent / run_id

@@ -1,0 +1,131 @@
+"""``sensitivity`` and ``sweep``: what each pi group does to the trajectory, and what manufacturing tolerances do to the yield."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from equiv_bench.executors import EXECUTOR_KINDS
+from equiv_bench.experiment import load_experiment
+
+
+def _executor_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--executor",
+        choices=EXECUTOR_KINDS,
+        default="local",
+        help="where the runs execute: local (every core, the faster way measured), process (process pool), serial, dask",
+    )
+    p.add_argument("--scheduler", metavar="ADDRESS", help="the dask scheduler, e.g. tcp://10.0.0.5:8786 (with --executor dask)")
+    p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "sensitivity", help="sensitivity of the nondimensional trajectory to every pi group, ranked, with allowed tolerances"
+    )
+    p.add_argument("experiment", type=Path)
+    p.add_argument(
+        "--system", choices=("system1", "system2"), default="system2", help="the system whose plant is perturbed (default system2)"
+    )
+    p.add_argument(
+        "--budget",
+        type=float,
+        metavar="RAD",
+        help="joint-angle error budget for the allowed tolerances (default: the experiment's tolerance)",
+    )
+    _executor_options(p)
+    p.set_defaults(func=cmd_sensitivity)
+
+    p = sub.add_parser("sweep", help="Monte Carlo sweep of the experiment's manufacturing tolerances: deviation distribution and yield")
+    p.add_argument("experiment", type=Path)
+    p.add_argument("--samples", type=int, metavar="N", help="number of sampled arms (default: tolerances.samples)")
+    p.add_argument("--seed", type=int, metavar="S", help="random seed (default: tolerances.seed)")
+    _executor_options(p)
+    p.set_defaults(func=cmd_sweep)
+
+
+def _check_scheduler(args: argparse.Namespace) -> None:
+    from equiv_bench.errors import InputError
+
+    if args.executor == "dask" and not args.scheduler:
+        raise InputError(
+            "<argument>", "--scheduler", None, "the address of a dask scheduler with --executor dask, e.g. tcp://10.0.0.5:8786"
+        )
+    if args.executor != "dask" and args.scheduler:
+        raise InputError("<argument>", "--scheduler", args.scheduler, "no --scheduler unless --executor dask")
+
+
+def _fmt(x: float | None, spec: str = ".3g") -> str:
+    if x is None:
+        return "-"
+    return "inf" if not math.isfinite(x) else format(x, spec)
+
+
+def cmd_sensitivity(args: argparse.Namespace) -> int:
+    from equiv_bench.sensitivity import sensitivity, write_sensitivity
+
+    _check_scheduler(args)
+    exp = load_experiment(args.experiment)
+    result = sensitivity(
+        exp, system=args.system, budget=args.budget, executor=args.executor, scheduler=args.scheduler, progress=not args.no_progress
+    )
+    folder = write_sensitivity(result, args.results)
+    if args.json:
+        print(json.dumps({"run_dir": str(folder), "ranking": result.to_dict()["ranking"], "skipped": result.skipped}))
+        return 0
+    print(f"{exp.name}: sensitivity of q_hat to the pi groups of {result.label} ({result.runs} runs, {result.path}, {result.executor})")
+    print(f"  budget {result.budget:g} rad; S = max |X_j| |Pi_j| (rad per 100% change); allowed = budget / S (parameter alone)")
+    print(f"  {'rank':>4}  {'parameter':<10} {'group':<22} {'Pi':>10} {'S':>10} {'allowed':>9} {'abs. allowed':>14}  step")
+    for row in result.table():
+        rank = f"{row['rank']}" if row["kind"] == "pi_group" else f"b{row['rank']}"
+        absolute = f"{_fmt(row['allowed_absolute'])} {row['unit']}".strip()
+        print(
+            f"  {rank:>4}  {row['parameter']:<10} {row['group']:<22.22} {_fmt(row['Pi'], '.4g'):>10} {_fmt(row['S_rad_per_100pct']):>10} "
+            f"{_fmt(row['allowed_relative'] * 100 if row['allowed_relative'] is not None else None, '.3g'):>8}% {absolute:>14}  {row['step']:g}"
+        )
+    if result.skipped:
+        print("  not analysed: " + "; ".join(f"{s['parameter']} ({s['reason']})" for s in result.skipped))
+    print(f"  written: {folder}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from equiv_bench.sweep import sweep, write_sweep
+
+    _check_scheduler(args)
+    exp = load_experiment(args.experiment)
+    result = sweep(
+        exp, samples=args.samples, seed=args.seed, executor=args.executor, scheduler=args.scheduler, progress=not args.no_progress
+    )
+    folder = write_sweep(result, args.results)
+    s = result.summary()
+    if args.json:
+        keys = (
+            "yield",
+            "within_tolerance",
+            "samples",
+            "seed",
+            "tolerance",
+            "deviation",
+            "executor",
+            "path",
+            "throughput_steps_per_s",
+            "wall_seconds",
+        )
+        print(json.dumps({"run_dir": str(folder)} | {k: s[k] for k in keys}))
+        return 0
+    q = s["deviation"]["quantiles"]
+    print(f"{exp.name}: {s['samples']} as-built {result.label} arms (seed {s['seed']}): yield {s['yield']:.1%} within {s['tolerance']:g}")
+    print(
+        f"  deviation: median {q['0.5']:.3e}, 95% {q['0.95']:.3e}, max {s['deviation']['max']:.3e} (nominal {s['nominal_deviation']:.1e})"
+    )
+    print(
+        f"  {s['total_steps']} steps in {s['wall_seconds']:.2f} s: {s['throughput_steps_per_s']:.4g} steps/s ({result.path}; {result.executor})"
+    )
+    print(f"  written: {folder}")
+    return 0

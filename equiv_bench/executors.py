@@ -1,0 +1,137 @@
+"""Where the runs of a sweep execute: any :class:`concurrent.futures.Executor`.
+
+Sweeps and sensitivity analyses split their runs into chunks and call ``executor.map`` over
+the chunks, so results come back in submission order whatever the executor and whatever
+the scheduling. A chunk computes the same function of its samples wherever it runs: the
+executor decides only *where*, never *what* (which simulation path a run takes is decided
+by the experiment, see :func:`equiv_bench.sweep.uses_native_pd`).
+
+Kinds (``--executor``):
+
+``local`` (default)
+    Every core of this machine, by the faster of the two ways measured in
+    ``benchmarks/sweep_throughput.py`` (docs/tolerances.md): for a sweep that runs in
+    MuJoCo's C loop (a PD law as native actuators, ``mujoco.rollout``), the chunks run in this
+    process, each rollout on ``os.cpu_count()`` threads; for a Python-loop controller
+    (PID, sliding mode, your own) a process pool of ``os.cpu_count()`` workers.
+``process``
+    A :class:`~concurrent.futures.ProcessPoolExecutor` of ``os.cpu_count()`` workers, one
+    thread per chunk.
+``serial``
+    One chunk after another in this process, one thread: the reference.
+``dask``
+    A dask.distributed cluster at ``--scheduler ADDRESS`` (``Client(address).get_executor()``),
+    one thread per chunk.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+from equiv_bench.errors import InputError
+
+EXECUTOR_KINDS: tuple[str, ...] = ("local", "process", "serial", "dask")
+#: Most samples in one native-PD chunk (its rollout holds every step's state in memory).
+MAX_CHUNK = 16
+
+
+class SerialExecutor(Executor):
+    """Runs each call in the calling thread; ``map`` is lazy (one chunk at a time, for progress bars)."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future:
+        future: Future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:
+            future.set_exception(exc)
+        return future
+
+    def map(self, fn: Callable[..., Any], *iterables: Iterable[Any], timeout: float | None = None, chunksize: int = 1) -> Iterator[Any]:  # type: ignore[override]
+        return (fn(*args) for args in zip(*iterables, strict=False))
+
+
+@dataclass
+class ExecutorPlan:
+    """An executor and how to use it."""
+
+    name: str  #: what ran the sweep, for summaries (e.g. ``local: this process, 2 threads per rollout``)
+    executor: Executor
+    workers: int  #: chunks that run at once
+    threads_per_chunk: int  #: threads each native-PD rollout uses inside one chunk
+
+    def chunk_sizes(self, n: int, *, native: bool) -> list[int]:
+        """How many of ``n`` runs each chunk gets: about four chunks per worker, at most
+        :data:`MAX_CHUNK` runs per native-PD chunk; chunk sizes never change results."""
+        if n <= 0:
+            return []
+        chunks = max(1, 4 * self.workers) if self.threads_per_chunk == 1 else 1
+        size = math.ceil(n / chunks)
+        if native:
+            size = min(size, MAX_CHUNK)
+        size = max(size, 1)
+        return [min(size, n - start) for start in range(0, n, size)]
+
+
+def cpu_count() -> int:
+    return os.cpu_count() or 1
+
+
+def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
+    """A process pool whose workers fork from a clean server process (no threads inherited)."""
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["equiv_bench.sweep"])
+    return ProcessPoolExecutor(max_workers=workers or cpu_count(), mp_context=ctx)
+
+
+def dask_client(scheduler: str | None) -> Any:
+    """A ``distributed.Client`` connected to ``scheduler``; InputError if dask is missing or unreachable."""
+    if not scheduler:
+        raise InputError(
+            "<argument>", "--scheduler", scheduler, "the address of a dask scheduler with --executor dask, e.g. tcp://10.0.0.5:8786"
+        )
+    try:
+        import distributed
+    except ImportError:
+        raise InputError("<argument>", "--executor", "dask", "dask.distributed installed (pip install 'equiv-bench[dask]')") from None
+    try:
+        return distributed.Client(scheduler, timeout="10s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError("<argument>", "--scheduler", scheduler, f"a reachable dask scheduler ({type(exc).__name__}: {exc})") from None
+
+
+@contextmanager
+def open_executor(kind: str | Executor = "local", *, native: bool = False, scheduler: str | None = None) -> Iterator[ExecutorPlan]:
+    """The executor of ``kind`` (one of :data:`EXECUTOR_KINDS`, or any Executor instance), closed at exit.
+
+    ``native``: whether the runs take the native-PD path (decides what ``local`` means).
+    """
+    if isinstance(kind, Executor):
+        workers = getattr(kind, "_max_workers", None) or 1
+        yield ExecutorPlan(f"custom: {type(kind).__name__}", kind, workers, 1)
+        return
+    if kind not in EXECUTOR_KINDS:
+        raise InputError("<argument>", "--executor", kind, f"one of {', '.join(EXECUTOR_KINDS)}")
+    if kind != "dask" and scheduler:
+        raise InputError("<argument>", "--scheduler", scheduler, "no --scheduler unless --executor dask")
+    n = cpu_count()
+    if kind == "serial" or (kind == "local" and n == 1):
+        yield ExecutorPlan("serial: this process, 1 thread", SerialExecutor(), 1, 1)
+    elif kind == "local" and native:
+        yield ExecutorPlan(f"local: this process, mujoco.rollout on {n} threads", SerialExecutor(), 1, n)
+    elif kind in ("local", "process"):
+        with process_pool(n) as pool:
+            yield ExecutorPlan(f"{kind}: process pool of {n} workers", pool, n, 1)
+    else:
+        client = dask_client(scheduler)
+        try:
+            threads = sum(client.nthreads().values()) or 1
+            yield ExecutorPlan(f"dask: {scheduler} ({threads} worker threads)", client.get_executor(pure=False), threads, 1)
+        finally:
+            client.close()

@@ -1,0 +1,413 @@
+"""Sensitivity of the nondimensional trajectory to every pi group (Sec. IV.A, Eq. 12-17).
+
+For one system of an experiment (default system 2), every parameter ``p_j`` of its as-built
+plant is changed by a relative step ``+delta`` and ``-delta`` (``SystemRef.errors``, applied by
+:func:`equiv_bench.runner.load_side` to the plant only: the controller keeps its gains and
+its nominal design model) and the closed loop is run on the nominal step and tau grid.
+With the base variables held fixed, ``Pi_j = p_j / prod_k b_k^e_k`` changes by the same
+relative amount as ``p_j``, and
+
+    X_j(tau) = d q_hat / d Pi_j ~ (q_hat(+) - q_hat(-)) / (Pi_j(+) - Pi_j(-))     (per joint)
+
+(central differences, with the realised parameter values). ``Pi_j X_j`` is the change of
+``q_hat`` per unit relative change of ``Pi_j``; its maximum over tau and joints,
+``S_j = max |X_j| |Pi_j|`` (rad per 100% change), ranks the groups, and a budget of ``b`` rad
+of joint error allows ``p_j`` a relative tolerance ``b / S_j`` on its own (``b / (K S_j)`` each
+when all ``K`` sensitive parameters may be off at once, worst case, to first order).
+
+Step rule: ``delta = 1e-3``; divided by 10 (down to 1e-6) while a ``+-delta`` plant is not
+physical (e.g. a thin link's ``J_yy`` may move by only ``J_xx``); then divided by 10, at most
+twice, while the forward and backward one-sided estimates differ by more than 10% of the
+central one (curvature too large for the step). Runs whose ``q_hat`` change is below 1e-10 rad
+are taken as insensitive (no refinement): visual-only groups (``r1``, ``r2``) and inertias about
+axes the planar arm never turns about (``J_xx``, ``J_zz``) give ``X = 0`` exactly.
+
+Not analysed: derived quantities (``k1``, ``rho``, ``m``: not parameters), ``Omega`` (the time
+scale of the nondimensionalisation, not a property of the plant) and parameters whose value is 0
+(``Pi = 0``: no relative step, no relative tolerance). Parameters that set a base variable
+(``m1``, and ``J1xx`` through ``k1 = sqrt(J1/m1)``) are analysed as *base* parameters: the same
+``d q_hat / d ln p`` on the nominal references, but a change of one is a change of every group
+that contains it, not of one pi group; they are listed, and ranked, apart from the groups.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from equiv_bench.errors import InputError
+from equiv_bench.executors import open_executor
+from equiv_bench.experiment import Experiment
+from equiv_bench.pi_groups import pi_groups, system_base
+from equiv_bench.runner import LABELS, load_side, prepare
+from equiv_bench.sweep import RunContext, _progress_bar, run_plants, uses_native_pd
+from equiv_bench.system import System
+from equiv_bench.units import format_si
+
+STEP = 1e-3  #: first relative step
+MIN_PHYSICAL_STEP = 1e-6  #: smallest step tried when larger ones give a non-physical plant
+REFINEMENTS = 2  #: at most this many divisions by 10 when the one-sided estimates disagree
+DISAGREEMENT = 0.1  #: ... by more than this fraction of the central estimate
+NOISE = 1e-10  #: rad: a q_hat change below this is rounding, the parameter insensitive
+TOP_PLOTTED = 6
+
+
+@dataclass
+class ParameterSensitivity:
+    """The sensitivity of q_hat to one parameter (its pi group, or a base parameter)."""
+
+    parameter: str
+    kind: str  #: "pi_group" or "base"
+    form: str  #: the group's written form, e.g. ``M2 / m1``; for a base parameter, what it sets
+    pi: float | None  #: Pi_j (None for a base parameter)
+    value: float  #: p_j, SI
+    unit: str
+    step: float  #: the relative step used
+    refinements: int  #: divisions by 10 for curvature
+    disagreement: float  #: max|forward - backward| / max|central| at the step used
+    normalised: np.ndarray  #: (N, n) Pi_j X_j = d q_hat / d ln p_j, rad per unit relative change
+    X: np.ndarray | None  #: (N, n) d q_hat / d Pi_j (None for a base parameter)
+
+    @property
+    def S(self) -> float:
+        """``max_tau |X_j| |Pi_j|``: rad of joint error per 100% change of the parameter."""
+        return float(np.max(np.abs(self.normalised)))
+
+    @property
+    def per_joint(self) -> list[float]:
+        return [float(x) for x in np.max(np.abs(self.normalised), axis=0)]
+
+    @property
+    def sensitive(self) -> bool:
+        return self.S * self.step > NOISE
+
+    def allowed(self, budget: float) -> float:
+        """Relative tolerance on ``p_j`` alone for ``budget`` rad (first order); inf if insensitive."""
+        return budget / self.S if self.sensitive else math.inf
+
+
+@dataclass
+class SensitivityResult:
+    experiment: Experiment
+    label: str
+    tau: np.ndarray
+    q: np.ndarray  #: (N, n) the unperturbed q_hat
+    rows: list[ParameterSensitivity]  #: ranked: pi groups first by S, then base parameters by S
+    skipped: list[dict[str, str]]
+    budget: float
+    executor: str
+    path: str
+    runs: int
+    wall_seconds: float
+    created: str = field(default_factory=lambda: time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+
+    @property
+    def groups(self) -> list[ParameterSensitivity]:
+        return [r for r in self.rows if r.kind == "pi_group"]
+
+    def row(self, parameter: str) -> ParameterSensitivity:
+        return next(r for r in self.rows if r.parameter == parameter)
+
+    def predict(self, changes: dict[str, float]) -> np.ndarray:
+        """First-order change of q_hat for relative changes ``{parameter: dPi_j / Pi_j}``: ``sum_j X_j dPi_j``."""
+        return sum((self.row(p).normalised * e for p, e in changes.items()), np.zeros_like(self.q))
+
+    def table(self) -> list[dict[str, Any]]:
+        sensitive = sum(1 for r in self.rows if r.sensitive)
+        out = []
+        rank = {"pi_group": 0, "base": 0}
+        for r in self.rows:
+            rank[r.kind] += 1
+            rel = r.allowed(self.budget)
+            share = rel / sensitive if math.isfinite(rel) else math.inf
+            out.append(
+                {
+                    "rank": rank[r.kind],
+                    "parameter": r.parameter,
+                    "kind": r.kind,
+                    "group": r.form,
+                    "Pi": r.pi,
+                    "value": r.value,
+                    "unit": r.unit,
+                    "S_rad_per_100pct": r.S,
+                    **{f"S_joint{j + 1}": v for j, v in enumerate(r.per_joint)},
+                    "allowed_relative": rel,
+                    "allowed_absolute": rel * abs(r.value),
+                    "allowed_relative_equal_share": share,
+                    "step": r.step,
+                    "refinements": r.refinements,
+                    "disagreement": r.disagreement,
+                }
+            )
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        from equiv_bench.report import package_versions
+
+        def clean(v: Any) -> Any:
+            return None if isinstance(v, float) and not math.isfinite(v) else v
+
+        return {
+            "experiment": self.experiment.name,
+            "source": self.experiment.source,
+            "system": self.label,
+            "budget_rad": self.budget,
+            "definition": {
+                "X": "d q_hat / d Pi_j (central difference, base variables fixed), per joint, on the nominal tau grid",
+                "S": "max over tau and joints of |X_j| |Pi_j|: rad of joint error per 100% change of Pi_j (= of p_j)",
+                "allowed_relative": "budget / S: relative tolerance on p_j alone (first order)",
+                "allowed_relative_equal_share": "budget / (K S): each of the K sensitive parameters, all off at once (worst case)",
+            },
+            "step_rule": {
+                "first_step": STEP,
+                "physical": f"divide by 10 while a +-step plant is not physical, down to {MIN_PHYSICAL_STEP:g}",
+                "refine": f"divide by 10, at most {REFINEMENTS} times, while max|forward - backward| > {DISAGREEMENT:g} max|central|",
+                "noise_rad": NOISE,
+            },
+            "ranking": [{k: clean(v) for k, v in row.items()} for row in self.table()],
+            "skipped": self.skipped,
+            "path": self.path,
+            "executor": self.executor,
+            "runs": self.runs,
+            "wall_seconds": self.wall_seconds,
+            "versions": package_versions(),
+            "created": self.created,
+        }
+
+
+# ------------------------------------------------------------------ the analysis
+def _perturbed(exp: Experiment, label: str, plant: System, name: str, delta: float) -> System:
+    """The plant with ``name`` times ``(1 + delta)``, through the experiment's SystemRef and load_side."""
+    ref = getattr(exp, label)
+    errors, sets = dict(ref.errors), dict(ref.set)
+    if name in sets:
+        q = plant.parameters[name]
+        sets[name] = format_si(q.value * (1 + delta), q.dimension)
+    else:
+        errors[name] = (1 + errors.get(name, 0.0)) * (1 + delta) - 1 if name in errors else delta
+    return load_side(ref.model_copy(update={"errors": errors, "set": sets}), exp, label)[1]
+
+
+def _pair(exp: Experiment, label: str, plant: System, name: str, step: float) -> tuple[float, System, System] | str:
+    """``(delta, plus, minus)`` with the largest physical step <= ``step``, or why there is none."""
+    delta, last = step, ""
+    while delta >= MIN_PHYSICAL_STEP * (1 - 1e-9):
+        try:
+            return delta, _perturbed(exp, label, plant, name, delta), _perturbed(exp, label, plant, name, -delta)
+        except InputError as exc:
+            last = exc.expected
+            delta /= 10
+    return f"no physical step down to {MIN_PHYSICAL_STEP:g} ({last})"
+
+
+def sensitivity(
+    exp: Experiment,
+    *,
+    system: str = "system2",
+    budget: float | None = None,
+    executor: str | Any = "local",
+    scheduler: str | None = None,
+    step: float = STEP,
+    progress: bool = True,
+) -> SensitivityResult:
+    """Sensitivities of ``q_hat`` to every pi group of ``system``'s as-built plant, ranked."""
+    if system not in LABELS:
+        raise InputError("<argument>", "--system", system, "system1 or system2")
+    if budget is not None and not budget > 0:
+        raise InputError("<argument>", "--budget", budget, "a positive joint-angle error budget in rad")
+    prepared = prepare(exp)
+    side = prepared.sides[system]
+    plant = side.plant
+    base = system_base(plant)
+    groups = {g.name: g for g in pi_groups(plant)}
+    derived = [n for n in plant.quantities() if n not in plant.parameters]
+    skipped = [{"parameter": n, "reason": "derived quantity (not a parameter)"} for n in derived]
+
+    candidates: list[tuple[str, str, float, System, System]] = []
+    roles: dict[str, str] = {}
+    for name, q in plant.parameters.items():
+        if name == "Omega":
+            skipped.append({"parameter": name, "reason": "Omega: the time scale of the nondimensionalisation, not a property of the plant"})
+            continue
+        if q.value == 0:
+            skipped.append({"parameter": name, "reason": "value 0: Pi = 0, no relative step or tolerance (give it a nonzero value)"})
+            continue
+        pair = _pair(exp, system, plant, name, step)
+        if isinstance(pair, str):
+            skipped.append({"parameter": name, "reason": pair})
+            continue
+        delta, plus, minus = pair
+        moved = [b for b, v0, v1 in zip(base.names, base.values, system_base(plus).values, strict=True) if v1 != v0]
+        kind = "base" if moved else "pi_group"
+        roles[name] = f"base variable {name}" if name in base.names else f"sets base variable {', '.join(moved)}"
+        candidates.append((name, kind, delta, plus, minus))
+
+    native = uses_native_pd(prepared, system)
+    context = RunContext(prepared, system, native)
+    runs = 0
+    start = time.perf_counter()
+    with (
+        open_executor(executor, native=native, scheduler=scheduler) as plan,
+        _progress_bar(1 + 2 * len(candidates), f"sensitivity {exp.name}", progress) as bar,
+    ):
+        plants = [plant] + [p for c in candidates for p in c[3:]]
+        first = run_plants(context, plants, plan, progress=bar.update)
+        outputs = [o.q for o in first]
+        runs += len(plants)
+        q0, tau = outputs[0], first[0].tau
+        state = {c[0]: (c[2], c[3], c[4], outputs[1 + 2 * i], outputs[2 + 2 * i], 0) for i, c in enumerate(candidates)}
+        for _ in range(REFINEMENTS):
+            refine = [n for n, s in state.items() if _disagreement(plant, n, q0, *s[1:5]) > DISAGREEMENT and _moved(s[3], s[4])]
+            if not refine:
+                break
+            pairs = {n: _pair(exp, system, plant, n, state[n][0] / 10) for n in refine}
+            refine = [n for n in refine if not isinstance(pairs[n], str)]
+            new_plants = [p for n in refine for p in pairs[n][1:]]  # type: ignore[index]
+            bar.total += len(new_plants)
+            outs = [o.q for o in run_plants(context, new_plants, plan, progress=bar.update)]
+            runs += len(new_plants)
+            for i, n in enumerate(refine):
+                delta, plus, minus = pairs[n]  # type: ignore[misc]
+                state[n] = (delta, plus, minus, outs[2 * i], outs[2 * i + 1], state[n][5] + 1)
+        name_of_plan = plan.name
+    wall = time.perf_counter() - start
+
+    rows = []
+    for name, kind, *_ in candidates:
+        delta, plus, minus, qp, qm, refinements = state[name]
+        p0, pp, pm = plant.value(name), plus.value(name), minus.value(name)
+        normalised = (qp - qm) * (p0 / (pp - pm))
+        g = groups.get(name)
+        pi = g.value if (g is not None and kind == "pi_group") else None
+        X = normalised / pi if pi is not None else None
+        form = g.form if (g is not None and kind == "pi_group") else roles[name]
+        rows.append(
+            ParameterSensitivity(
+                parameter=name,
+                kind=kind,
+                form=form,
+                pi=pi,
+                value=p0,
+                unit=format_si(1.0, plant.parameters[name].dimension).partition(" ")[2],
+                step=delta,
+                refinements=refinements,
+                disagreement=_disagreement(plant, name, q0, plus, minus, qp, qm) if _moved(qp, qm) else 0.0,
+                normalised=normalised,
+                X=X,
+            )
+        )
+    rows.sort(key=lambda r: (r.kind != "pi_group", -r.S))
+    return SensitivityResult(
+        experiment=exp,
+        label=system,
+        tau=tau,
+        q=q0,
+        rows=rows,
+        skipped=skipped,
+        budget=budget if budget is not None else exp.tolerance,
+        executor=name_of_plan,
+        path="native PD (mujoco.rollout)" if native else "python loop (runner.simulate_side)",
+        runs=runs,
+        wall_seconds=wall,
+    )
+
+
+def _moved(qp: np.ndarray, qm: np.ndarray) -> bool:
+    return float(np.max(np.abs(qp - qm))) > 2 * NOISE
+
+
+def _disagreement(plant: System, name: str, q0: np.ndarray, plus: System, minus: System, qp: np.ndarray, qm: np.ndarray) -> float:
+    """``max|forward - backward| / max|central|`` of the one-sided estimates of d q_hat / d ln p."""
+    p0, pp, pm = plant.value(name), plus.value(name), minus.value(name)
+    forward = (qp - q0) * (p0 / (pp - p0))
+    backward = (q0 - qm) * (p0 / (p0 - pm))
+    central = (qp - qm) * (p0 / (pp - pm))
+    scale = float(np.max(np.abs(central)))
+    return float(np.max(np.abs(forward - backward))) / scale if scale > 0 else 0.0
+
+
+# ------------------------------------------------------------------ writing
+def write_csv(result: SensitivityResult, path: Path) -> Path:
+    rows = result.table()
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["parameter"])
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: ("" if v is None else repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+    return path
+
+
+def write_plots(result: SensitivityResult, folder: Path) -> list[Path]:
+    """One PNG per joint: ``Pi_j X_j(tau)`` of the most sensitive groups; and the ranking as bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    top = [r for r in result.groups if r.sensitive][:TOP_PLOTTED]
+    n = result.q.shape[1]
+    for j in range(n):
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        for r in top:
+            ax.plot(result.tau, r.normalised[:, j], label=f"Pi_{r.parameter} = {r.form}")
+        ax.set_xlabel(r"nondimensional time $\tau = \Omega t$")
+        ax.set_ylabel(rf"$\Pi_j\,X_j = \partial \hat q_{j + 1} / \partial \ln \Pi_j$ (rad)")
+        ax.set_title(f"{result.experiment.name}, {result.label}: sensitivity of joint {j + 1}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = folder / f"sensitivity_joint{j + 1}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    ranked = [r for r in result.rows if r.sensitive]
+    if ranked:
+        fig, ax = plt.subplots(figsize=(8, 0.35 * len(ranked) + 1.5))
+        names = [f"{r.parameter}{' (base)' if r.kind == 'base' else ''}" for r in ranked][::-1]
+        ax.barh(names, [r.S for r in ranked][::-1], color=["#c44e52" if r.kind == "base" else "#4c72b0" for r in ranked][::-1])
+        ax.axvline(
+            result.budget, color="k", lw=1, ls="--", label=f"budget {result.budget:g} rad (S below it: even a 100% change stays within)"
+        )
+        ax.set_xscale("log")
+        ax.set_xlabel(r"$S_j = \max_\tau |X_j|\,|\Pi_j|$ (rad per 100% change)")
+        ax.set_title(f"{result.experiment.name}, {result.label}: ranking")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3, axis="x", which="both")
+        fig.tight_layout()
+        path = folder / "sensitivity_ranking.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def write_sensitivity(result: SensitivityResult, results_root: Path) -> Path:
+    """``results/<experiment>/sensitivity-<run-id>/``: json, ranked csv, npz of X, plots (written whole, then renamed)."""
+    from equiv_bench.report import new_run_dir
+
+    tmp, final = new_run_dir(results_root, result.experiment.name, prefix="sensitivity-")
+    try:
+        (tmp / "sensitivity.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+        write_csv(result, tmp / "sensitivity.csv")
+        np.savez_compressed(
+            tmp / "sensitivity.npz",
+            tau=result.tau,
+            q_hat=result.q,
+            parameters=np.array([r.parameter for r in result.rows]),
+            normalised=np.stack([r.normalised for r in result.rows]) if result.rows else np.zeros((0, *result.q.shape)),
+        )
+        write_plots(result, tmp)
+        tmp.rename(final)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return final

@@ -1,0 +1,583 @@
+"""Monte Carlo tolerance sweeps: N as-built arms drawn from manufacturing tolerances, each run closed loop.
+
+The ``tolerances:`` section of an experiment names the system that is manufactured (default
+system 2, the prototype), the sample count, the seed and a tolerance per parameter::
+
+    tolerances:
+      system: system2
+      samples: 200
+      seed: 1
+      parameters:
+        m2: {distribution: uniform, relative: 0.005}   # m2 (1 + U(-0.005, 0.005))
+        Ih1: {distribution: normal, relative: 0.02}    # Ih1 (1 + N(0, 0.02^2))
+        M2: {distribution: uniform, absolute: 2 g}     # M2 + U(-2 g, 2 g)
+
+Every draw is made up front, sample by sample and within a sample in the order the
+parameters are written, from ``numpy.random.default_rng(seed)``: sample ``i`` is the same in
+a sweep of any size, on any executor. A draw that is not physical (a negative mass, principal
+inertias no real body has) is an :class:`InputError` naming the parameter and the sample: a
+tolerance that wide is a mistake in the file, and silently clipping or redrawing would
+sweep a distribution other than the one written.
+
+Each sample is the experiment's as-built plant of that system with the drawn values, on the
+nominal step and log grid, under the unchanged controller (designed on the nominal
+system). Its metric is the largest nondimensional joint-angle deviation from the *other*
+system's trajectory (run once), on the common tau grid: exactly what ``run`` compares. The
+yield is the fraction of samples within the experiment's ``tolerance``.
+
+How a run is computed depends on the experiment only (never on the executor):
+
+* **native PD** (:func:`uses_native_pd`): a PD law with a zero-order hold of one step is the
+  general actuator ``force = Kp ctrl - Kp q - Kd qd`` with ``ctrl = q_ref + (Kd/Kp) qd_ref``,
+  so the closed loop runs inside MuJoCo's C loop, a chunk of arms per
+  ``mujoco.rollout`` call. The controller's ``Kd`` term is explicit in the Python loop; under
+  ``implicitfast`` MuJoCo would integrate the actuator's ``kv`` implicitly, so the native path
+  steps with ``Euler``, which treats joint damping implicitly exactly as ``implicitfast``
+  does and actuator ``kv`` explicitly. It reproduces the Python loop to rounding (1e-15 rad,
+  tested).
+* **python loop**: anything else, :func:`equiv_bench.runner.simulate_side` per run.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from equiv_bench.compare import References, compare, nondimensionalize
+from equiv_bench.controllers.pd import PD
+from equiv_bench.errors import InputError, SimulationError
+from equiv_bench.executors import ExecutorPlan, open_executor
+from equiv_bench.experiment import Experiment, ToleranceSpec
+from equiv_bench.models import build_spec, build_xml
+from equiv_bench.models.timestep import disable_autoreset
+from equiv_bench.parameters import find_spec
+from equiv_bench.runner import LABELS, Prepared, SideSetup, apply_integrator, prepare, simulate_side
+from equiv_bench.system import System
+from equiv_bench.units import Quantity, format_si, parse_quantity
+
+QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95, 0.99)
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+# ================================================================== one run, in a worker
+@dataclass(frozen=True)
+class RunContext:
+    """What every run of one system shares (pickled to the workers with each chunk)."""
+
+    prepared: Prepared
+    label: str
+    native: bool  #: the native-PD path (see the module docstring)
+    reference: dict[str, np.ndarray] | None = None
+    """The other system's ``{tau, q}``: runs return their deviation from it. ``None``: runs return ``q_hat``."""
+
+    @property
+    def side(self) -> SideSetup:
+        return self.prepared.sides[self.label]
+
+
+@dataclass(frozen=True)
+class Chunk:
+    context: RunContext
+    plants: tuple[System, ...]
+    threads: int = 1  #: threads of the chunk's rollout (native path only)
+
+
+@dataclass(frozen=True)
+class RunOutput:
+    """One run: its nondimensional joint angles, or its deviation from the other system."""
+
+    q: np.ndarray | None = None  #: ``(N, n)`` q_hat on the nominal tau grid
+    tau: np.ndarray | None = None  #: ``(N,)`` that grid
+    deviation: float | None = None  #: max over tau and joints of |q_hat - q_hat_other|
+    per_joint: tuple[float, ...] = ()
+
+
+def side_for(context: RunContext, plant: System) -> SideSetup:
+    """The context's side with ``plant`` as built: nominal step, grid, gains and design model."""
+    side = context.side
+    if plant is side.plant:
+        return side
+    compensate = context.prepared.experiment.controller.compensation
+    return replace(side, plant=plant, xml=build_xml(plant), compensate=compensate)
+
+
+def native_pd_reason(prepared: Prepared, label: str) -> str | None:
+    """Why the side cannot take the native-PD path, or ``None`` when it can."""
+    exp = prepared.experiment
+    side = prepared.sides[label]
+    if prepared.controller_cls is not PD:
+        return f"controller {exp.controller.kind} is not the plain PD law"
+    if exp.controller.compensation or side.compensate:
+        return "compensation (Eq. 25) needs the Python loop"
+    if side.sample_steps != 1:
+        return "a zero-order hold longer than one step"
+    if exp.reference.min_jerk is not None and np.any(side.gains["Kp"] <= 0):
+        return "a moving reference needs Kp > 0 on every joint"
+    model = mujoco.MjModel.from_xml_string(side.xml)
+    apply_integrator(model, side.integrator)
+    if model.opt.integrator not in (mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST):
+        return f"integrator {mujoco.mjtIntegrator(model.opt.integrator).name} (native PD reproduces Euler and implicitfast only)"
+    for j in range(side.nominal.n_joints):
+        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
+        if a < 0 or model.actuator_trnid[a, 0] != mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"joint{j + 1}"):
+            return f"no motor{j + 1} on joint{j + 1}"
+        if model.actuator_gear[a, 0] != 1 or model.actuator_biastype[a] != mujoco.mjtBias.mjBIAS_NONE:
+            return f"motor{j + 1} is not a plain torque motor"
+    return None
+
+
+def uses_native_pd(prepared: Prepared, label: str) -> bool:
+    """Whether the runs of ``label`` go through MuJoCo's C loop (decided by the experiment alone)."""
+    return native_pd_reason(prepared, label) is None
+
+
+def native_pd_model(side: SideSetup, plant: System) -> mujoco.MjModel:
+    """The model of ``plant`` with its motors turned into the PD law of ``side.gains``.
+
+    Compiled straight from the plant's MjSpec: the same model as compiling its MJCF text
+    (every numeric field equal, tested), without writing and parsing the text."""
+    model = build_spec(plant).compile()
+    model.opt.timestep = side.timestep
+    apply_integrator(model, side.integrator)
+    if model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST:
+        model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER  # actuator kv explicit, joint damping implicit
+    disable_autoreset(model)
+    kp, kd = side.gains["Kp"], side.gains["Kd"]
+    limit = side.gains.get("tau_max")
+    for j in range(side.nominal.n_joints):
+        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
+        model.actuator_gaintype[a] = mujoco.mjtGain.mjGAIN_FIXED
+        model.actuator_gainprm[a] = 0.0
+        model.actuator_gainprm[a, 0] = kp[j]
+        model.actuator_biastype[a] = mujoco.mjtBias.mjBIAS_AFFINE
+        model.actuator_biasprm[a] = 0.0
+        model.actuator_biasprm[a, 1] = -kp[j]
+        model.actuator_biasprm[a, 2] = -kd[j]
+        # The Python loop clips the law's torque (tau_max gain) and the motor clips ctrl = torque
+        # (the plant's ctrlrange): here both clip the actuator force instead.
+        bounds = [float(limit[j])] if limit is not None else []
+        if model.actuator_ctrllimited[a]:
+            bounds.append(float(model.actuator_ctrlrange[a, 1]))
+        model.actuator_ctrllimited[a] = 0
+        if bounds:
+            model.actuator_forcelimited[a] = 1
+            model.actuator_forcerange[a] = (-min(bounds), min(bounds))
+    return model
+
+
+def native_pd_control(prepared: Prepared, side: SideSetup, nstep: int) -> np.ndarray:
+    """``ctrl = q_ref + (Kd/Kp) qd_ref`` at each step's time (MuJoCo's accumulated ``d.time``), ``(1, nstep, n)``."""
+    ref = prepared.reference
+    if ref.move_tau <= 0:
+        return np.asarray(ref.goal, dtype=float).reshape(1, 1, -1)
+    kp, kd = side.gains["Kp"], side.gains["Kd"]
+    times = np.concatenate([[0.0], np.cumsum(np.full(nstep - 1, side.timestep))]) if nstep > 0 else np.zeros(0)
+    ctrl = np.empty((1, nstep, len(ref.goal)))
+    for k, t in enumerate(times):
+        target = ref.target(float(t), side.Omega)
+        ctrl[0, k] = target.q + (kd / kp) * target.qd
+    return ctrl
+
+
+def _log_steps(n_steps: int, stride: int) -> np.ndarray:
+    """The steps the Python loop logs: every ``stride``-th, and the last."""
+    ks = np.arange(0, n_steps + 1, stride)
+    return ks if ks[-1] == n_steps else np.append(ks, n_steps)
+
+
+def _native_q_hat(chunk: Chunk) -> list[dict[str, np.ndarray]]:
+    ctx = chunk.context
+    side = ctx.side
+    n = side.nominal.n_joints
+    models = [native_pd_model(side, plant) for plant in chunk.plants]
+    nstep = round(side.duration / side.timestep)
+    m0 = models[0]
+    data = mujoco.MjData(m0)
+    data.qpos[:n] = ctx.prepared.reference.start
+    mujoco.mj_forward(m0, data)
+    x0 = np.empty(mujoco.mj_stateSize(m0, _STATE))
+    mujoco.mj_getState(m0, data, x0, _STATE)
+    control = native_pd_control(ctx.prepared, side, nstep)
+    threads = max(1, min(chunk.threads, len(models)))
+    with mujoco.rollout.Rollout(nthread=threads if threads > 1 else 0) as pool:
+        datas = [mujoco.MjData(m0) for _ in range(threads)]
+        states, _ = pool.rollout(models, datas, x0[None], control, nstep=nstep)
+    i_qpos = mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_TIME)
+    ks = _log_steps(nstep, side.log_stride)
+    refs = References.of(side.nominal)
+    out = []
+    for i, plant in enumerate(chunk.plants):
+        traj = np.vstack([x0[None], states[i]])[ks]
+        if not np.isfinite(traj).all():
+            where = f"{ctx.prepared.experiment.source}: {side.label} ({plant.name})"
+            raise SimulationError(f"{where}: simulation diverged (non-finite state) with timestep {side.timestep:.3g} s")
+        out.append({"tau": traj[:, 0] * refs.Omega, "q": traj[:, i_qpos : i_qpos + n].copy()})
+    return out
+
+
+def _loop_q_hat(chunk: Chunk) -> list[dict[str, np.ndarray]]:
+    ctx = chunk.context
+    out = []
+    for plant in chunk.plants:
+        side = side_for(ctx, plant)
+        nd = nondimensionalize(simulate_side(ctx.prepared, side), References.of(side.nominal))
+        out.append({"tau": nd["tau"], "q": nd["q"]})
+    return out
+
+
+def run_chunk(chunk: Chunk) -> list[RunOutput]:
+    """Run every plant of the chunk closed loop (in a worker): q_hat, or its deviation from the reference."""
+    results = _native_q_hat(chunk) if chunk.context.native else _loop_q_hat(chunk)
+    ref = chunk.context.reference
+    if ref is None:
+        return [RunOutput(q=r["q"], tau=r["tau"]) for r in results]
+    out = []
+    for r in results:
+        c = compare(ref, r) if chunk.context.label == "system2" else compare(r, ref)
+        err = c.errors["q"]
+        out.append(RunOutput(deviation=err.max_abs, per_joint=tuple(err.per_component_max)))
+    return out
+
+
+def run_plants(
+    context: RunContext,
+    plants: Sequence[System],
+    plan: ExecutorPlan,
+    *,
+    progress: Callable[[int], object] | None = None,
+) -> list[RunOutput]:
+    """Run ``plants`` on the executor in chunks (``executor.map``: results in the order given)."""
+    chunks, start = [], 0
+    for size in plan.chunk_sizes(len(plants), native=context.native):
+        chunks.append(Chunk(context, tuple(plants[start : start + size]), plan.threads_per_chunk))
+        start += size
+    out: list[RunOutput] = []
+    for chunk, result in zip(chunks, plan.executor.map(run_chunk, chunks), strict=True):
+        out.extend(result)
+        if progress is not None:
+            progress(len(chunk.plants))
+    return out
+
+
+def reference_of(prepared: Prepared, label: str) -> dict[str, np.ndarray]:
+    """The other system's ``{tau, q}`` as the experiment builds it (one Python-loop run)."""
+    other = next(k for k in LABELS if k != label)
+    side = prepared.sides[other]
+    nd = nondimensionalize(simulate_side(prepared, side), References.of(side.nominal))
+    return {"tau": nd["tau"], "q": nd["q"]}
+
+
+# ================================================================== drawing the samples
+@dataclass(frozen=True)
+class ParameterTolerance:
+    """One toleranced parameter: its as-built value, distribution and width in SI."""
+
+    name: str
+    nominal: float  #: SI, the experiment's as-built value the draws centre on
+    unit: str  #: SI unit text
+    distribution: str
+    relative: bool
+    width: float  #: relative, or SI absolute (uniform half-width, or normal sigma)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "parameter": self.name,
+            "nominal": self.nominal,
+            "unit": self.unit,
+            "distribution": self.distribution,
+            "width": self.width,
+            "width_kind": "relative" if self.relative else f"absolute ({self.unit or 'dimensionless'})",
+        }
+
+
+def _unit(q: Quantity) -> str:
+    return format_si(1.0, q.dimension).partition(" ")[2]
+
+
+def tolerance_specs(exp: Experiment, plant: System) -> list[ParameterTolerance]:
+    """The ``tolerances.parameters`` of ``exp`` checked against ``plant``, in the order written."""
+    if exp.tolerances is None:
+        raise InputError(exp.source, "tolerances", None, "a tolerances: section (system, samples, seed, parameters) for sweep")
+    if not exp.tolerances.parameters:
+        raise InputError(exp.source, "tolerances.parameters", {}, "at least one parameter with a tolerance")
+    out = []
+    for name, spec in exp.tolerances.parameters.items():
+        key = f"tolerances.parameters.{name}"
+        if name not in plant.parameters:
+            raise InputError(exp.source, key, name, f"a parameter of {plant.name}: {', '.join(plant.parameters)}")
+        if name == "Omega":
+            raise InputError(exp.source, key, name, "a manufactured property (Omega is the time scale of the pi groups)")
+        q = plant.parameters[name]
+        out.append(_one_tolerance(exp, key, name, q, spec))
+    return out
+
+
+def _one_tolerance(exp: Experiment, key: str, name: str, q: Quantity, spec: ToleranceSpec) -> ParameterTolerance:
+    if spec.relative is not None:
+        if q.value == 0:
+            raise InputError(exp.source, f"{key}.relative", spec.relative, f"an absolute width ({name} is 0, a relative one does nothing)")
+        return ParameterTolerance(name, q.value, _unit(q), spec.distribution, True, float(spec.relative))
+    w = parse_quantity(spec.absolute, file=exp.source, key=f"{key}.absolute")
+    if w.dimension != q.dimension:
+        raise InputError(exp.source, f"{key}.absolute", spec.absolute, f"a width of {name}'s dimension {q.dimension}, not {w.dimension}")
+    if not w.value >= 0:
+        raise InputError(exp.source, f"{key}.absolute", spec.absolute, "a width >= 0")
+    return ParameterTolerance(name, q.value, _unit(q), spec.distribution, False, w.value)
+
+
+def draw_values(params: Sequence[ParameterTolerance], samples: int, seed: int) -> np.ndarray:
+    """``(samples, len(params))`` SI values: sample by sample, parameter by parameter, from ``default_rng(seed)``."""
+    rng = np.random.default_rng(seed)
+    values = np.empty((samples, len(params)))
+    for i in range(samples):
+        for j, p in enumerate(params):
+            e = rng.uniform(-p.width, p.width) if p.distribution == "uniform" else rng.normal(0.0, p.width)
+            values[i, j] = p.nominal * (1.0 + e) if p.relative else p.nominal + e
+    return values
+
+
+def check_physical(exp: Experiment, plant: System, params: Sequence[ParameterTolerance], values: np.ndarray) -> None:
+    """InputError for the first draw that no real arm has (the catalogue's signs, real-body inertias)."""
+    names = [p.name for p in params]
+    for j, p in enumerate(params):
+        constraint = find_spec(plant.kind, p.name)[0].constraint  # type: ignore[index]
+        bad = values[:, j] <= 0 if constraint == "positive" else values[:, j] < 0
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InputError(
+                exp.source,
+                f"tolerances.parameters.{p.name}",
+                f"sample {i}: {values[i, j]!r} {p.unit}".strip(),
+                f"a width narrow enough that every draw is {'> 0' if constraint == 'positive' else '>= 0'} (draws are not clipped)",
+            )
+    if plant.kind != "rigid_arm":
+        return
+    for link in range(1, plant.n_links + 1):
+        axes = [f"J{link}{a}" for a in ("xx", "yy", "zz")]
+        if not any(a in names for a in axes):
+            continue
+        J = np.stack([values[:, names.index(a)] if a in names else np.full(len(values), plant.value(a)) for a in axes], axis=1)
+        for c in range(3):
+            a, b = J[:, (c + 1) % 3], J[:, (c + 2) % 3]
+            bad = a + b < J[:, c] * (1 - 1e-12)
+            if bad.any():
+                i = int(np.argmax(bad))
+                culprit = next(x for x in (axes[c], axes[(c + 1) % 3], axes[(c + 2) % 3]) if x in names)
+                raise InputError(
+                    exp.source,
+                    f"tolerances.parameters.{culprit}",
+                    f"sample {i}: {', '.join(f'{x} = {v!r}' for x, v in zip(axes, J[i], strict=True))}",
+                    f"the principal inertias of a real body in every draw ({axes[(c + 1) % 3]} + {axes[(c + 2) % 3]} >= {axes[c]}); "
+                    f"a thin link's J_yy and J_zz differ by at most J_xx, so they cannot vary independently by more than that",
+                )
+
+
+def as_built(plant: System, nominal: System, values: dict[str, float]) -> System:
+    """``plant`` with ``values`` (SI) replacing parameters: what ``runner.load_side`` builds from
+    ``set: {name: '<repr(value)> <SI unit>'}``, without re-parsing every unit (tested equal)."""
+    params = dict(plant.parameters)
+    for name, v in values.items():
+        q = params[name]
+        params[name] = Quantity(float(v), q.dimension, format_si(float(v), q.dimension))
+    return replace(plant, name=f"{nominal.name}_as_built", parameters=params, source=f"{nominal.source} (as built, sampled)")
+
+
+# ================================================================== the sweep
+@dataclass
+class SweepResult:
+    experiment: Experiment
+    label: str
+    seed: int
+    parameters: list[ParameterTolerance]
+    values: np.ndarray  #: (N, P) SI values drawn
+    deviation: np.ndarray  #: (N,) max nondimensional joint-angle deviation from the other system
+    per_joint: np.ndarray  #: (N, n) the same per joint
+    nominal_deviation: float  #: the undrawn as-built plant's deviation (rounding for an equivalent pair)
+    path: str  #: "native PD (mujoco.rollout)" or "python loop (runner.simulate_side)"
+    executor: str
+    steps_per_run: int
+    wall_seconds: float  #: the N runs, from the first chunk submitted to the last result
+    created: str = field(default_factory=lambda: time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+
+    @property
+    def tolerance(self) -> float:
+        return self.experiment.tolerance
+
+    @property
+    def within(self) -> np.ndarray:
+        return self.deviation <= self.tolerance
+
+    @property
+    def yield_fraction(self) -> float:
+        return float(np.mean(self.within))
+
+    @property
+    def throughput(self) -> float:
+        """Simulation steps per second over the sweep's wall time."""
+        return len(self.deviation) * self.steps_per_run / self.wall_seconds if self.wall_seconds > 0 else math.inf
+
+    def summary(self) -> dict[str, Any]:
+        from equiv_bench.executors import cpu_count
+        from equiv_bench.report import package_versions
+
+        d = self.deviation
+        return {
+            "experiment": self.experiment.name,
+            "source": self.experiment.source,
+            "system": self.label,
+            "samples": len(d),
+            "seed": self.seed,
+            "parameters": [p.to_dict() for p in self.parameters],
+            "metric": "max over tau and joints of |q_hat(sample) - q_hat(other system)| on the common tau grid",
+            "tolerance": self.tolerance,
+            "yield": self.yield_fraction,
+            "within_tolerance": int(self.within.sum()),
+            "deviation": {
+                "mean": float(d.mean()),
+                "std": float(d.std()),
+                "min": float(d.min()),
+                "max": float(d.max()),
+                "quantiles": {f"{q:g}": float(np.quantile(d, q)) for q in QUANTILES},
+            },
+            "nominal_deviation": self.nominal_deviation,
+            "path": self.path,
+            "executor": self.executor,
+            "steps_per_run": self.steps_per_run,
+            "total_steps": len(d) * self.steps_per_run,
+            "wall_seconds": self.wall_seconds,
+            "throughput_steps_per_s": self.throughput,
+            "cpu_count": cpu_count(),
+            "versions": package_versions(),
+            "created": self.created,
+        }
+
+
+def _progress_bar(total: int, desc: str, enabled: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="run", file=sys.stderr, disable=not enabled, dynamic_ncols=True)
+
+
+def sweep(
+    exp: Experiment,
+    *,
+    samples: int | None = None,
+    seed: int | None = None,
+    executor: str | Any = "local",
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> SweepResult:
+    """Draw the samples, run each closed loop on the executor, measure the deviation of each."""
+    if exp.tolerances is None:
+        raise InputError(exp.source, "tolerances", None, "a tolerances: section (system, samples, seed, parameters) for sweep")
+    n = samples if samples is not None else exp.tolerances.samples
+    if n < 1:
+        raise InputError("<argument>", "--samples", n, "at least 1 sample")
+    s = seed if seed is not None else exp.tolerances.seed
+    label = exp.tolerances.system
+    prepared = prepare(exp)
+    side = prepared.sides[label]
+    params = tolerance_specs(exp, side.plant)
+    values = draw_values(params, n, s)
+    check_physical(exp, side.plant, params, values)
+    plants = [as_built(side.plant, side.nominal, {p.name: float(v) for p, v in zip(params, row, strict=True)}) for row in values]
+    native = uses_native_pd(prepared, label)
+    context = RunContext(prepared, label, native, reference_of(prepared, label))
+    with open_executor(executor, native=native, scheduler=scheduler) as plan:
+        nominal = run_chunk(Chunk(context, (side.plant,), 1))[0]
+        with _progress_bar(n, f"sweep {exp.name}", progress) as bar:
+            start = time.perf_counter()
+            outputs = run_plants(context, plants, plan, progress=bar.update)
+            wall = time.perf_counter() - start
+    return SweepResult(
+        experiment=exp,
+        label=label,
+        seed=s,
+        parameters=params,
+        values=values,
+        deviation=np.array([o.deviation for o in outputs], dtype=float),
+        per_joint=np.array([o.per_joint for o in outputs], dtype=float),
+        nominal_deviation=float(nominal.deviation),  # type: ignore[arg-type]
+        path="native PD (mujoco.rollout)" if native else "python loop (runner.simulate_side)",
+        executor=plan.name,
+        steps_per_run=round(side.duration / side.timestep),
+        wall_seconds=wall,
+    )
+
+
+# ================================================================== writing
+def write_samples_csv(result: SweepResult, path: Path) -> Path:
+    n_joints = result.per_joint.shape[1]
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(
+            ["sample"]
+            + [f"{p.name} [{p.unit}]" if p.unit else p.name for p in result.parameters]
+            + ["deviation"]
+            + [f"deviation_joint{j + 1}" for j in range(n_joints)]
+            + ["within_tolerance"]
+        )
+        for i in range(len(result.deviation)):
+            w.writerow(
+                [i]
+                + [repr(float(v)) for v in result.values[i]]
+                + [repr(float(result.deviation[i]))]
+                + [repr(float(v)) for v in result.per_joint[i]]
+                + [bool(result.within[i])]
+            )
+    return path
+
+
+def write_histogram(result: SweepResult, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d = result.deviation
+    positive = d[d > 0]
+    lo = float(min(positive.min(), result.tolerance)) if positive.size else result.tolerance / 10
+    hi = float(max(d.max(), result.tolerance))
+    bins = np.logspace(math.log10(lo) - 0.05, math.log10(hi) + 0.05, 40)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.hist(np.clip(d, bins[0], None), bins=bins, color="#4c72b0", alpha=0.85)
+    ax.axvline(result.tolerance, color="#c44e52", lw=2, label=f"tolerance {result.tolerance:g}")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"max nondimensional joint-angle deviation  max$_\tau$ $|\hat q - \hat q_{\mathrm{other}}|$ (rad)")
+    ax.set_ylabel("samples")
+    ax.set_title(f"{result.experiment.name}: {len(d)} as-built {result.label} arms, yield {result.yield_fraction:.1%}")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_sweep(result: SweepResult, results_root: Path) -> Path:
+    """``results/<experiment>/sweep-<run-id>/``: samples.csv, summary.json, histogram.png (written whole, then renamed)."""
+    import shutil
+
+    from equiv_bench.report import new_run_dir
+
+    tmp, final = new_run_dir(results_root, result.experiment.name, prefix="sweep-")
+    try:
+        write_samples_csv(result, tmp / "samples.csv")
+        (tmp / "summary.json").write_text(json.dumps(result.summary(), indent=2) + "\n")
+        write_histogram(result, tmp / "histogram.png")
+        tmp.rename(final)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return final
