@@ -64,6 +64,8 @@ def simulate(
     where: str = "simulation",
 ) -> Trajectory:
     """Run ``duration`` seconds from rest at ``q0``; ``reference(t)`` gives the target."""
+    if sample_steps < 1 or log_stride < 1:
+        raise ValueError(f"sample_steps and log_stride must be >= 1, got {sample_steps} and {log_stride}")
     disable_autoreset(model)
     d = mujoco.MjData(model)
     n = controller.n_joints
@@ -73,49 +75,77 @@ def simulate(
     n_steps = round(duration / h)
     n_log = n_steps // log_stride + 2  # every log_stride-th step, and the final state
     t_log = np.empty(n_log)
-    q_log, qd_log, u_log = (np.empty((n_log, n)) for _ in range(3))
+    qd_log, u_log = np.empty((n_log, n)), np.empty((n_log, n))
     qpos_log = np.empty((n_log, model.nq))
     extra_log = {name: np.zeros((n_log, n)) for name in controller.logged}
     tip_info = _rigid_tip_local(model)
     tip_log = np.empty((n_log, 3)) if tip_info else None
-    defl_log = np.empty((n_log, 3)) if tip_info and tip_info[1] >= 0 else None
+    # The deflection needs the hub's pose at each logged state; it is computed after the loop.
+    hub_R_log = np.empty((n_log, 9)) if tip_info and tip_info[1] >= 0 else None
+    hub_x_log = np.empty((n_log, 3)) if hub_R_log is not None else None
     controller.reset()
     dt = sample_steps * h
     # Views into MjData stay valid for its lifetime; binding them once keeps the loop lean.
     q_view, qd_view, ctrl_view = d.qpos[:n], d.qvel[:n], d.ctrl[:n]
+    qpos_view, force_view = d.qpos, d.actuator_force[:n]
+    if tip_info is not None:
+        site, hub, _ = tip_info
+        site_view, hub_x_view, hub_R_view = d.site_xpos[site], d.xpos[hub], d.xmat[hub]
     step, forward = mujoco.mj_step, mujoco.mj_forward
-    j = 0
-    for k in range(n_steps + 1):
-        if k % sample_steps == 0 and k < n_steps:
-            ctrl_view[:] = controller(d.time, q_view, qd_view, reference(d.time), dt)
-        logging = k % log_stride == 0 or k == n_steps
-        if logging:
+    # Control every sample_steps steps and log every log_stride steps, as a plain per-step loop
+    # would; the steps in between run in MuJoCo's C loop (mj_step with nstep is exactly nstep
+    # calls of mj_step), so a zero-order hold or a sparse log costs no Python per step.
+    j = k = next_sample = next_log = 0
+    while True:
+        if k == next_sample and k < n_steps:
+            t = d.time
+            ctrl_view[:] = controller(t, q_view, qd_view, reference(t), dt)
+            next_sample += sample_steps
+        if k == next_log or k == n_steps:
             t_log[j] = d.time
-            q_log[j] = q_view
             qd_log[j] = qd_view
-            qpos_log[j] = d.qpos
-            for name, arr in extra_log.items():
-                arr[j] = controller.last[name]
-        if k < n_steps:
-            step(model, d)  # its forward pass computes forces and positions at state k
-        else:
-            forward(model, d)
-        if logging:
-            u_log[j] = d.actuator_force[:n]
-            if tip_info is not None:
-                site, hub, local = tip_info
-                tip_log[j] = d.site_xpos[site]  # type: ignore[index]
-                if defl_log is not None:
-                    R = d.xmat[hub].reshape(3, 3)
-                    defl_log[j] = R.T @ (d.site_xpos[site] - d.xpos[hub]) - local
+            qpos_log[j] = qpos_view
+            if extra_log:
+                last = controller.last
+                for name, arr in extra_log.items():
+                    arr[j] = last[name]
+            if k < n_steps:
+                step(model, d)  # its forward pass computes forces and positions at state k
+            else:
+                forward(model, d)
+            u_log[j] = force_view
+            if tip_log is not None:
+                tip_log[j] = site_view
+                if hub_R_log is not None:
+                    hub_R_log[j] = hub_R_view
+                    hub_x_log[j] = hub_x_view  # type: ignore[index]
             j += 1
+            if k == n_steps:
+                break
             if j % _CHECK_EVERY_LOGS == 0:
                 check_healthy(model, d, where)
+            next_log += log_stride
+            k += 1
+        else:
+            stop = next_sample if next_sample < next_log else next_log
+            if stop > n_steps:
+                stop = n_steps
+            if stop == k + 1:
+                step(model, d)
+            else:
+                step(model, d, stop - k)
+            k = stop
     check_healthy(model, d, where)
+    deflection = None
+    if hub_R_log is not None and tip_log is not None and hub_x_log is not None:
+        # Tip minus the rigid tip, in the hub frame: R^T (tip - hub) - local, row by row. The
+        # stacked matmul makes the same BLAS gemv call per row as ``R.T @ v`` does for one row.
+        R_T = hub_R_log[:j].reshape(j, 3, 3).transpose(0, 2, 1)
+        deflection = np.matmul(R_T, (tip_log[:j] - hub_x_log[:j])[:, :, None])[:, :, 0] - tip_info[2]  # type: ignore[index]
     return Trajectory(
-        t=t_log[:j], q=q_log[:j], qd=qd_log[:j], u=u_log[:j],
+        t=t_log[:j], q=qpos_log[:j, :n].copy(), qd=qd_log[:j], u=u_log[:j],
         tip=None if tip_log is None else tip_log[:j],
-        deflection=None if defl_log is None else defl_log[:j],
+        deflection=deflection,
         qpos=qpos_log[:j],
         extra={k: v[:j] for k, v in extra_log.items()},
         timestep=h, sample_steps=sample_steps, steps=n_steps,

@@ -24,8 +24,12 @@ from equiv_bench.units import Dimension
 
 
 def sat(x: np.ndarray) -> np.ndarray:
-    """The saturation of Eq. 30: ``x`` clipped to ``[-1, 1]``."""
-    return np.clip(x, -1.0, 1.0)
+    """The saturation of Eq. 30: ``x`` clipped to ``[-1, 1]``.
+
+    ``minimum(maximum(x, -1), 1)`` is what ``np.clip`` computes, without its Python-level
+    dispatch (about 3 us of a 2-element call).
+    """
+    return np.minimum(np.maximum(x, -1.0), 1.0)
 
 
 class SlidingMode(Controller):
@@ -40,6 +44,10 @@ class SlidingMode(Controller):
         self._data = mujoco.MjData(self.design_model)
         self._M = np.zeros((self.design_model.nv, self.design_model.nv))
         self._dofs = np.arange(self.n_joints)
+        # Views into the design data, bound once (they stay valid for its lifetime).
+        n, d = self.n_joints, self._data
+        self._q, self._qd, self._bias, self._passive = d.qpos[:n], d.qvel[:n], d.qfrc_bias[:n], d.qfrc_passive[:n]
+        self._Mn = self._M[:n, :n]
 
     def sliding_variable(self, q: np.ndarray, qd: np.ndarray, target: Target) -> np.ndarray:
         """``sigma = lambda (q - q_ref) + (qd - qd_ref)``."""
@@ -47,11 +55,12 @@ class SlidingMode(Controller):
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
         m, d = self.design_model, self._data
-        d.qpos[: self.n_joints] = q
-        d.qvel[: self.n_joints] = qd
+        self._q[:] = q
+        self._qd[:] = qd
         mujoco.mj_forward(m, d)
         mujoco.mj_fullM(m, d, self._M)
-        sigma = self.sliding_variable(q, qd, target)
-        acc = target.qdd - self.gains["lambda"] * (qd - target.qd) - self.gains["K"] * sat(sigma / self.gains["Delta"])
-        n = self.n_joints
-        return (d.qfrc_bias - d.qfrc_passive)[:n] + self._M[:n, :n] @ acc
+        lam = self.gains["lambda"]
+        qd_err = qd - target.qd
+        sigma = lam * (q - target.q) + qd_err  # sliding_variable(), sharing qd - qd_ref with acc
+        acc = target.qdd - lam * qd_err - self.gains["K"] * sat(sigma / self.gains["Delta"])
+        return (self._bias - self._passive) + self._Mn @ acc
