@@ -12,6 +12,8 @@ import json
 import platform
 import shutil
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -122,6 +124,19 @@ def new_run_dir(results_root: Path, experiment: str, prefix: str = "") -> tuple[
     raise OutputExistsError(f"no free run id under {parent}")
 
 
+@contextmanager
+def staged_run_dir(results_root: Path, experiment: str, prefix: str = "") -> Iterator[tuple[Path, Path]]:
+    """Yield ``(temporary dir, final dir)``; the temporary one becomes the final one only when
+    the block completes, and is removed on any error, so no half-written result is left."""
+    tmp, final = new_run_dir(results_root, experiment, prefix)
+    try:
+        yield tmp, final
+        tmp.rename(final)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
 def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
     """``trajectories.npz`` (both systems, dimensional and nondimensional) and one CSV per system."""
     arrays: dict[str, np.ndarray] = {}
@@ -160,8 +175,7 @@ def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
 def write_run(result: RunResult, results_root: Path) -> Path:
     """Write the whole run folder; returns its final path."""
     exp = result.prepared.experiment
-    tmp, final = new_run_dir(results_root, exp.name)
-    try:
+    with staged_run_dir(results_root, exp.name) as (tmp, final):
         (tmp / "report.json").write_text(json.dumps(report_dict(result), indent=2) + "\n")
         for label, side in result.prepared.sides.items():
             (tmp / f"{label}.xml").write_text(side.xml)
@@ -171,8 +185,4 @@ def write_run(result: RunResult, results_root: Path) -> Path:
             from equiv_bench.plots import write_plots
 
             write_plots(result, tmp)
-        tmp.rename(final)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return final

@@ -35,7 +35,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import shutil
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -392,10 +391,9 @@ def write_plots(result: SensitivityResult, folder: Path) -> list[Path]:
 
 def write_sensitivity(result: SensitivityResult, results_root: Path) -> Path:
     """``results/<experiment>/sensitivity-<run-id>/``: json, ranked csv, npz of X, plots (written whole, then renamed)."""
-    from equiv_bench.report import new_run_dir
+    from equiv_bench.report import staged_run_dir
 
-    tmp, final = new_run_dir(results_root, result.experiment.name, prefix="sensitivity-")
-    try:
+    with staged_run_dir(results_root, result.experiment.name, prefix="sensitivity-") as (tmp, final):
         (tmp / "sensitivity.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
         write_csv(result, tmp / "sensitivity.csv")
         np.savez_compressed(
@@ -406,8 +404,4 @@ def write_sensitivity(result: SensitivityResult, results_root: Path) -> Path:
             normalised=np.stack([r.normalised for r in result.rows]) if result.rows else np.zeros((0, *result.q.shape)),
         )
         write_plots(result, tmp)
-        tmp.rename(final)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return final

@@ -567,17 +567,10 @@ def write_histogram(result: SweepResult, path: Path) -> Path:
 
 def write_sweep(result: SweepResult, results_root: Path) -> Path:
     """``results/<experiment>/sweep-<run-id>/``: samples.csv, summary.json, histogram.png (written whole, then renamed)."""
-    import shutil
+    from equiv_bench.report import staged_run_dir
 
-    from equiv_bench.report import new_run_dir
-
-    tmp, final = new_run_dir(results_root, result.experiment.name, prefix="sweep-")
-    try:
+    with staged_run_dir(results_root, result.experiment.name, prefix="sweep-") as (tmp, final):
         write_samples_csv(result, tmp / "samples.csv")
         (tmp / "summary.json").write_text(json.dumps(result.summary(), indent=2) + "\n")
         write_histogram(result, tmp / "histogram.png")
-        tmp.rename(final)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return final
