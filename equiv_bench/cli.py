@@ -35,7 +35,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _import_mujoco() -> str | None:
+    """``import mujoco`` reads MUJOCO_GL once and fails on a backend it cannot load; say so in one line."""
+    try:
+        import mujoco  # noqa: F401
+    except Exception as exc:  # RuntimeError (bad value), AttributeError/ImportError (library missing)
+        gl = os.environ.get("MUJOCO_GL", "<unset>")
+        return (
+            f"MuJoCo could not start with MUJOCO_GL={gl} ({type(exc).__name__}: {exc}); "
+            "unset MUJOCO_GL or set it to egl (Debian: libegl1 libgl1-mesa-dri) or osmesa (Debian: libosmesa6)"
+        )
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    problem = _import_mujoco()
+    if problem is not None:
+        print(f"equiv-bench: error: {problem}", file=sys.stderr)
+        return 2
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -207,6 +207,16 @@ def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str] | N
     return [k for k in current.model_fields if k != "source"]
 
 
+def _plain(msg: str) -> str:
+    """pydantic's wording made to read after 'expected' ("Input should be > 0" -> "> 0")."""
+    msg = msg.removeprefix("Value error, ")
+    for prefix in ("Input should be ", "Input should "):
+        if msg.startswith(prefix):
+            msg = msg.removeprefix(prefix)
+            break
+    return msg.replace("a valid dictionary or instance of Duration", "a duration such as {tau: 10} or {system1: 10 s}")
+
+
 def load_experiment(path: str | Path) -> Experiment:
     """Load and validate an experiment file into an :class:`Experiment`."""
     p = Path(path)
@@ -214,10 +224,16 @@ def load_experiment(path: str | Path) -> Experiment:
     for key in ("system1", "system2"):
         if key in data:
             data[key] = _as_ref(data[key])
+    if "kind" in data and "parameters" in data:
+        raise InputError(p, "kind", data["kind"], "an experiment file (this is a system file: use it as system1/system2 of an experiment)")
+    if "fix" in data and "system" in data:
+        raise InputError(p, "fix", "...", "an experiment file (this is a design file: use it as {design: ...} in an experiment)")
     try:
         exp = Experiment.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
+        # An unknown key first: a misspelt key also shows up as a missing one.
+        errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")
+        err = errors[0]
         loc = tuple(x for x in err["loc"] if not (isinstance(x, str) and x.startswith("function-")))
         key = ".".join(str(x) for x in loc) or "<top level>"
         if err["type"] == "extra_forbidden":
@@ -225,7 +241,10 @@ def load_experiment(path: str | Path) -> Experiment:
             expected = f"one of the keys {', '.join(allowed)}" if allowed else "no such key"
             raise InputError(p, key, err.get("input"), expected) from None
         value = err.get("input")
-        if isinstance(value, dict) and err["type"] == "value_error":
-            value = yaml.safe_dump(value, default_flow_style=True).strip()
-        raise InputError(p, key, value, err["msg"].removeprefix("Value error, ")) from None
+        if err["type"] == "missing":
+            raise InputError(p, key, None, f"the key '{loc[-1]}'") from None
+        if isinstance(value, dict):
+            value = yaml.safe_dump(value, default_flow_style=True, width=10**6).strip()
+            value = value if len(value) <= 120 else value[:117] + "..."
+        raise InputError(p, key, value, _plain(err["msg"])) from None
     return exp.model_copy(update={"source": str(p)})

@@ -101,7 +101,9 @@ def write_plots(result: RunResult, folder: Path) -> list[Path]:
         _overlay(
             result,
             "torque",
-            r"torque $\hat H = H / (m l^2 \Omega^2)$",
+            r"torque $\hat H = H / (m_1 k_1^2 \Omega^2)$"
+            if result.prepared.sides["system1"].nominal.kind == "rigid_arm"
+            else r"torque $\hat H = H / (m l^2 \Omega^2)$",
             "Control torques, nondimensional (Fig. 4 / 7)",
             folder / "torques.png",
         ),

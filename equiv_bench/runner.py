@@ -142,6 +142,9 @@ def parse_gains(cls: type[Controller], exp: Experiment, n: int) -> dict[str, np.
     """The controller gains of the experiment file, in SI, checked against the declared dimensions."""
     dims = cls.dimensions()
     raw = exp.controller.gains
+    for name, value in raw.items():  # a misspelt gain is reported as unknown, not as the one missing
+        if name not in dims:
+            raise InputError(exp.source, f"controller.gains.{name}", value, f"a gain of {exp.controller.kind}: {', '.join(dims)}")
     for name in cls.PARAMS:
         if name not in raw:
             raise InputError(

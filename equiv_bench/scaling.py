@@ -112,8 +112,10 @@ class PiMismatch:
 
     @property
     def relative(self) -> float:
-        scale = max(abs(self.value1), abs(self.value2))
-        return abs(self.value2 - self.value1) / scale if scale > 0 else 0.0
+        """``(Pi_2 - Pi_1) / |Pi_1|``: system 2's error relative to system 1 (inf if Pi_1 = 0)."""
+        if self.value1 == 0:
+            return 0.0 if self.value2 == 0 else math.inf
+        return (self.value2 - self.value1) / abs(self.value1)
 
     def to_dict(self) -> dict[str, object]:
         return {"group": f"Pi_{self.name}", "system1": self.value1, "system2": self.value2, "relative_difference": self.relative}
@@ -126,7 +128,7 @@ def differing_groups(system1: System, system2: System, base: Sequence[str] | Non
     out = []
     for name in dict.fromkeys([*g1, *g2]):
         m = PiMismatch(name, g1.get(name, 0.0), g2.get(name, 0.0))
-        if m.relative > rtol:
+        if abs(m.relative) > rtol:
             out.append(m)
     return out
 

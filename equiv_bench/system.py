@@ -182,7 +182,7 @@ def system_from_dict(data: Mapping[str, Any], source: str = "<memory>") -> Syste
     _check_complete(kind, params, options, source)
     controller = _parse_controller(data["controller"], source) if data.get("controller") is not None else None
     n_joints = len([k for k in params if k.startswith("m") and k[1:].isdigit()]) if kind == "rigid_arm" else 2
-    for gain, qs in (controller.gains.items() if controller else ()):
+    for gain, qs in controller.gains.items() if controller else ():
         if len(qs) not in (1, n_joints):
             raise InputError(source, f"controller.gains.{gain}", [q.text for q in qs], f"one value or {n_joints} (one per joint)")
     base = data.get("base", DEFAULT_BASE[kind])

@@ -163,6 +163,13 @@ def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "
     return Quantity(magnitude, _dimension_of(q, file, key, text), str(text))
 
 
+def display_si(value: float, dimension: Dimension, digits: int = 6) -> str:
+    """For tables: ``digits`` significant digits in SI base units (``format_si`` keeps all)."""
+    full = format_si(value, dimension)
+    unit = full.partition(" ")[2]
+    return f"{value:.{digits}g}" + (f" {unit}" if unit else "")
+
+
 def format_si(value: float, dimension: Dimension) -> str:
     """Write an SI value with its base units, e.g. ``7.2e-05 kg m^2``."""
     units = {"M": "kg", "L": "m", "T": "s", "A": "A", "Theta": "K"}

@@ -109,6 +109,10 @@ def select_backend() -> tuple[str, type]:
     if requested:
         if requested not in _BACKEND_MODULES:
             raise RenderUnavailableError(f"MUJOCO_GL={requested!r} cannot render offscreen here; use one of egl, osmesa, glfw")
+        if requested == "glfw" and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise RenderUnavailableError(
+                "MUJOCO_GL=glfw needs a display, and there is none; use MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri)"
+            )
         try:
             return requested, _context_class(requested)
         except Exception as exc:

@@ -106,7 +106,7 @@ def test_design_text(capsys):
     rc, out, err = run(capsys, "design", RIGID_DESIGN)
     assert rc == 0 and err == ""
     assert "system 1: moon_arm    system 2: earth_arm" in out
-    for word in ("time", "length", "mass", "torque", "lambda (controller)"):
+    for word in ("time", "length", "mass", "torque", "lambda (system 1's gains, Eq. 27)"):
         assert word in out
 
 

@@ -40,7 +40,7 @@ def test_negative_control_fails_by_a_wide_margin(results: dict[str, RunResult]) 
     assert not r.equivalent
     assert r.comparison.max_error("q") > 1e4 * r.prepared.experiment.tolerance
     assert [m.name for m in r.differing] == ["M2"]
-    assert r.differing[0].relative == pytest.approx(0.1 / 1.1, rel=1e-9)
+    assert r.differing[0].relative == pytest.approx(0.10, rel=1e-9)  # relative to system 1
 
 
 def test_fig3_moon_run_lasts_4_66_times_the_earth_run(results: dict[str, RunResult]) -> None:

@@ -10,7 +10,7 @@ from equiv_bench.commands.render import add_video_options, video_options
 from equiv_bench.experiment import load_experiment
 from equiv_bench.report import write_run
 from equiv_bench.runner import RunResult, run
-from equiv_bench.video import describe, render_result, select_backend
+from equiv_bench.video import RenderUnavailableError, describe, render_result, select_backend
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,7 +34,9 @@ def summary(result: RunResult, folder: Path) -> list[str]:
         f"  time scale (1/2) {1 / result.prepared.scales.time:.6g}, torque scale (1/2) {1 / result.prepared.scales.torque:.6g}",
     ]
     if result.differing:
-        lines.append("  pi groups that differ: " + ", ".join(f"Pi_{m.name} ({m.relative:.2%})" for m in result.differing))
+        lines.append("  pi groups that differ (system 2 vs 1): " + ", ".join(f"Pi_{m.name} ({m.relative:+.2%})" for m in result.differing))
+    elif not result.equivalent:
+        lines.append("  no pi group differs: the difference comes from the simulation settings (an unscaled step or sample period?)")
     lines += [f"  report: {folder / 'report.json'}", f"  plots:  {folder}/*.png"]
     return lines
 
@@ -49,7 +51,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     folder = write_run(result, args.results)
     video = None
     if options is not None:
-        video = render_result(result, folder, options)
+        try:
+            video = render_result(result, folder, options)
+        except Exception as exc:  # the run itself is complete and kept
+            print("\n".join(summary(result, folder)))
+            raise RenderUnavailableError(f"rendering failed ({type(exc).__name__}: {exc}); the run is kept in {folder}") from None
     if args.json:
         out = {"equivalent": result.equivalent, "run_dir": str(folder), "max_q_error": result.comparison.max_error("q")}
         print(json.dumps(out | ({"video": str(video.video)} if video else {})))

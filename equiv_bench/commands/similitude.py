@@ -11,7 +11,7 @@ from equiv_bench.pi_groups import pi_groups, system_base
 from equiv_bench.scaling import NAMED_DIMENSIONS, audit_controllers
 from equiv_bench.system import System, load_system
 from equiv_bench.tables import format_table, print_json
-from equiv_bench.units import format_si, parse_quantity
+from equiv_bench.units import Quantity, display_si, format_si, parse_quantity
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -108,13 +108,18 @@ def cmd_design(args: argparse.Namespace) -> int:
     else:
         s1, s2 = design.system1, design.system2
         print(f"system 1: {s1.name}    system 2: {s2.name}    fixed: " + ", ".join(f"{k} = {v}" for k, v in data["fixed"].items()))
-        rows = [(k, s1.parameters[k].text, q.text) for k, q in s2.parameters.items()]
+
+        def show(q: Quantity) -> str:
+            return display_si(q.value, q.dimension)
+
+        rows = [(k, show(s1.parameters[k]), show(q)) for k, q in s2.parameters.items()]
         if s1.controller and s2.controller:
             rows += [
-                (f"{g} (controller)", ", ".join(q.text for q in s1.controller.gains[g]), ", ".join(q.text for q in qs))
+                (f"{g} (system 1's gains, Eq. 27)", ", ".join(show(q) for q in s1.controller.gains[g]), ", ".join(show(q) for q in qs))
                 for g, qs in s2.controller.gains.items()
             ]
         print(format_table(["parameter", s1.name, s2.name], rows))
+        print("(6 significant digits in SI; --json and --write keep full precision)")
         print()
         sc = data["scales"]
         print(
