@@ -76,3 +76,49 @@ def test_diverging_simulation_is_an_error_with_no_result(tmp_path: Path, capsys:
     assert len(err.splitlines()) == 1, err
     assert "diverged" in err and "timestep" in err
     assert not any((tmp_path / "results").rglob("*")) if (tmp_path / "results").exists() else True
+
+
+def test_misspelt_key_is_reported_not_the_missing_one(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """'durration' is named as unknown (with the allowed keys), not 'duration' as missing."""
+    data = _with(["duration"], _DELETE)
+    data["durration"] = {"tau": 5}
+    exp = tmp_path / "typo.yaml"
+    exp.write_text(yaml.safe_dump(data))
+    assert main(["run", str(exp)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert re.search(r"durration: got \{'tau': 5\}; expected one of the keys name, .*duration", err), err
+
+
+def test_misspelt_gain_is_reported_as_unknown(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    data = _with(["controller", "gains", "Ki"], _DELETE)
+    data["controller"]["gains"]["Kii"] = "1 N*m/(rad*s)"
+    exp = tmp_path / "gain.yaml"
+    exp.write_text(yaml.safe_dump(data))
+    assert main(["run", str(exp)]) == 2
+    assert re.search(r"controller\.gains\.Kii: .*expected a gain of pid", capsys.readouterr().err)
+
+
+@pytest.mark.parametrize(
+    ("file", "pattern"),
+    [("systems/rigid_arm_moon.yaml", "this is a system file"), ("designs/rigid_arm_earth.yaml", "this is a design file")],
+)
+def test_run_on_a_system_or_design_file_says_so(capsys: pytest.CaptureFixture[str], file: str, pattern: str) -> None:
+    assert main(["run", str(EXPERIMENTS / file)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and pattern in err, err
+
+
+@pytest.mark.parametrize("gl", ["foo", "osmesa"])
+def test_unusable_mujoco_gl_is_one_line(gl: str) -> None:
+    """`import mujoco` fails on a bad MUJOCO_GL; the CLI says so in one line, exit 2 (osmesa: only where it is missing)."""
+    import os
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "equiv_bench.cli", "--help"], env=os.environ | {"MUJOCO_GL": gl}, capture_output=True, text=True
+    )
+    if gl == "osmesa" and proc.returncode == 0:
+        pytest.skip("osmesa is installed here: nothing to report")
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "MUJOCO_GL" in proc.stderr and "Traceback" not in proc.stderr
