@@ -1,4 +1,4 @@
-# Manufacturing tolerances on the Earth prototype of Sec. VI.A (issue 5): the Moon arm
+# Manufacturing tolerances on the Earth prototype of Sec. VI.A: the Moon arm
 # (system 1) and its Earth prototype (system 2), a PD law designed on the Earth arm and mapped
 # to the Moon by Eq. 32, a set-point move from (0, 0) to (pi/2, -pi/2). The nominal pair is
 # equivalent to rounding; `equiv-bench sensitivity` ranks the pi groups of the Earth arm and
@@ -7,7 +7,7 @@
 # J1yy and J2yy are not toleranced: for these thin links J_yy = J_zz to within J_xx (a real
 # body's inertias), so J_yy cannot vary on its own by more than J_xx / J_yy = 0.035%.
 name: rigid_arm_pd_tolerances
-description: Earth prototype built within machining tolerances, PD set-point move (issue 5)
+description: Earth prototype built within machining tolerances, PD set-point move
 system1: systems/rigid_arm_moon.yaml
 system2: {design: designs/rigid_arm_earth.yaml}
 controller:

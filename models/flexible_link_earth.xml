@@ -10,8 +10,8 @@
   </default>
 
   <worldbody>
-    <geom name="floor" size="2 2 0.1" pos="0.5 0 -1.5" type="plane" rgba="0.85 0.85 0.8 1"/>
-    <camera name="side" quat="0.7071067811865476 0.7071067811865475 0 0" pos="0.5 -1.6 0"/>
+    <geom name="floor" size="2 2 0.1" pos="0.5 0 -0.9" type="plane" rgba="0.85 0.85 0.8 1"/>
+    <camera name="side" quat="0.7071067811865476 0.7071067811865475 0 0" pos="0.5 -2.4 0.25"/>
     <light name="light" castshadow="false" pos="0.5 -1 2" dir="0 0.5 -1"/>
     <body name="hub">
       <inertial pos="0.025 0 0" mass="0.013500000000000002" diaginertia="2.2500000000000002e-07 2.925000000000001e-06 2.925000000000001e-06"/>

@@ -200,7 +200,7 @@ def flexible_link_spec(system: System, segments: int | None = None, *, layout: s
     world.add_geom(
         name="floor",
         type=mujoco.mjtGeom.mjGEOM_PLANE,
-        pos=[0.5 * ln, 0.0, -1.5 * ln],
+        pos=[0.5 * ln, 0.0, -0.9 * ln],
         size=[2.0 * ln, 2.0 * ln, 0.1 * ln],
         rgba=[0.85, 0.85, 0.8, 1.0],
     )
@@ -212,9 +212,10 @@ def flexible_link_spec(system: System, segments: int | None = None, *, layout: s
         bulbradius=0.02 * ln,
         castshadow=False,
     )
-    # Looking along +y at the middle of the link: at 45 degrees fovy a distance of 1.6 l
-    # frames the link and its swing up and down.
-    world.add_camera(name="side", pos=[0.5 * ln, -1.6 * ln, 0.0], xyaxes=[1.0, 0.0, 0.0, 0.0, 0.0, 1.0], ipd=0.068 * ln)
+    # Looking along +y from 2.4 l, 0.25 l above the hub: at 45 degrees fovy the view spans
+    # about -0.75 l .. 1.25 l vertically, so a 1 rad raise of the link stays in frame, and the
+    # floor (at -0.9 l) shows at the bottom.
+    world.add_camera(name="side", pos=[0.5 * ln, -2.4 * ln, 0.25 * ln], xyaxes=[1.0, 0.0, 0.0, 0.0, 0.0, 1.0], ipd=0.068 * ln)
 
     hub = world.add_body(name="hub", pos=[0.0, 0.0, 0.0])
     hub.add_joint(name="joint1", type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(_Z), armature=p.Ih1)
