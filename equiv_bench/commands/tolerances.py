@@ -80,12 +80,12 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
         return 0
     print(f"{exp.name}: sensitivity of q_hat to the pi groups of {result.label} ({result.runs} runs, {result.path}, {result.executor})")
     print(f"  budget {result.budget:g} rad; S = max |X_j| |Pi_j| (rad per 100% change); allowed = budget / S (parameter alone)")
-    print(f"  {'rank':>4}  {'parameter':<10} {'group':<22} {'Pi':>10} {'S':>10} {'allowed':>9} {'abs. allowed':>14}  step")
+    print(f"  {'rank':>4}  {'parameter':<10} {'group':<30} {'Pi':>10} {'S':>10} {'allowed':>9} {'abs. allowed':>14}  step")
     for row in result.table():
         rank = f"{row['rank']}" if row["kind"] == "pi_group" else f"b{row['rank']}"
         absolute = f"{_fmt(row['allowed_absolute'])} {row['unit']}".strip()
         print(
-            f"  {rank:>4}  {row['parameter']:<10} {row['group']:<22.22} {_fmt(row['Pi'], '.4g'):>10} {_fmt(row['S_rad_per_100pct']):>10} "
+            f"  {rank:>4}  {row['parameter']:<10} {row['group']:<30} {_fmt(row['Pi'], '.4g'):>10} {_fmt(row['S_rad_per_100pct']):>10} "
             f"{_fmt(row['allowed_relative'] * 100 if row['allowed_relative'] is not None else None, '.3g'):>8}% {absolute:>14}  {row['step']:g}"
         )
     if result.skipped:
