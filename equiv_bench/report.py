@@ -24,6 +24,7 @@ import numpy as np
 from equiv_bench.errors import OutputExistsError
 from equiv_bench.pi_groups import pi_groups
 from equiv_bench.runner import LABELS, RunResult
+from equiv_bench.units import format_si
 
 
 def package_versions() -> dict[str, str]:
@@ -94,6 +95,7 @@ def report_dict(result: RunResult) -> dict[str, Any]:
                 "duration_s": s.duration,
                 "steps": result.trajectories[label].steps,
                 "gains": {k: v.tolist() for k, v in s.gains.items()},
+                "gain_units": {k: format_si(1.0, prep.controller_cls.dimensions()[k]).partition(" ")[2] or "1" for k in s.gains},
                 "wall_seconds": result.wall_seconds.get(label),
             }
             for label, s in sides.items()

@@ -89,6 +89,7 @@ def test_run_folder_contents_and_no_overwrite(results: dict[str, RunResult], tmp
     assert report["scale_factors"]["system1_over_system2"]["time"] == pytest.approx(4.638, rel=1e-3)
     assert {g["name"] for g in report["pi_groups"]["system1"]} >= {"Pi_g", "Pi_M2"}
     assert "mujoco" in report["versions"]
+    assert report["systems"]["system2"]["gain_units"] == {"lambda": "s^-1", "K": "s^-2", "Delta": "s^-1"}
     for f in ("trajectories.npz", "system1.csv", "system2.csv", "angles.png", "torques.png", "error.png", "system1.xml"):
         assert (first / f).is_file(), f
     npz = np.load(first / "trajectories.npz")
