@@ -33,7 +33,7 @@ from equiv_bench.reference import JointReference
 from equiv_bench.scaling import PiMismatch, ScaleFactors, differing_groups
 from equiv_bench.simulate import Trajectory, simulate
 from equiv_bench.system import System, load_system, system_from_dict
-from equiv_bench.units import TIME, parse_quantity
+from equiv_bench.units import TIME, format_si, parse_quantity
 
 LABELS = ("system1", "system2")
 
@@ -101,14 +101,10 @@ def load_side(ref: SystemRef, exp: Experiment, label: str) -> tuple[System, Syst
         if name not in nominal.parameters:
             raise InputError(exp.source, f"{label}.errors.{name}", err, f"a parameter of {nominal.name}: {', '.join(nominal.parameters)}")
         q = nominal.parameters[name]
-        params[name] = f"{q.value * (1 + err)!r} {_si_unit(params[name])}"
+        params[name] = format_si(q.value * (1 + err), q.dimension)
     params.update(ref.set)
     plant = system_from_dict(data | {"name": f"{nominal.name}_as_built"}, source=f"{exp.source} ({label} as built)")
     return nominal, plant
-
-
-def _si_unit(text: str) -> str:
-    return text.partition(" ")[2]
 
 
 def _seconds(value: str, exp: Experiment, key: str) -> float:

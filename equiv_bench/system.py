@@ -181,10 +181,6 @@ def system_from_dict(data: Mapping[str, Any], source: str = "<memory>") -> Syste
     options = _parse_options(kind, data.get("options") or {}, source)
     _check_complete(kind, params, options, source)
     controller = _parse_controller(data["controller"], source) if data.get("controller") is not None else None
-    n_joints = len([k for k in params if k.startswith("m") and k[1:].isdigit()]) if kind == "rigid_arm" else 2
-    for gain, qs in controller.gains.items() if controller else ():
-        if len(qs) not in (1, n_joints):
-            raise InputError(source, f"controller.gains.{gain}", [q.text for q in qs], f"one value or {n_joints} (one per joint)")
     base = data.get("base", DEFAULT_BASE[kind])
     if kind == "flexible_link" and "base" not in data and "rho" in params:
         base = ("rho", "l", "Omega")
@@ -200,6 +196,9 @@ def system_from_dict(data: Mapping[str, Any], source: str = "<memory>") -> Syste
         description=str(data.get("description", "")),
         source=source,
     )
+    for gain, qs in controller.gains.items() if controller else ():
+        if len(qs) not in (1, system.n_joints):
+            raise InputError(source, f"controller.gains.{gain}", [q.text for q in qs], f"one value or {system.n_joints} (one per joint)")
     known = system.quantities()
     for b in system.base:
         if b not in known:
