@@ -6,7 +6,7 @@ tables (docs/flexible_link.md quotes them):
 1. the Earth link (paper Table 4), horizontal plane, for N = 4 ... 40 segments: the first and
    second flexible frequencies and their relative errors, the local order
    ``log(e_prev / e) / log(N / N_prev)``, the fastest mode, the stability limit ``2 / omega_max``
-   of ``implicitfast`` and the default timestep;
+   (Euler and implicitfast alike) and the default timestep;
 2. the same first-frequency errors for the two other hinge layouts (full segments with a clamp
    spring of ``2 E I / dl``, and the naive ``E I / dl``), with the fitted slopes of
    ``log|error|`` against ``log N``;

@@ -48,7 +48,7 @@ from flexible_convergence import markdown, measure  # noqa: E402
 
 from equiv_bench.experiment import Duration, Experiment, Simulation, SystemRef, TimestepTau, load_experiment  # noqa: E402
 from equiv_bench.models.timestep import disable_autoreset  # noqa: E402
-from equiv_bench.runner import Prepared, SideSetup, apply_integrator, prepare, run, simulate_side  # noqa: E402
+from equiv_bench.runner import Prepared, SideSetup, apply_integrator, native_pd_reason, prepare, run, simulate_side  # noqa: E402
 from equiv_bench.system import load_system  # noqa: E402
 
 EXPERIMENTS = ROOT / "experiments"
@@ -203,10 +203,10 @@ def hand_loop(prepared: Prepared, side: SideSetup) -> tuple[float, np.ndarray]:
     return time.perf_counter() - start, d.qpos.copy()
 
 
-def testbench(prepared: Prepared, side: SideSetup) -> tuple[float, np.ndarray]:
+def testbench(prepared: Prepared, side: SideSetup, loop: str | None = None) -> tuple[float, np.ndarray]:
     """(c) the testbench's own run of one system: ``simulate_side`` (compile, controller, loop, logs)."""
     start = time.perf_counter()
-    traj = simulate_side(prepared, side)
+    traj = simulate_side(prepared, side, loop=loop)
     return time.perf_counter() - start, traj.qpos[-1].copy()
 
 
@@ -253,18 +253,20 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
         prepared = prepare(row.exp)
         side = prepared.sides[row.side]
         n_steps = steps_of(side)
-        best, final = timed_min(
-            {
-                "a": partial(raw_c_loop, prepared, side),
-                "b": partial(hand_loop, prepared, side),
-                "c": partial(testbench, prepared, side),
-                "c0": partial(testbench, prepared, quiet(side)),
-            },
-            rounds,
-        )
+        native = native_pd_reason(prepared, side) is None
+        fns = {
+            "a": partial(raw_c_loop, prepared, side),
+            "b": partial(hand_loop, prepared, side),
+            "c": partial(testbench, prepared, side),
+            "c0": partial(testbench, prepared, quiet(side)),
+        }
+        if native:
+            fns["cp"] = partial(testbench, prepared, side, "python")
+        best, final = timed_min(fns, rounds)
         us = {k: v / n_steps * 1e6 for k, v in best.items()}
         diff = float(np.max(np.abs(final["b"] - final["c"])))
         same = "identical" if diff == 0 else f"{diff:.1e} rad"
+        python_loop = f"{us['cp']:.2f} ({us['cp'] / us['b']:.2f})" if native else "(the same)"
         err = f"{measure(load_system(Path(row.exp.system1.file or '')), row.segments)['err1']:+.3%}" if row.segments else ""
         if side.sample_steps == 1:
             rate = "every step"
@@ -274,6 +276,7 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
             [
                 row.label,
                 rate,
+                "native PD" if native else "python",
                 f"{side.timestep * 1e6:.4g}",
                 f"{n_steps} / {side.log_stride}",
                 f"{us['a']:.2f}",
@@ -282,6 +285,7 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
                 f"**{us['c'] / us['b']:.2f}**",
                 f"{us['c'] / us['a']:.2f}",
                 f"{us['c0']:.2f} ({us['c0'] / us['b']:.2f})",
+                python_loop,
                 same,
                 err,
                 f"{best['c'] / side.duration:.3f}",
@@ -291,6 +295,7 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
     headers = [
         "experiment (system timed)",
         "control rate",
+        "(c) loop",
         "step h (us)",
         "steps / log stride",
         "(a) C loop",
@@ -299,6 +304,7 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
         "(c)/(b)",
         "(c)/(a)",
         "(c) logging first and last row only (/(b))",
+        "(c) with the law in Python (/(b))",
         "(b), (c) final state",
         "omega_1 error",
         "(c) wall s per simulated s",

@@ -14,7 +14,7 @@ the Earth arm of ``experiments/rigid_arm_pd_tolerances.yaml`` and ``os.cpu_count
 (e) for reference, the sliding-mode law (a Python-loop controller) swept on the process pool
     with the same tolerances (fewer samples: it is much slower);
 (f) for reference, ``mujoco.batch``: the same 200 sampled models (the runner's: motors,
-    ``implicitfast``) with the PD law vectorised in numpy between single steps, on every core
+    the model's integrator) with the PD law vectorised in numpy between single steps, on every core
     (the alternative to the native path; checked against the Python loop).
 
 Each figure is the best of ``--repeat`` runs. Prints a Markdown table (docs/tolerances.md

@@ -154,10 +154,17 @@ class Simulation(_Strict):
     timestep: Literal["model"] | TimestepTau | TimestepSeconds = "model"
     """``model``: each model's default step (which scales with ``1/Omega``)."""
     integrator: Literal["model", "Euler", "euler_explicit", "implicit", "implicitfast", "RK4"] = "model"
-    """``model``: the model's (implicitfast); ``euler_explicit``: Euler with damping explicit too
+    """``model``: the model's (Euler, which equals implicitfast on these models); ``euler_explicit``: Euler with damping explicit too
     (what compensation needs, and what it gets when this is ``model``)."""
     log_samples: int = Field(default=20000, ge=10)
     """At most this many logged samples per run (decimated from the physics steps)."""
+    log_between_samples: bool = False
+    """With a zero-order hold (``controller.period``), rows are logged at the controller's sample
+    instants only (what a digital controller sees; the log stride is a whole number of sample
+    periods). ``true`` logs between them too, as if there were no hold."""
+    loop: Literal["auto", "python"] = "auto"
+    """``auto``: a plain PD law applied every step runs as MuJoCo actuators (the closed loop in
+    MuJoCo's C loop, equal to the Python loop to rounding); ``python``: every law in Python."""
 
 
 class Output(_Strict):

@@ -6,7 +6,8 @@ Stages, in order (data flows one way):
    the scale factors between the nominal systems, the controller gains on both sides
    (designed on one, mapped by Eq. 27 to the other), steps and sample periods in each
    system's seconds.
-2. :func:`simulate_both`: compile each as-built system's MJCF text and run it in MuJoCo.
+2. :func:`simulate_side`: compile each as-built system's MJCF text and run it in MuJoCo
+   (a plain PD law as MuJoCo actuators, :func:`native_pd_reason`; anything else in Python).
 3. :func:`evaluate`: nondimensionalise, compare on a common tau grid, decide.
 
 :mod:`equiv_bench.report` writes what this returns.
@@ -25,6 +26,8 @@ import numpy as np
 from equiv_bench.compare import Comparison, References, compare, nondimensionalize
 from equiv_bench.controllers import Controller, load_controller_class, scale_gains
 from equiv_bench.controllers.compensation import Compensated
+from equiv_bench.controllers.native_pd import NativePDCommand, actuator_reason, make_native
+from equiv_bench.controllers.pd import PD
 from equiv_bench.design import load_design
 from equiv_bench.errors import InputError
 from equiv_bench.experiment import Duration, Experiment, SystemRef
@@ -229,8 +232,12 @@ def prepare(exp: Experiment) -> Prepared:
             sample_steps=sample_steps,
             log_stride=max(1, math.ceil(n_steps / exp.simulation.log_samples)),
         )
-    # The same logging instants on both systems when their steps scale.
+    # The same logging instants on both systems when their steps scale; with a hold, on the
+    # controller's sample instants (unless simulation.log_between_samples).
     stride = max(s.log_stride for s in sides.values())
+    holds = {s.sample_steps for s in sides.values()}
+    if len(holds) == 1 and (hold := holds.pop()) > 1 and not exp.simulation.log_between_samples:
+        stride = math.ceil(stride / hold) * hold
     integrator = exp.simulation.integrator
     if integrator == "model" and exp.controller.compensation:
         integrator = "euler_explicit"  # Eq. 25 cancels the damping only if it is explicit too
@@ -270,22 +277,64 @@ def apply_integrator(model: mujoco.MjModel, integrator: str) -> None:
         model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
 
 
-def simulate_side(prepared: Prepared, side: SideSetup) -> Trajectory:
-    """Compile the side's own MJCF and run it closed loop."""
+def plant_model(side: SideSetup) -> mujoco.MjModel:
+    """The side's own MJCF compiled, with the experiment's step and integrator."""
     model = mujoco.MjModel.from_xml_string(side.xml)
     model.opt.timestep = side.timestep
     apply_integrator(model, side.integrator)
-    controller = make_controller(prepared, side)
+    return model
+
+
+def native_pd_reason(prepared: Prepared, side: SideSetup, model: mujoco.MjModel | None = None) -> str | None:
+    """Why the side's law cannot run as MuJoCo actuators (:mod:`~equiv_bench.controllers.native_pd`), or ``None``.
+
+    It can when it is the plain PD law applied every step (no hold, no compensation), its
+    reference is a set-point or ``K_P > 0`` on every joint, the plant has one torque motor per
+    joint, the integrator is Euler or implicitfast, and ``simulation.loop`` is ``auto``.
+    """
+    exp = prepared.experiment
+    if exp.simulation.loop != "auto":
+        return f"simulation.loop is {exp.simulation.loop}"
+    if prepared.controller_cls is not PD:
+        return f"controller {exp.controller.kind} is not the plain PD law"
+    if exp.controller.compensation or side.compensate:
+        return "compensation (Eq. 25) needs the Python loop"
+    if side.sample_steps != 1:
+        return "a zero-order hold longer than one step"
+    if exp.reference.min_jerk is not None and np.any(side.gains["Kp"] <= 0):
+        return "a moving reference needs Kp > 0 on every joint"
+    return actuator_reason(model if model is not None else plant_model(side), side.nominal.n_joints)
+
+
+def simulate_side(prepared: Prepared, side: SideSetup, *, loop: str | None = None) -> Trajectory:
+    """Compile the side's own MJCF and run it closed loop.
+
+    ``loop``: ``None`` decides by :func:`native_pd_reason`; ``"python"`` forces the law into Python.
+    """
+    model = plant_model(side)
     Omega = side.Omega
+    ref = prepared.reference
+    native = loop != "python" and native_pd_reason(prepared, side, model) is None
+    if native:
+        make_native(model, side.gains, side.nominal.n_joints)
+        controller: Controller = NativePDCommand(side.gains, side.nominal.n_joints)
+        # The command is constant once the reference holds (tau >= move_tau; the margin keeps
+        # the first held call past the move in floating point too).
+        constant_after = max(ref.move_tau, 0.0) / Omega * (1 + 1e-12)
+    else:
+        controller = make_controller(prepared, side)
+        constant_after = None
     return simulate(
         model,
         controller,
-        lambda t: prepared.reference.target(t, Omega),
-        prepared.reference.start,
+        lambda t: ref.target(t, Omega),
+        ref.start,
         side.duration,
         sample_steps=side.sample_steps,
         log_stride=side.log_stride,
         where=f"{prepared.experiment.source}: {side.label} ({side.plant.name})",
+        constant_after=constant_after,
+        loop="native_pd" if native else "python",
     )
 
 

@@ -4,6 +4,11 @@ The loop is the plain MuJoCo loop: at every sample instant (every ``sample_steps
 steps; zero-order hold in between) the controller reads ``q, qd`` and writes ``ctrl``;
 states are logged every ``log_stride`` steps. MuJoCo's silent auto-reset is switched off, and
 a diverged run raises :class:`SimulationError` (:func:`check_healthy`).
+
+A controller whose output depends on time only from some instant on (the command of a PD law
+run as MuJoCo actuators, :mod:`equiv_bench.controllers.native_pd`, once the reference holds)
+is called no more after that instant (``constant_after``): the steps between logged rows
+then run entirely in MuJoCo's C loop.
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ class Trajectory:
     timestep: float = 0.0
     sample_steps: int = 1
     steps: int = 0
+    loop: str = "python"  #: ``python`` (the law in Python at every sample) or ``native_pd`` (the law in MuJoCo's actuators)
 
 
 def _rigid_tip_local(model: mujoco.MjModel) -> tuple[int, int, np.ndarray] | None:
@@ -62,8 +68,14 @@ def simulate(
     sample_steps: int = 1,
     log_stride: int = 1,
     where: str = "simulation",
+    constant_after: float | None = None,
+    loop: str = "python",
 ) -> Trajectory:
-    """Run ``duration`` seconds from rest at ``q0``; ``reference(t)`` gives the target."""
+    """Run ``duration`` seconds from rest at ``q0``; ``reference(t)`` gives the target.
+
+    ``constant_after``: the controller's output is the same at every sample from this time (s)
+    on, so it is called once at or past it and then held. ``loop`` is recorded in the result.
+    """
     if sample_steps < 1 or log_stride < 1:
         raise ValueError(f"sample_steps and log_stride must be >= 1, got {sample_steps} and {log_stride}")
     disable_autoreset(model)
@@ -97,10 +109,12 @@ def simulate(
     # calls of mj_step), so a zero-order hold or a sparse log costs no Python per step.
     j = k = next_sample = next_log = 0
     while True:
-        if k == next_sample and k < n_steps:
+        if k == next_sample:  # the final state too, so its row holds the law at that state
             t = d.time
             ctrl_view[:] = controller(t, q_view, qd_view, reference(t), dt)
             next_sample += sample_steps
+            if constant_after is not None and t >= constant_after:
+                next_sample = n_steps + 1  # held from here to the end
         if k == next_log or k == n_steps:
             t_log[j] = d.time
             qd_log[j] = qd_view
@@ -148,5 +162,5 @@ def simulate(
         deflection=deflection,
         qpos=qpos_log[:j],
         extra={k: v[:j] for k, v in extra_log.items()},
-        timestep=h, sample_steps=sample_steps, steps=n_steps,
+        timestep=h, sample_steps=sample_steps, steps=n_steps, loop=loop,
     )  # fmt: skip

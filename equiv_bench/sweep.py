@@ -27,15 +27,10 @@ yield is the fraction of samples within the experiment's ``tolerance``.
 
 How a run is computed depends on the experiment only (never on the executor):
 
-* **native PD** (:func:`uses_native_pd`): a PD law with a zero-order hold of one step is the
-  general actuator ``force = Kp ctrl - Kp q - Kd qd`` with ``ctrl = q_ref + (Kd/Kp) qd_ref``,
-  so the closed loop runs inside MuJoCo's C loop, a chunk of arms per
-  ``mujoco.rollout`` call. The controller's ``Kd`` term is explicit in the Python loop; under
-  ``implicitfast`` MuJoCo would integrate the actuator's ``kv`` implicitly, so the native path
-  steps with ``Euler``, which treats joint damping implicitly exactly as ``implicitfast``
-  does and actuator ``kv`` explicitly. It reproduces the Python loop to rounding (1e-15 rad,
-  tested).
-* **python loop**: anything else, :func:`equiv_bench.runner.simulate_side` per run.
+* **native PD** (:func:`uses_native_pd`): a plain PD law applied every step runs as MuJoCo
+  actuators (:mod:`equiv_bench.controllers.native_pd`, as ``run`` runs it), a chunk of arms per
+  ``mujoco.rollout`` call. It reproduces the Python loop to rounding (1e-15 rad, tested).
+* **python loop**: anything else, :func:`equiv_bench.runner.simulate_side` per run, the law in Python.
 """
 
 from __future__ import annotations
@@ -55,14 +50,14 @@ import mujoco.rollout
 import numpy as np
 
 from equiv_bench.compare import References, compare, nondimensionalize
-from equiv_bench.controllers.pd import PD
+from equiv_bench.controllers.native_pd import NativePDCommand, make_native
 from equiv_bench.errors import InputError, SimulationError
 from equiv_bench.executors import ExecutorPlan, open_executor
 from equiv_bench.experiment import Experiment, ToleranceSpec
 from equiv_bench.models import build_spec, build_xml
 from equiv_bench.models.timestep import disable_autoreset
 from equiv_bench.parameters import find_spec
-from equiv_bench.runner import LABELS, Prepared, SideSetup, apply_integrator, prepare, simulate_side
+from equiv_bench.runner import LABELS, Prepared, SideSetup, apply_integrator, native_pd_reason, prepare, simulate_side
 from equiv_bench.system import System
 from equiv_bench.units import Quantity, format_si, parse_quantity
 
@@ -112,34 +107,9 @@ def side_for(context: RunContext, plant: System) -> SideSetup:
     return replace(side, plant=plant, xml=build_xml(plant), compensate=compensate)
 
 
-def native_pd_reason(prepared: Prepared, label: str) -> str | None:
-    """Why the side cannot take the native-PD path, or ``None`` when it can."""
-    exp = prepared.experiment
-    side = prepared.sides[label]
-    if prepared.controller_cls is not PD:
-        return f"controller {exp.controller.kind} is not the plain PD law"
-    if exp.controller.compensation or side.compensate:
-        return "compensation (Eq. 25) needs the Python loop"
-    if side.sample_steps != 1:
-        return "a zero-order hold longer than one step"
-    if exp.reference.min_jerk is not None and np.any(side.gains["Kp"] <= 0):
-        return "a moving reference needs Kp > 0 on every joint"
-    model = mujoco.MjModel.from_xml_string(side.xml)
-    apply_integrator(model, side.integrator)
-    if model.opt.integrator not in (mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST):
-        return f"integrator {mujoco.mjtIntegrator(model.opt.integrator).name} (native PD reproduces Euler and implicitfast only)"
-    for j in range(side.nominal.n_joints):
-        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
-        if a < 0 or model.actuator_trnid[a, 0] != mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"joint{j + 1}"):
-            return f"no motor{j + 1} on joint{j + 1}"
-        if model.actuator_gear[a, 0] != 1 or model.actuator_biastype[a] != mujoco.mjtBias.mjBIAS_NONE:
-            return f"motor{j + 1} is not a plain torque motor"
-    return None
-
-
 def uses_native_pd(prepared: Prepared, label: str) -> bool:
     """Whether the runs of ``label`` go through MuJoCo's C loop (decided by the experiment alone)."""
-    return native_pd_reason(prepared, label) is None
+    return native_pd_reason(prepared, prepared.sides[label]) is None
 
 
 def native_pd_model(side: SideSetup, plant: System) -> mujoco.MjModel:
@@ -150,43 +120,21 @@ def native_pd_model(side: SideSetup, plant: System) -> mujoco.MjModel:
     model = build_spec(plant).compile()
     model.opt.timestep = side.timestep
     apply_integrator(model, side.integrator)
-    if model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST:
-        model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER  # actuator kv explicit, joint damping implicit
     disable_autoreset(model)
-    kp, kd = side.gains["Kp"], side.gains["Kd"]
-    limit = side.gains.get("tau_max")
-    for j in range(side.nominal.n_joints):
-        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
-        model.actuator_gaintype[a] = mujoco.mjtGain.mjGAIN_FIXED
-        model.actuator_gainprm[a] = 0.0
-        model.actuator_gainprm[a, 0] = kp[j]
-        model.actuator_biastype[a] = mujoco.mjtBias.mjBIAS_AFFINE
-        model.actuator_biasprm[a] = 0.0
-        model.actuator_biasprm[a, 1] = -kp[j]
-        model.actuator_biasprm[a, 2] = -kd[j]
-        # The Python loop clips the law's torque (tau_max gain) and the motor clips ctrl = torque
-        # (the plant's ctrlrange): here both clip the actuator force instead.
-        bounds = [float(limit[j])] if limit is not None else []
-        if model.actuator_ctrllimited[a]:
-            bounds.append(float(model.actuator_ctrlrange[a, 1]))
-        model.actuator_ctrllimited[a] = 0
-        if bounds:
-            model.actuator_forcelimited[a] = 1
-            model.actuator_forcerange[a] = (-min(bounds), min(bounds))
+    make_native(model, side.gains, side.nominal.n_joints)
     return model
 
 
 def native_pd_control(prepared: Prepared, side: SideSetup, nstep: int) -> np.ndarray:
-    """``ctrl = q_ref + (Kd/Kp) qd_ref`` at each step's time (MuJoCo's accumulated ``d.time``), ``(1, nstep, n)``."""
+    """The command at each step's time (MuJoCo's accumulated ``d.time``), ``(1, nstep, n)``."""
     ref = prepared.reference
+    command = NativePDCommand(side.gains, side.nominal.n_joints)
     if ref.move_tau <= 0:
-        return np.asarray(ref.goal, dtype=float).reshape(1, 1, -1)
-    kp, kd = side.gains["Kp"], side.gains["Kd"]
+        return command(0.0, ref.start, ref.start, ref.target(0.0, side.Omega), side.timestep).reshape(1, 1, -1)
     times = np.concatenate([[0.0], np.cumsum(np.full(nstep - 1, side.timestep))]) if nstep > 0 else np.zeros(0)
     ctrl = np.empty((1, nstep, len(ref.goal)))
     for k, t in enumerate(times):
-        target = ref.target(float(t), side.Omega)
-        ctrl[0, k] = target.q + (kd / kp) * target.qd
+        ctrl[0, k] = command(float(t), ref.start, ref.start, ref.target(float(t), side.Omega), side.timestep)
     return ctrl
 
 
@@ -231,7 +179,7 @@ def _loop_q_hat(chunk: Chunk) -> list[dict[str, np.ndarray]]:
     out = []
     for plant in chunk.plants:
         side = side_for(ctx, plant)
-        nd = nondimensionalize(simulate_side(ctx.prepared, side), References.of(side.nominal))
+        nd = nondimensionalize(simulate_side(ctx.prepared, side, loop="python"), References.of(side.nominal))
         out.append({"tau": nd["tau"], "q": nd["q"]})
     return out
 

@@ -1,7 +1,7 @@
 <mujoco model="earth_link">
   <compiler angle="radian" inertiafromgeom="false"/>
 
-  <option timestep="3.9028747738467647e-05" integrator="implicitfast"/>
+  <option timestep="3.9028747738467647e-05"/>
 
   <statistic extent="2" center="0.5 0 0"/>
 

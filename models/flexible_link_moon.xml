@@ -1,7 +1,7 @@
 <mujoco model="moon_link">
   <compiler angle="radian" inertiafromgeom="false"/>
 
-  <option timestep="0.0002282884963362551" gravity="0 0 -1.635" integrator="implicitfast"/>
+  <option timestep="0.0002282884963362551" gravity="0 0 -1.635"/>
 
   <statistic extent="11.404534585376881" center="2.8511336463442203 0 0"/>
 

@@ -1,7 +1,7 @@
 <mujoco model="earth_arm">
   <compiler angle="radian" inertiafromgeom="false"/>
 
-  <option timestep="0.0002155977666205522" integrator="implicitfast"/>
+  <option timestep="0.0002155977666205522"/>
 
   <default>
     <joint solreflimit="0.004311955332411044" solreffriction="0.004311955332411044"/>

@@ -1,7 +1,7 @@
 <mujoco model="moon_arm">
   <compiler angle="radian" inertiafromgeom="false"/>
 
-  <option timestep="0.001" gravity="0 0 -1.64" integrator="implicitfast"/>
+  <option timestep="0.001" gravity="0 0 -1.64"/>
 
   <default>
     <geom friction="1 0.05 0.001"/>

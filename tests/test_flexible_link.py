@@ -116,7 +116,7 @@ def test_layout_names_and_conventions(systems, models) -> None:
         a = m.actuator(j)
         assert m.joint(a.trnid[0]).name == "joint" + j[-1] and a.gear[0] == 1.0 and a.ctrllimited[0] == 0
     assert m.joint("joint1").armature[0] == s.value("Ih1") and m.joint("joint2").armature[0] == s.value("Ih2")
-    assert np.allclose(m.opt.gravity, [0, 0, -s.value("g")]) and m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert np.allclose(m.opt.gravity, [0, 0, -s.value("g")]) and m.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
     assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "side") >= 0
     assert (m.geom_contype == 0).all() and (m.geom_conaffinity == 0).all()
     d = mujoco.MjData(m)

@@ -93,3 +93,29 @@ def test_pair_differs_exactly_by_scale_factors(name1: str, name2: str, design_fi
         np.testing.assert_allclose(getattr(m2, field), getattr(m1, field), rtol=0, atol=1e-12, err_msg=field)
     np.testing.assert_allclose(m2.opt.gravity, m1.opt.gravity * scales.factor(L / T**2), rtol=1e-9)
     assert m2.opt.timestep == pytest.approx(m1.opt.timestep * scales.time, rel=1e-9)
+
+
+@pytest.mark.parametrize("damped", [False, True], ids=["undamped", "damped"])
+@pytest.mark.parametrize("name", COMMITTED)
+def test_euler_steps_exactly_as_implicitfast(name: str, damped: bool) -> None:
+    """The generated models' Euler (joint damping implicit) equals implicitfast bit for bit.
+
+    implicitfast differs from Euler only by the velocity derivatives of actuator and fluid
+    forces; plain torque motors have none. Euler is the cheaper of the two (models/timestep.py).
+    """
+    finals = []
+    for integrator in (mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST):
+        model = mujoco.MjModel.from_xml_path(str(_model_path(name)))
+        if damped:
+            model.dof_damping[:] = 0.5
+        model.opt.integrator = integrator
+        d = mujoco.MjData(model)
+        d.qpos[:2] = (0.4, -0.3)
+        rng = np.random.default_rng(0)
+        for _ in range(20):
+            d.ctrl[:] = rng.uniform(-1, 1, model.nu) * model.actuator_ctrlrange[:, 1].clip(max=1e3)
+            mujoco.mj_step(model, d, 50)
+        finals.append(np.concatenate([d.qpos, d.qvel, d.qacc]))
+    assert mujoco.mjtIntegrator(mujoco.MjModel.from_xml_path(str(_model_path(name))).opt.integrator).name == "mjINT_EULER"
+    assert np.array_equal(finals[0], finals[1])
+    assert np.abs(finals[0][:2] - (0.4, -0.3)).max() > 1e-4  # it moved

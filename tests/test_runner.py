@@ -74,7 +74,7 @@ def test_unscaled_step_error_is_set_by_the_integrator(tmp_path: Path) -> None:
         path.write_text(yaml.safe_dump(data))
         errors.append(run(load_experiment(path)).comparison.max_error("q"))
     assert errors[0] > 1e-6, "an unscaled step should not reproduce the scaled-step agreement"
-    assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.15), errors  # implicitfast is first order
+    assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.15), errors  # (semi-implicit) Euler is first order
 
 
 def test_run_folder_contents_and_no_overwrite(results: dict[str, RunResult], tmp_path: Path) -> None:

@@ -7,6 +7,13 @@ where ``omega_max`` is the model's fastest natural frequency (MUJOCO_NOTES.md). 
 is a quarter of that limit, and never coarser than ``1e-3 / Omega`` (a thousand steps per
 unit of nondimensional time), so it scales with ``1/Omega`` and two equivalent models get
 steps in the ratio of their time scales.
+
+The generated models step with MuJoCo's ``Euler``, which is semi-implicit and integrates joint
+damping implicitly, as ``implicitfast`` does; ``implicitfast`` adds only the velocity
+derivatives of actuator and fluid forces, and these models have neither (plain torque motors,
+no fluid). The two give bit-identical trajectories on every generated model (tested), and
+``Euler`` costs less per step: 7-15% on the rigid arm, 6-34% on the flexible link at 6-20
+segments (docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -24,7 +31,8 @@ STABILITY_LIMIT: dict[str, float] = {"Euler": 2.0, "implicit": 2.0, "implicitfas
 SAFETY = 0.25
 #: Nondimensional step ``Omega h`` used when nothing stiffer limits it.
 MAX_TAU_STEP = 1e-3
-DEFAULT_INTEGRATOR = "implicitfast"
+#: The generated models' integrator (equal to ``implicitfast`` on them, and cheaper; see above).
+DEFAULT_INTEGRATOR = "Euler"
 
 _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
 
@@ -45,7 +53,7 @@ def integrator_name(model: mujoco.MjModel) -> str:
         mujoco.mjtIntegrator.mjINT_RK4: "RK4",
         mujoco.mjtIntegrator.mjINT_IMPLICIT: "implicit",
         mujoco.mjtIntegrator.mjINT_IMPLICITFAST: "implicitfast",
-    }.get(model.opt.integrator, "implicitfast")
+    }.get(model.opt.integrator, DEFAULT_INTEGRATOR)
 
 
 def disable_autoreset(model: mujoco.MjModel) -> None:

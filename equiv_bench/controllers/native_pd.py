@@ -1,0 +1,86 @@
+"""The PD law (Eq. 32) as MuJoCo actuators, so the closed loop runs inside MuJoCo's C loop.
+
+``u = K_P (q_ref - q) + K_D (qd_ref - qd) = K_P c - K_P q - K_D qd`` with the command
+``c = q_ref + (K_D / K_P) qd_ref``: MuJoCo's general actuator with gain ``K_P`` and affine
+bias ``(0, -K_P, -K_D)`` on each joint computes exactly this force at every step, from the
+state of that step. Python only writes ``c``, and only while the reference moves; for a
+set-point it writes it once. The law and its gains are unchanged (the same Eq. 27 scaling);
+only where it is evaluated moves.
+
+What MuJoCo integrates differs from the Python loop in one place, and :func:`make_native`
+compensates it: under ``implicitfast`` MuJoCo would integrate the actuator's velocity gain
+implicitly, while the Python loop's ``K_D`` term is explicit (computed from the step's
+state). ``Euler`` treats joint damping implicitly exactly as ``implicitfast`` does and the
+actuator's velocity gain explicitly, so an ``implicitfast`` model is switched to ``Euler``.
+The torque limit ``tau_max`` (the law's clip) and the motor's ``ctrlrange`` (the plant's
+clip) both become the actuator's ``forcerange``. The result equals the Python loop to
+rounding (1e-15 rad on the shipped experiments, tested).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+
+from equiv_bench.controllers.base import Controller, Target
+from equiv_bench.controllers.pd import KD_DIM, KP_DIM
+
+
+def actuator_reason(model: mujoco.MjModel, n_joints: int) -> str | None:
+    """Why the model's motors cannot carry the PD law, or ``None``: one plain torque motor per joint."""
+    if model.opt.integrator not in (mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST):
+        return f"integrator {mujoco.mjtIntegrator(model.opt.integrator).name} (native PD reproduces Euler and implicitfast only)"
+    for j in range(n_joints):
+        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
+        if a < 0 or model.actuator_trnid[a, 0] != mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"joint{j + 1}"):
+            return f"no motor{j + 1} on joint{j + 1}"
+        if model.actuator_gear[a, 0] != 1 or model.actuator_biastype[a] != mujoco.mjtBias.mjBIAS_NONE:
+            return f"motor{j + 1} is not a plain torque motor"
+    return None
+
+
+def make_native(model: mujoco.MjModel, gains: Mapping[str, np.ndarray], n_joints: int) -> None:
+    """Turn ``motor1..n`` of ``model`` (in place) into the PD law of ``gains`` (``Kp``, ``Kd``, optional ``tau_max``)."""
+    if model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST:
+        model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER  # actuator kv explicit, joint damping implicit
+    kp, kd = np.broadcast_to(gains["Kp"], (n_joints,)), np.broadcast_to(gains["Kd"], (n_joints,))
+    limit = gains.get("tau_max")
+    for j in range(n_joints):
+        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
+        model.actuator_gaintype[a] = mujoco.mjtGain.mjGAIN_FIXED
+        model.actuator_gainprm[a] = 0.0
+        model.actuator_gainprm[a, 0] = kp[j]
+        model.actuator_biastype[a] = mujoco.mjtBias.mjBIAS_AFFINE
+        model.actuator_biasprm[a] = 0.0
+        model.actuator_biasprm[a, 1] = -kp[j]
+        model.actuator_biasprm[a, 2] = -kd[j]
+        # The Python loop clips the law's torque (tau_max) and the motor clips ctrl = torque
+        # (the plant's ctrlrange): here both clip the actuator force instead.
+        bounds = [float(np.broadcast_to(limit, (n_joints,))[j])] if limit is not None else []
+        if model.actuator_ctrllimited[a]:
+            bounds.append(float(model.actuator_ctrlrange[a, 1]))
+        model.actuator_ctrllimited[a] = 0
+        if bounds:
+            model.actuator_forcelimited[a] = 1
+            model.actuator_forcerange[a] = (-min(bounds), min(bounds))
+
+
+class NativePDCommand(Controller):
+    """The command ``c = q_ref + (K_D / K_P) qd_ref`` of a :func:`make_native` model (rad, not N m).
+
+    It reads the reference only (the feedback is in the actuators), so it is constant while
+    the reference is. A joint with ``K_P = 0`` gets ``c = q_ref`` (its gain multiplies ``c`` by 0).
+    """
+
+    PARAMS: ClassVar = {"Kp": KP_DIM, "Kd": KD_DIM}
+    OPTIONAL: ClassVar = {}
+
+    def reset(self) -> None:
+        kp, kd = self.gains["Kp"], self.gains["Kd"]
+        self._ratio = np.divide(kd, kp, out=np.zeros_like(kd), where=kp != 0)
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        return target.q + self._ratio * target.qd

@@ -1,0 +1,151 @@
+"""How ``simulate_side`` runs a law: PD as MuJoCo actuators, anything else in Python; the log grid.
+
+The native-PD run must give the Python loop's whole trajectory (every logged signal) to
+rounding, on a set-point, on a moving reference with joint damping and an active torque limit,
+and on the flexible link; laws it cannot carry must stay in Python. With a zero-order hold the
+rows fall on the controller's sample instants unless the file asks otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_sensitivity import trimmed_yaml
+
+from equiv_bench.controllers.base import Controller, Target
+from equiv_bench.experiment import load_experiment
+from equiv_bench.models import build_model
+from equiv_bench.reference import JointReference
+from equiv_bench.report import report_dict
+from equiv_bench.runner import native_pd_reason, prepare, run, simulate_side
+from equiv_bench.simulate import simulate
+from equiv_bench.system import load_system
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENTS = ROOT / "experiments"
+
+#: Rounding: the native and the Python loop differ only in the order of a few floating-point operations.
+ROUNDING = 1e-12
+
+
+def _worst_difference(path: Path) -> dict[str, float]:
+    """Largest |native - python| of every logged signal over both systems, each relative to its own scale."""
+    prepared = prepare(load_experiment(path))
+    worst: dict[str, float] = {}
+    for label, side in prepared.sides.items():
+        assert native_pd_reason(prepared, side) is None, label
+        fast = simulate_side(prepared, side)
+        slow = simulate_side(prepared, side, loop="python")
+        assert (fast.loop, slow.loop) == ("native_pd", "python")
+        assert np.array_equal(fast.t, slow.t)
+        for name in ("q", "qd", "u", "tip", "deflection", "qpos"):
+            a, b = getattr(fast, name), getattr(slow, name)
+            if b is None:
+                assert a is None, name
+                continue
+            scale = max(float(np.max(np.abs(b))), 1e-300)
+            worst[name] = max(worst.get(name, 0.0), float(np.max(np.abs(a - b))) / scale)
+    return worst
+
+
+def test_native_pd_equals_the_python_loop_on_a_set_point(tmp_path: Path) -> None:
+    path = trimmed_yaml(tmp_path, duration={"system2": "2 s"}, reference={"setpoint": {"start": [0, 0], "goal": ["pi/2", "-pi/2"]}})
+    worst = _worst_difference(path)
+    assert set(worst) == {"q", "qd", "u", "tip", "qpos"}
+    assert max(worst.values()) <= ROUNDING, worst
+
+
+def test_native_pd_with_min_jerk_damping_and_torque_limit(tmp_path: Path) -> None:
+    """ctrl = q_ref + Kd/Kp qd_ref while the reference moves; the torque limit binds at the start."""
+    path = trimmed_yaml(
+        tmp_path,
+        system2={"design": str(EXPERIMENTS / "designs/rigid_arm_earth.yaml"), "set": {"cv1": "0.5 kg*m^2/s", "cv2": "0.3 kg*m^2/s"}},
+        reference={"min_jerk": {"start": [0, 0], "goal": ["pi/2", "-pi/2"], "duration": {"system2": "0.5 s"}}},
+        controller={"kind": "pd", "designed_on": "system2", "gains": {"Kp": "400 N*m/rad", "Kd": "60 N*m*s/rad", "tau_max": "30 N*m"}},
+        duration={"system2": "1 s"},
+    )
+    prepared = prepare(load_experiment(path))
+    slow = simulate_side(prepared, prepared.sides["system2"], loop="python")
+    assert np.isclose(np.abs(slow.u).max(), 30.0, rtol=1e-12)  # the limit is reached, so it is tested
+    worst = _worst_difference(path)
+    assert max(worst.values()) <= ROUNDING, worst
+
+
+def test_native_pd_on_the_flexible_link(tmp_path: Path) -> None:
+    worst = _worst_difference(trimmed_yaml(tmp_path, "flexible_link_pd.yaml", duration={"system1": "0.3 s"}))
+    assert set(worst) == {"q", "qd", "u", "tip", "deflection", "qpos"}
+    assert max(worst.values()) <= ROUNDING, worst
+
+
+@pytest.mark.parametrize(
+    ("name", "why"),
+    [
+        ("rigid_arm_sliding_mode.yaml", "not the plain PD law"),
+        ("rigid_arm_pid.yaml", "not the plain PD law"),
+        ("rigid_arm_friction_compensated.yaml", "not the plain PD law"),
+    ],
+)
+def test_other_laws_stay_in_python(name: str, why: str) -> None:
+    prepared = prepare(load_experiment(EXPERIMENTS / name))
+    for side in prepared.sides.values():
+        assert why in (native_pd_reason(prepared, side) or "")
+
+
+def test_a_held_or_compensated_pd_law_and_loop_python_stay_in_python(tmp_path: Path) -> None:
+    held = prepare(load_experiment(trimmed_yaml(tmp_path, controller=_pd_controller(period={"system1": "10 ms"}))))
+    assert "zero-order hold" in (native_pd_reason(held, held.sides["system2"]) or "")
+    compensated = prepare(load_experiment(trimmed_yaml(tmp_path, controller=_pd_controller(compensation=True))))
+    assert "compensation" in (native_pd_reason(compensated, compensated.sides["system2"]) or "")
+    forced = prepare(load_experiment(trimmed_yaml(tmp_path, simulation={"loop": "python"})))
+    side = forced.sides["system2"]
+    assert "simulation.loop is python" in (native_pd_reason(forced, side) or "")
+    assert simulate_side(forced, replace(side, duration=0.05)).loop == "python"
+
+
+def _pd_controller(**extra: object) -> dict[str, object]:
+    data = load_experiment(EXPERIMENTS / "rigid_arm_pd_tolerances.yaml").controller.model_dump(mode="json", exclude_none=True)
+    return data | extra
+
+
+def test_report_names_the_loop_of_each_system(tmp_path: Path) -> None:
+    result = run(load_experiment(trimmed_yaml(tmp_path, duration={"system2": "0.2 s"})))
+    systems = report_dict(result)["systems"]
+    assert {label: s["loop"] for label, s in systems.items()} == {"system1": "native_pd", "system2": "native_pd"}
+
+
+class _Counting(Controller):
+    """Zero torque; counts its calls."""
+
+    calls = 0
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        type(self).calls += 1
+        return np.zeros(self.n_joints)
+
+
+def test_constant_after_stops_calling_the_controller() -> None:
+    model = build_model(load_system(EXPERIMENTS / "systems" / "rigid_arm_earth.yaml"))
+    ref = JointReference(np.zeros(2), np.ones(2))
+    h = model.opt.timestep
+    for after, expected in [(None, 1001), (0.0, 1), (10.5 * h, 12)]:  # 1000 steps and the final state
+        _Counting.calls = 0
+        simulate(model, _Counting({}, 2), lambda t: ref.target(t, 1.0), np.zeros(2), 1000 * h, log_stride=7, constant_after=after)
+        assert _Counting.calls == expected, after
+
+
+def test_rows_fall_on_the_sample_instants_of_a_hold(tmp_path: Path) -> None:
+    """rigid_arm_pid.yaml holds for 10 steps: its log stride is a multiple of 10, unless log_between_samples."""
+    shipped = prepare(load_experiment(EXPERIMENTS / "rigid_arm_pid.yaml"))
+    for side in shipped.sides.values():
+        assert side.sample_steps == 10
+        assert side.log_stride % 10 == 0
+    steps = round(shipped.sides["system2"].duration / shipped.sides["system2"].timestep)
+    path = trimmed_yaml(tmp_path, "rigid_arm_pid.yaml", simulation={"log_between_samples": True})
+    between = prepare(load_experiment(path))
+    assert between.sides["system2"].log_stride == int(np.ceil(steps / 20000)) < 10
+    traj = simulate_side(shipped, shipped.sides["system2"])
+    k = np.round(traj.t / traj.timestep).astype(int)
+    assert np.all(k[:-1] % 10 == 0)
