@@ -1,6 +1,6 @@
 """Closed-loop cost of the testbench against a hand-written MuJoCo loop and raw stepping (issue 8).
 
-Run: ``.venv/bin/python benchmarks/run.py`` (two to three minutes; ``--quick`` for a
+Run: ``.venv/bin/python benchmarks/run.py`` (about three minutes; ``--quick`` for a
 smoke run of a few seconds). Prints, as Markdown (docs/benchmarks.md quotes it), all measured in
 this one run:
 
@@ -9,15 +9,18 @@ this one run:
    (b) the shortest hand-written Python loop that applies the same controller at the same rate,
    (c) the testbench's own run of the same system (:func:`equiv_bench.runner.simulate_side`:
        compile the MJCF, build the controller, simulate and log; no plots, no video),
-   the ratios (c)/(b) and (c)/(a), (c) again with logging reduced to the first and last rows,
-   whether (b) and (c) end in the same state, and for the flexible link the first-frequency
-   error against the analytic hub-beam value and the wall time of (c) per simulated second;
-2. the cost of one logged row;
-3. scaling: ``simulate_side`` against duration (rigid arm) and against the segment count
+   the ratios (c)/(b) and (c)/(a), the loop (c) used (native PD or python), (c) again with
+   logging reduced to the first and last rows, (c) as it ran before the second round of work
+   (the law in Python; rows between the samples of a hold), whether (b) and (c) end in the same
+   state, and for the flexible link the first-frequency error against the analytic hub-beam
+   value and the wall time of (c) per simulated second;
+2. the models' integrator: Euler against implicitfast, cost and final state;
+3. the cost of one logged row;
+4. scaling: ``simulate_side`` against duration (rigid arm) and against the segment count
    (flexible link), and the rule that predicts a run's time from them.
 
 Every timing is wall time (``time.perf_counter``), the minimum over interleaved rounds (a, b,
-c, ... in turn, so a busy machine slows all alike): at least ``--repeat`` rounds (default 3),
+c, ... in turn, so a busy machine slows all alike): at least ``--repeat`` rounds (default 5),
 more while a measurement has used less than ``--budget`` seconds (default 4), at most 15.
 The load average is printed before and after.
 """
@@ -27,6 +30,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
+import math
 import os
 import platform
 import sys
@@ -260,13 +264,16 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
             "c": partial(testbench, prepared, side),
             "c0": partial(testbench, prepared, quiet(side)),
         }
-        if native:
-            fns["cp"] = partial(testbench, prepared, side, "python")
+        if native:  # the law in Python, as every law ran before the native path
+            fns["before"] = partial(testbench, prepared, side, "python")
+        elif side.sample_steps > 1:  # rows between the samples too, as before they fell on the sample instants
+            between = math.ceil(n_steps / row.exp.simulation.log_samples)
+            fns["before"] = partial(testbench, prepared, dataclasses.replace(side, log_stride=between))
         best, final = timed_min(fns, rounds)
         us = {k: v / n_steps * 1e6 for k, v in best.items()}
         diff = float(np.max(np.abs(final["b"] - final["c"])))
         same = "identical" if diff == 0 else f"{diff:.1e} rad"
-        python_loop = f"{us['cp']:.2f} ({us['cp'] / us['b']:.2f})" if native else "(the same)"
+        before = f"{us['before']:.2f} ({us['before'] / us['b']:.2f})" if "before" in us else "(the same)"
         err = f"{measure(load_system(Path(row.exp.system1.file or '')), row.segments)['err1']:+.3%}" if row.segments else ""
         if side.sample_steps == 1:
             rate = "every step"
@@ -285,7 +292,7 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
                 f"**{us['c'] / us['b']:.2f}**",
                 f"{us['c'] / us['a']:.2f}",
                 f"{us['c0']:.2f} ({us['c0'] / us['b']:.2f})",
-                python_loop,
+                before,
                 same,
                 err,
                 f"{best['c'] / side.duration:.3f}",
@@ -304,12 +311,56 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
         "(c)/(b)",
         "(c)/(a)",
         "(c) logging first and last row only (/(b))",
-        "(c) with the law in Python (/(b))",
+        "(c) as before: law in Python (native rows), rows between samples (held rows) (/(b))",
         "(b), (c) final state",
         "omega_1 error",
         "(c) wall s per simulated s",
     ]
     return headers, out
+
+
+# ------------------------------------------------------------------ the integrator
+def c_loop_with(prepared: Prepared, side: SideSetup, integrator: mujoco.mjtIntegrator) -> tuple[float, np.ndarray]:
+    """(a) with ``integrator`` and a small constant torque (so the arm moves); the final ``qpos, qvel``."""
+    model = plant(side)
+    model.opt.integrator = integrator
+    d = start_data(model, prepared)
+    d.ctrl[:] = 0.01 * model.actuator_ctrlrange[:, 1].clip(max=1e3)
+    n_steps = steps_of(side)
+    start = time.perf_counter()
+    mujoco.mj_step(model, d, nstep=n_steps)
+    return time.perf_counter() - start, np.concatenate([d.qpos, d.qvel])
+
+
+def integrator_table(rows: list[Row], rounds: Rounds) -> None:
+    """(a) with the models' Euler against implicitfast, and whether the two end in the same state."""
+    out, seen = [], set()
+    for row in rows:
+        prepared = prepare(row.exp)
+        side = prepared.sides[row.side]
+        key = (row.label.split(",")[0], row.segments)
+        if key in seen or side.integrator != "model":
+            continue
+        seen.add(key)
+        n_steps = steps_of(side)
+        best, final = timed_min(
+            {
+                "euler": partial(c_loop_with, prepared, side, mujoco.mjtIntegrator.mjINT_EULER),
+                "fast": partial(c_loop_with, prepared, side, mujoco.mjtIntegrator.mjINT_IMPLICITFAST),
+            },
+            rounds,
+        )
+        us = {k: v / n_steps * 1e6 for k, v in best.items()}
+        same = (
+            "identical"
+            if np.array_equal(final["euler"], final["fast"])
+            else f"differ by {np.abs(final['euler'] - final['fast']).max():.1e}"
+        )
+        name = row.label.split(",")[0] + (f", N = {row.segments}" if row.segments else "")
+        out.append([name, str(n_steps), f"{us['fast']:.2f}", f"{us['euler']:.2f}", f"{us['euler'] / us['fast'] - 1:+.0%}", same])
+    print("## The models' integrator: Euler against implicitfast, (a) C loop with a constant torque\n")
+    print(markdown(["model", "steps", "implicitfast us/step", "Euler us/step", "change", "final qpos, qvel"], out))
+    print()
 
 
 # ------------------------------------------------------------------ logging, scaling
@@ -507,7 +558,7 @@ FLEX_SECONDS = {6: 6.0, 10: 2.0, 20: 0.5}
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=3, help="least number of rounds per timing; the minimum is reported (default 3)")
+    parser.add_argument("--repeat", type=int, default=5, help="least number of rounds per timing; the minimum is reported (default 5)")
     parser.add_argument(
         "--budget", type=float, default=4.0, help="more rounds while a timing has used less than this many seconds (default 4)"
     )
@@ -539,6 +590,7 @@ def main(argv: list[str] | None = None) -> int:
         print("## Cost per physics step, microseconds (minimum over rounds)\n")
         print(markdown(headers, table))
         print()
+        integrator_table(rows, rounds)
         short = 0.1 if args.quick else 1.0
         log_cases = {
             "rigid arm, PD, 5.4 Earth s": (rigid_pd().model_copy(update={"duration": Duration(system2=f"{5.39 * short!r} s")}), "system2"),

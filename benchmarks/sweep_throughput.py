@@ -105,7 +105,7 @@ def batch_pd(samples: int, threads: int) -> tuple[float, float]:
     q_log.append(qpos[:, :n].copy())
     wall = time.perf_counter() - start
     ref = nondimensionalize(
-        simulate_side(prepared, side_for(RunContext(prepared, "system2", False), plants[0])), References.of(side.nominal)
+        simulate_side(prepared, side_for(RunContext(prepared, "system2", False), plants[0]), loop="python"), References.of(side.nominal)
     )["q"]
     return samples * nstep / wall, float(np.max(np.abs(np.stack(q_log)[:, 0] - ref)))
 
@@ -150,7 +150,7 @@ def main() -> int:
 
     prepared = prepare(exp)
     start = time.perf_counter()
-    traj = simulate_side(prepared, prepared.sides["system2"])
+    traj = simulate_side(prepared, prepared.sides["system2"], loop="python")
     loop_us = (time.perf_counter() - start) / traj.steps * 1e6
 
     batch, batch_err = best(lambda: batch_pd(args.samples, threads), 1)
@@ -184,7 +184,7 @@ def main() -> int:
     for what, path, executor, sps in rows:
         print(f"| {what} | {path} | {executor} | {sps:,.0f} | {threads * 1e6 / sps:.2f} | {sps / ol:.0%} |")
     print()
-    print(f"Python loop (runner.simulate_side, PD, one run, one thread): {loop_us:.2f} us per step.")
+    print(f"Python loop (runner.simulate_side(loop='python'), PD, one run, one thread): {loop_us:.2f} us per step.")
     print(f"Yield of the {args.samples}-sample PD sweep: {r_local.yield_fraction:.1%} within {exp.tolerance:g} rad.")
     print("The local, process-pool and serial sweeps gave bit-identical deviations.")
     print(f"mujoco.batch against the Python loop (sample 0): max |q difference| {batch_err:.1e} rad.")
