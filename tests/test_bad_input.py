@@ -160,22 +160,22 @@ CASES = [
     (
         "base_dependent_option",
         pi_groups_of(moon(), "--base", "m1,m2,Omega"),
-        r"base",
-        r"\['m1', 'm2', 'Omega'\]",
+        r"--base",
+        r"'m1,m2,Omega'",
         r"dimensionally independent base variables",
     ),
     (
         "base_unknown_name",
         pi_groups_of(moon(), "--base", "m1,k9,Omega"),
-        r"base",
-        r"'k9'",
+        r"--base",
+        r"'m1,k9,Omega'",
         r"a parameter or derived quantity of this system \(m1, ",
     ),
     (
         "base_misses_time",
         pi_groups_of(moon(), "--base", "m1,k1"),
-        r"base",
-        r"\['m1', 'k1'\]",
+        r"--base",
+        r"'m1,k1'",
         r"a base that spans L T\^-2 \(the dimension of g\)",
     ),
     (

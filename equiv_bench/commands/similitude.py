@@ -64,7 +64,12 @@ def pi_table(system: System, base: tuple[str, ...] | None = None) -> dict:
 
 def cmd_pi_groups(args: argparse.Namespace) -> int:
     system = load_system(args.system)
-    table = pi_table(system, _base_arg(system, args.base))
+    try:
+        table = pi_table(system, _base_arg(system, args.base))
+    except InputError as exc:
+        if args.base and exc.key == "base":  # the option's base, not the file's `base` key
+            raise InputError(exc.file, "--base", args.base, exc.expected) from None
+        raise
     if args.json:
         print_json(table)
         return 0
