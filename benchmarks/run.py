@@ -325,7 +325,7 @@ def c_loop_with(prepared: Prepared, side: SideSetup, integrator: mujoco.mjtInteg
     model = plant(side)
     model.opt.integrator = integrator
     d = start_data(model, prepared)
-    d.ctrl[:] = 0.01 * model.actuator_ctrlrange[:, 1].clip(max=1e3)
+    d.ctrl[:] = 0.01 * float(model.body_mass.sum() * model.stat.extent * 9.81)  # a torque of the weight's order
     n_steps = steps_of(side)
     start = time.perf_counter()
     mujoco.mj_step(model, d, nstep=n_steps)

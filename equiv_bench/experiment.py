@@ -158,10 +158,11 @@ class Simulation(_Strict):
     (what compensation needs, and what it gets when this is ``model``)."""
     log_samples: int = Field(default=20000, ge=10)
     """At most this many logged samples per run (decimated from the physics steps)."""
-    log_between_samples: bool = False
-    """With a zero-order hold (``controller.period``), rows are logged at the controller's sample
-    instants only (what a digital controller sees; the log stride is a whole number of sample
-    periods). ``true`` logs between them too, as if there were no hold."""
+    log_between_samples: Literal["auto"] | bool = "auto"
+    """With a zero-order hold (``controller.period``): ``false`` logs rows at the controller's
+    sample instants only (what a digital controller reads), ``true`` between them too (every
+    sample instant is still a row); ``auto`` (default) does the first when the sample instants
+    alone give at least 1000 rows (or ``log_samples``, if fewer), else the second."""
     loop: Literal["auto", "python"] = "auto"
     """``auto``: a plain PD law applied every step runs as MuJoCo actuators (the closed loop in
     MuJoCo's C loop, equal to the Python loop to rounding); ``python``: every law in Python."""

@@ -95,6 +95,7 @@ def report_dict(result: RunResult) -> dict[str, Any]:
                 "duration_s": s.duration,
                 "steps": result.trajectories[label].steps,
                 "loop": result.trajectories[label].loop,
+                "integrator": result.trajectories[label].integrator,
                 "log_stride": s.log_stride,
                 "gains": {k: v.tolist() for k, v in s.gains.items()},
                 "gain_units": {k: format_si(1.0, prep.controller_cls.dimensions()[k]).partition(" ")[2] or "1" for k in s.gains},

@@ -167,6 +167,30 @@ def parse_gains(cls: type[Controller], exp: Experiment, n: int) -> dict[str, np.
     return gains
 
 
+#: With ``log_between_samples: auto``, the rows fall on the sample instants only when there are at least this many.
+MIN_SAMPLE_ROWS = 1000
+
+
+def log_stride(n_steps: int, hold: int, log_samples: int, between: bool | str = "auto") -> int:
+    """Steps between logged rows: at most ``log_samples`` rows; with a hold of ``hold`` steps, every
+    sample instant a row.
+
+    ``between`` false: a whole number of sample periods (rows at the sample instants only);
+    true: the smallest divisor of the hold at least the plain stride (rows between the samples
+    too, and on each of them); ``auto``: the first when it gives at least
+    ``min(MIN_SAMPLE_ROWS, log_samples)`` rows.
+    """
+    stride = max(1, math.ceil(n_steps / log_samples))
+    if hold <= 1:
+        return stride
+    on_samples = math.ceil(stride / hold) * hold
+    if between == "auto":
+        between = n_steps // on_samples < min(MIN_SAMPLE_ROWS, log_samples)
+    if not between or stride >= hold:
+        return on_samples
+    return next(d for d in range(stride, hold + 1) if hold % d == 0)
+
+
 def prepare(exp: Experiment) -> Prepared:
     """Resolve everything a run needs, before any simulation (so bad input fails fast)."""
     systems = {label: load_side(getattr(exp, label), exp, label) for label in LABELS}
@@ -232,12 +256,13 @@ def prepare(exp: Experiment) -> Prepared:
             sample_steps=sample_steps,
             log_stride=max(1, math.ceil(n_steps / exp.simulation.log_samples)),
         )
-    # The same logging instants on both systems when their steps scale; with a hold, on the
-    # controller's sample instants (unless simulation.log_between_samples).
+    # The same logging instants on both systems when their steps scale (then the holds agree
+    # too; holds that differ, from an unscaled step in seconds, get the plain stride).
     stride = max(s.log_stride for s in sides.values())
     holds = {s.sample_steps for s in sides.values()}
-    if len(holds) == 1 and (hold := holds.pop()) > 1 and not exp.simulation.log_between_samples:
-        stride = math.ceil(stride / hold) * hold
+    if len(holds) == 1:
+        n_steps = max(round(s.duration / s.timestep) for s in sides.values())
+        stride = log_stride(n_steps, holds.pop(), exp.simulation.log_samples, exp.simulation.log_between_samples)
     integrator = exp.simulation.integrator
     if integrator == "model" and exp.controller.compensation:
         integrator = "euler_explicit"  # Eq. 25 cancels the damping only if it is explicit too
@@ -311,6 +336,8 @@ def simulate_side(prepared: Prepared, side: SideSetup, *, loop: str | None = Non
 
     ``loop``: ``None`` decides by :func:`native_pd_reason`; ``"python"`` forces the law into Python.
     """
+    if loop not in (None, "python"):
+        raise ValueError(f"loop must be None or 'python', not {loop!r}")
     model = plant_model(side)
     Omega = side.Omega
     ref = prepared.reference

@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.controllers.base import Controller, Target
-from equiv_bench.models.timestep import check_healthy, disable_autoreset
+from equiv_bench.models.timestep import check_healthy, disable_autoreset, integrator_name
 
 #: Logged samples between divergence checks inside the loop (a diverged run stops early).
 _CHECK_EVERY_LOGS = 500
@@ -42,6 +42,7 @@ class Trajectory:
     sample_steps: int = 1
     steps: int = 0
     loop: str = "python"  #: ``python`` (the law in Python at every sample) or ``native_pd`` (the law in MuJoCo's actuators)
+    integrator: str = ""  #: what MuJoCo stepped with, e.g. ``Euler`` or ``Euler (damping explicit)``
 
 
 def _rigid_tip_local(model: mujoco.MjModel) -> tuple[int, int, np.ndarray] | None:
@@ -56,6 +57,12 @@ def _rigid_tip_local(model: mujoco.MjModel) -> tuple[int, int, np.ndarray] | Non
         return site, -1, np.zeros(3)
     local = d.xmat[hub].reshape(3, 3).T @ (d.site_xpos[site] - d.xpos[hub])
     return site, hub, local
+
+
+def stepped_with(model: mujoco.MjModel) -> str:
+    """The model's integrator by name, noting explicit damping (``euler_explicit``)."""
+    explicit = model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_EULERDAMP
+    return integrator_name(model) + (" (damping explicit)" if explicit else "")
 
 
 def simulate(
@@ -109,7 +116,7 @@ def simulate(
     # calls of mj_step), so a zero-order hold or a sparse log costs no Python per step.
     j = k = next_sample = next_log = 0
     while True:
-        if k == next_sample:  # the final state too, so its row holds the law at that state
+        if k == next_sample:  # the final state too when it is a sample instant (always without a hold)
             t = d.time
             ctrl_view[:] = controller(t, q_view, qd_view, reference(t), dt)
             next_sample += sample_steps
@@ -162,5 +169,5 @@ def simulate(
         deflection=deflection,
         qpos=qpos_log[:j],
         extra={k: v[:j] for k, v in extra_log.items()},
-        timestep=h, sample_steps=sample_steps, steps=n_steps, loop=loop,
+        timestep=h, sample_steps=sample_steps, steps=n_steps, loop=loop, integrator=stepped_with(model),
     )  # fmt: skip

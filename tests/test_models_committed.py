@@ -112,10 +112,11 @@ def test_euler_steps_exactly_as_implicitfast(name: str, damped: bool) -> None:
         d = mujoco.MjData(model)
         d.qpos[:2] = (0.4, -0.3)
         rng = np.random.default_rng(0)
+        torque_scale = float(model.body_mass.sum() * model.stat.extent * 9.81)
         for _ in range(20):
-            d.ctrl[:] = rng.uniform(-1, 1, model.nu) * model.actuator_ctrlrange[:, 1].clip(max=1e3)
+            d.ctrl[:] = rng.uniform(-0.05, 0.05, model.nu) * torque_scale
             mujoco.mj_step(model, d, 50)
         finals.append(np.concatenate([d.qpos, d.qvel, d.qacc]))
     assert mujoco.mjtIntegrator(mujoco.MjModel.from_xml_path(str(_model_path(name))).opt.integrator).name == "mjINT_EULER"
     assert np.array_equal(finals[0], finals[1])
-    assert np.abs(finals[0][:2] - (0.4, -0.3)).max() > 1e-4  # it moved
+    assert abs(finals[0][0] - 0.4) > 1e-5  # joint 1 moved (on the flexible link it feels no gravity: the torque moved it)

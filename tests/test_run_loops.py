@@ -20,7 +20,7 @@ from equiv_bench.experiment import load_experiment
 from equiv_bench.models import build_model
 from equiv_bench.reference import JointReference
 from equiv_bench.report import report_dict
-from equiv_bench.runner import native_pd_reason, prepare, run, simulate_side
+from equiv_bench.runner import log_stride, native_pd_reason, prepare, run, simulate_side
 from equiv_bench.simulate import simulate
 from equiv_bench.system import load_system
 
@@ -72,6 +72,60 @@ def test_native_pd_with_min_jerk_damping_and_torque_limit(tmp_path: Path) -> Non
     assert np.isclose(np.abs(slow.u).max(), 30.0, rtol=1e-12)  # the limit is reached, so it is tested
     worst = _worst_difference(path)
     assert max(worst.values()) <= ROUNDING, worst
+
+
+@pytest.mark.parametrize(
+    ("gains", "plant"),
+    [
+        ({"tau_max": "5 N*m"}, {}),  # the law's limit, far below Kp |goal| (and below |goal| in rad x 1 N m)
+        ({}, {"tau_max1": "20 N*m", "tau_max2": "0.5 N*m"}),  # the plant's motors' ctrlrange
+        ({"tau_max": "0.8 N*m"}, {"tau_max1": "20 N*m", "tau_max2": "0.5 N*m"}),  # both
+    ],
+    ids=["law_limit", "motor_ctrlrange", "both"],
+)
+def test_native_pd_clips_the_torque_as_the_python_loop_does(tmp_path: Path, gains: dict[str, str], plant: dict[str, str]) -> None:
+    """Torque limits become the actuator's forcerange; the command (rad) itself is never clipped."""
+    controller = _pd_controller()
+    controller["gains"] = dict(controller["gains"]) | gains  # type: ignore[arg-type]
+    system2 = {"design": str(EXPERIMENTS / "designs/rigid_arm_earth.yaml"), "set": plant} if plant else None
+    changes: dict[str, object] = {"controller": controller, "duration": {"system2": "1 s"}}
+    if system2:
+        changes["system2"] = system2
+    path = trimmed_yaml(tmp_path, **changes)
+    prepared = prepare(load_experiment(path))
+    side = prepared.sides["system2"]
+    slow = simulate_side(prepared, side, loop="python")
+    law = float(gains["tau_max"].split()[0]) if gains else np.inf
+    limits = [min(law, float(plant.get(f"tau_max{j}", "inf N*m").split()[0])) for j in (1, 2)]
+    np.testing.assert_allclose(np.abs(slow.u).max(axis=0), limits, rtol=1e-12)  # each joint's limit binds
+    fast = simulate_side(prepared, side)
+    assert fast.loop == "native_pd"
+    for name in ("q", "qd", "u"):
+        a, b = getattr(fast, name), getattr(slow, name)
+        assert np.max(np.abs(a - b)) <= ROUNDING * np.max(np.abs(b)), name
+
+
+def test_native_pd_does_not_clip_the_command_at_tau_max(tmp_path: Path) -> None:
+    """A limit below the goal in rad (0.5 N m, goal 1 rad): the hub still reaches the goal, natively too."""
+    exp = load_experiment(trimmed_yaml(tmp_path, "flexible_link_pd.yaml", duration={"system1": "3 s"}))
+    controller = exp.controller.model_copy(update={"gains": exp.controller.gains | {"tau_max": "0.5 N*m"}})
+    prepared = prepare(exp.model_copy(update={"controller": controller}))
+    side = prepared.sides["system1"]
+    slow, fast = simulate_side(prepared, side, loop="python"), simulate_side(prepared, side)
+    assert fast.loop == "native_pd"
+    assert np.isclose(np.abs(slow.u[:, 0]).max(), 0.5, rtol=1e-12)  # the limit binds
+    assert fast.q[-1, 0] > 0.9  # the hub gets near its 1 rad goal (a clipped command would stop it at 0.5)
+    assert np.max(np.abs(fast.q - slow.q)) <= ROUNDING
+
+
+def test_the_final_row_holds_the_law_at_the_final_state(tmp_path: Path) -> None:
+    prepared = prepare(load_experiment(trimmed_yaml(tmp_path, duration={"system2": "0.3 s"})))
+    side = prepared.sides["system2"]
+    traj = simulate_side(prepared, side, loop="python")
+    goal = prepared.reference.target(traj.t[-1], side.Omega)
+    law = side.gains["Kp"] * (goal.q - traj.q[-1]) + side.gains["Kd"] * (goal.qd - traj.qd[-1])
+    assert np.array_equal(traj.u[-1], law)
+    assert not np.array_equal(traj.u[-1], traj.u[-2])
 
 
 def test_native_pd_on_the_flexible_link(tmp_path: Path) -> None:
@@ -137,15 +191,32 @@ def test_constant_after_stops_calling_the_controller() -> None:
 
 
 def test_rows_fall_on_the_sample_instants_of_a_hold(tmp_path: Path) -> None:
-    """rigid_arm_pid.yaml holds for 10 steps: its log stride is a multiple of 10, unless log_between_samples."""
+    """rigid_arm_pid.yaml holds for 10 steps and has 2,500 samples: rows on them (auto); true: between them too."""
     shipped = prepare(load_experiment(EXPERIMENTS / "rigid_arm_pid.yaml"))
     for side in shipped.sides.values():
-        assert side.sample_steps == 10
-        assert side.log_stride % 10 == 0
-    steps = round(shipped.sides["system2"].duration / shipped.sides["system2"].timestep)
-    path = trimmed_yaml(tmp_path, "rigid_arm_pid.yaml", simulation={"log_between_samples": True})
-    between = prepare(load_experiment(path))
-    assert between.sides["system2"].log_stride == int(np.ceil(steps / 20000)) < 10
+        assert (side.sample_steps, side.log_stride) == (10, 10)
     traj = simulate_side(shipped, shipped.sides["system2"])
     k = np.round(traj.t / traj.timestep).astype(int)
-    assert np.all(k[:-1] % 10 == 0)
+    assert np.all(k % 10 == 0) and len(k) == 2501
+    between = prepare(load_experiment(trimmed_yaml(tmp_path, "rigid_arm_pid.yaml", simulation={"log_between_samples": True})))
+    assert between.sides["system2"].log_stride == 2  # ceil(25000 / 20000), a divisor of 10
+
+
+@pytest.mark.parametrize(
+    ("n_steps", "hold", "log_samples", "between", "stride"),
+    [
+        (25000, 1, 20000, "auto", 2),  # no hold: the plain stride
+        (25000, 10, 20000, "auto", 10),  # 2,500 sample instants: rows on them
+        (25000, 10, 20000, True, 2),
+        (25000, 1000, 20000, "auto", 2),  # 25 sample instants are too few: between them too
+        (25000, 1000, 20000, False, 1000),
+        (25000, 7, 20000, True, 7),  # no divisor of 7 from 2 but 7 itself
+        (200000, 7, 20000, True, 14),  # the plain stride 10 passes the hold: whole periods
+        (25000, 10, 100, "auto", 250),  # log_samples caps the rows in every case
+    ],
+)
+def test_log_stride(n_steps: int, hold: int, log_samples: int, between: bool | str, stride: int) -> None:
+    got = log_stride(n_steps, hold, log_samples, between)
+    assert got == stride
+    assert n_steps // got + 1 <= log_samples + 1
+    assert hold % got == 0 or got % hold == 0  # every sample instant is a row, or rows only at sample instants

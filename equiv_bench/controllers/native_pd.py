@@ -30,14 +30,25 @@ from equiv_bench.controllers.pd import KD_DIM, KP_DIM
 
 
 def actuator_reason(model: mujoco.MjModel, n_joints: int) -> str | None:
-    """Why the model's motors cannot carry the PD law, or ``None``: one plain torque motor per joint."""
+    """Why the model's motors cannot carry the PD law, or ``None``: one plain torque motor per joint.
+
+    Plain: on its joint, gear 1, force = ctrl (fixed gain 1, no bias, no activation dynamics).
+    """
     if model.opt.integrator not in (mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST):
         return f"integrator {mujoco.mjtIntegrator(model.opt.integrator).name} (native PD reproduces Euler and implicitfast only)"
     for j in range(n_joints):
         a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
-        if a < 0 or model.actuator_trnid[a, 0] != mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"joint{j + 1}"):
+        joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"joint{j + 1}")
+        if a < 0 or model.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT or model.actuator_trnid[a, 0] != joint:
             return f"no motor{j + 1} on joint{j + 1}"
-        if model.actuator_gear[a, 0] != 1 or model.actuator_biastype[a] != mujoco.mjtBias.mjBIAS_NONE:
+        plain = (
+            model.actuator_gear[a, 0] == 1
+            and model.actuator_dyntype[a] == mujoco.mjtDyn.mjDYN_NONE
+            and model.actuator_gaintype[a] == mujoco.mjtGain.mjGAIN_FIXED
+            and model.actuator_gainprm[a, 0] == 1
+            and model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE
+        )
+        if not plain:
             return f"motor{j + 1} is not a plain torque motor"
     return None
 
@@ -50,6 +61,21 @@ def make_native(model: mujoco.MjModel, gains: Mapping[str, np.ndarray], n_joints
     limit = gains.get("tau_max")
     for j in range(n_joints):
         a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
+        # The Python loop clips the law's torque (tau_max), the motor clips ctrl = torque (the
+        # plant's ctrlrange), and MuJoCo clips the force (forcerange): clips of one scalar, so
+        # here one clip of the force to their intersection.
+        lows, highs = [], []
+        if limit is not None:
+            t = float(np.broadcast_to(limit, (n_joints,))[j])
+            lows.append(-t)
+            highs.append(t)
+        for limited, (lo, hi) in (
+            (model.actuator_ctrllimited[a], model.actuator_ctrlrange[a]),
+            (model.actuator_forcelimited[a], model.actuator_forcerange[a]),
+        ):
+            if limited:
+                lows.append(float(lo))
+                highs.append(float(hi))
         model.actuator_gaintype[a] = mujoco.mjtGain.mjGAIN_FIXED
         model.actuator_gainprm[a] = 0.0
         model.actuator_gainprm[a, 0] = kp[j]
@@ -57,15 +83,10 @@ def make_native(model: mujoco.MjModel, gains: Mapping[str, np.ndarray], n_joints
         model.actuator_biasprm[a] = 0.0
         model.actuator_biasprm[a, 1] = -kp[j]
         model.actuator_biasprm[a, 2] = -kd[j]
-        # The Python loop clips the law's torque (tau_max) and the motor clips ctrl = torque
-        # (the plant's ctrlrange): here both clip the actuator force instead.
-        bounds = [float(np.broadcast_to(limit, (n_joints,))[j])] if limit is not None else []
-        if model.actuator_ctrllimited[a]:
-            bounds.append(float(model.actuator_ctrlrange[a, 1]))
         model.actuator_ctrllimited[a] = 0
-        if bounds:
+        if lows:
             model.actuator_forcelimited[a] = 1
-            model.actuator_forcerange[a] = (-min(bounds), min(bounds))
+            model.actuator_forcerange[a] = (max(lows), min(highs))
 
 
 class NativePDCommand(Controller):
@@ -77,6 +98,11 @@ class NativePDCommand(Controller):
 
     PARAMS: ClassVar = {"Kp": KP_DIM, "Kd": KD_DIM}
     OPTIONAL: ClassVar = {}
+
+    def __init__(self, gains: Mapping[str, np.ndarray], n_joints: int) -> None:
+        # Only the gains: the torque limit is the actuator's forcerange, and the command (rad)
+        # must not be clipped by it.
+        super().__init__({k: gains[k] for k in self.PARAMS}, n_joints)
 
     def reset(self) -> None:
         kp, kd = self.gains["Kp"], self.gains["Kd"]
