@@ -1,6 +1,6 @@
 """Closed-loop cost of the testbench against a hand-written MuJoCo loop and raw stepping (issue 8).
 
-Run: ``.venv/bin/python benchmarks/run.py`` (about three minutes; ``--quick`` for a
+Run: ``.venv/bin/python benchmarks/run.py`` (about four minutes; ``--quick`` for a
 smoke run of a few seconds). Prints, as Markdown (docs/benchmarks.md quotes it), all measured in
 this one run:
 
@@ -20,9 +20,10 @@ this one run:
    (flexible link), and the rule that predicts a run's time from them.
 
 Every timing is wall time (``time.perf_counter``), the minimum over interleaved rounds (a, b,
-c, ... in turn, so a busy machine slows all alike): at least ``--repeat`` rounds (default 5),
-more while a measurement has used less than ``--budget`` seconds (default 4), at most 15.
-The load average is printed before and after.
+c, ... in turn, so a busy machine slows all alike): for the cost table at least ``--repeat``
+rounds (default 7), more while a row has used less than ``--budget`` seconds (default 8), at
+most 15; for the other tables at least 3 rounds, more within 2 s. The load average is printed
+before and after.
 """
 
 from __future__ import annotations
@@ -558,13 +559,21 @@ FLEX_SECONDS = {6: 6.0, 10: 2.0, 20: 0.5}
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=5, help="least number of rounds per timing; the minimum is reported (default 5)")
     parser.add_argument(
-        "--budget", type=float, default=4.0, help="more rounds while a timing has used less than this many seconds (default 4)"
+        "--repeat", type=int, default=7, help="least number of rounds per timing of the cost table; the minimum is reported (default 7)"
+    )
+    parser.add_argument(
+        "--budget",
+        type=float,
+        default=8.0,
+        help="more rounds while a row of the cost table has used less than this many seconds (default 8)",
     )
     parser.add_argument("--quick", action="store_true", help="short runs, one round (a smoke test, not a measurement)")
     args = parser.parse_args(argv)
     rounds = Rounds(1, 0.0, 1) if args.quick else Rounds(args.repeat, args.budget)
+    # The scaling tables feed fits over several runs, so fewer rounds each keep the command
+    # under five minutes; the cost table's ratios get the rounds.
+    fit_rounds = Rounds(1, 0.0, 1) if args.quick else Rounds(3, 2.0)
     shrink = 0.05 if args.quick else 1.0
     started = time.perf_counter()
     print(f"machine: {machine()}\nload average before: {load()}\n")
@@ -590,15 +599,16 @@ def main(argv: list[str] | None = None) -> int:
         print("## Cost per physics step, microseconds (minimum over rounds)\n")
         print(markdown(headers, table))
         print()
-        integrator_table(rows, rounds)
+        integrator_table(rows, fit_rounds)
         short = 0.1 if args.quick else 1.0
         log_cases = {
             "rigid arm, PD, 5.4 Earth s": (rigid_pd().model_copy(update={"duration": Duration(system2=f"{5.39 * short!r} s")}), "system2"),
             "flexible link, PD, N = 10, 1 s": (flexible_pd(10, short, folder), "system1"),
         }
-        per_row = logging_cost(log_cases, rounds)
-        scaling_duration([0.25, 0.5, 1.0] if args.quick else [1.0, 2.0, 4.0, 8.0, 16.0], per_row["rigid arm, PD, 5.4 Earth s"], rounds)
-        scaling_segments([4, 6, 10, 14, 20], 2000 if args.quick else 52000, per_row["flexible link, PD, N = 10, 1 s"], folder, rounds)
+        per_row = logging_cost(log_cases, fit_rounds)
+        durations = [0.25, 0.5, 1.0] if args.quick else [1.0, 2.0, 4.0, 8.0, 16.0]
+        scaling_duration(durations, per_row["rigid arm, PD, 5.4 Earth s"], fit_rounds)
+        scaling_segments([4, 6, 10, 14, 20], 2000 if args.quick else 52000, per_row["flexible link, PD, N = 10, 1 s"], folder, fit_rounds)
     print(f"load average after: {load()}; total {time.perf_counter() - started:.0f} s")
     return 0
 

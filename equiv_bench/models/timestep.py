@@ -12,8 +12,8 @@ The generated models step with MuJoCo's ``Euler``, which is semi-implicit and in
 damping implicitly, as ``implicitfast`` does; ``implicitfast`` adds only the velocity
 derivatives of actuator and fluid forces, and these models have neither (plain torque motors,
 no fluid). The two give bit-identical trajectories on every generated model (tested), and
-``Euler`` costs less per step: 4% on the rigid arm, 13-31% on the flexible link at 6-20
-segments (docs/benchmarks.md).
+``Euler`` costs less per step: 0-4% on the rigid arm, 10-34% on the flexible link at 6-20
+segments (two runs of docs/benchmarks.md).
 """
 
 from __future__ import annotations
