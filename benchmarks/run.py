@@ -299,7 +299,11 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
                 f"{best['c'] / side.duration:.3f}",
             ]
         )
-        print(f"  {row.label}: a {us['a']:.2f}, b {us['b']:.2f}, c {us['c']:.2f}, c0 {us['c0']:.2f} us/step", file=sys.stderr, flush=True)
+        print(
+            f"  {row.label}: (a) {us['a']:.2f}, (b) {us['b']:.2f}, (c) {us['c']:.2f}, (c) two rows logged {us['c0']:.2f} us/step",
+            file=sys.stderr,
+            flush=True,
+        )
     headers = [
         "experiment (system timed)",
         "control rate",
@@ -312,7 +316,7 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
         "(c)/(b)",
         "(c)/(a)",
         "(c) logging first and last row only (/(b))",
-        "(c) as before: law in Python (native rows), rows between samples (held rows) (/(b))",
+        "(c) law in Python (native rows) / rows also between samples (held rows) (/(b))",
         "(b), (c) final state",
         "omega_1 error",
         "(c) wall s per simulated s",
@@ -576,6 +580,8 @@ def main(argv: list[str] | None = None) -> int:
     fit_rounds = Rounds(1, 0.0, 1) if args.quick else Rounds(3, 2.0)
     shrink = 0.05 if args.quick else 1.0
     started = time.perf_counter()
+    if args.quick:
+        print("QUICK RUN: short runs, one round each. A smoke test of this command, not a measurement.\n")
     print(f"machine: {machine()}\nload average before: {load()}\n")
     if os.getloadavg()[0] > 0.5:
         print("(the machine is busy: expect noisier, higher figures; rerun when the load average is below 0.5)\n")

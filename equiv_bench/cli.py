@@ -53,6 +53,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if problem is not None:
         print(f"equiv-bench: error: {problem}", file=sys.stderr)
         return 2
+    from equiv_bench.models.timestep import capture_mujoco_warnings
+
+    capture_mujoco_warnings()  # a diverged run is one error line, with MuJoCo's own words in it
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from equiv_bench.errors import InputError
 from equiv_bench.system import read_yaml
@@ -52,13 +52,15 @@ class SystemRef(_Strict):
     """As-built relative errors: parameter -> e, the built value is ``(1 + e)`` times nominal."""
     set: dict[str, str] = Field(default_factory=dict)
     """As-built values that replace nominal ones, with units (e.g. ``cv1: 50 kg*m^2/s``)."""
-    side: SystemLabel = "system2"
+    side: SystemLabel | None = None
     """With ``design``: which system of the design file this is (default its designed system 2)."""
 
     @model_validator(mode="after")
     def _one_source(self) -> SystemRef:
         if (self.file is None) == (self.design is None):
             raise ValueError("exactly one of 'file' or 'design'")
+        if self.side is not None and self.design is None:
+            raise ValueError("'side' only with 'design' (which system of the design file)")
         return self
 
 
@@ -158,7 +160,7 @@ class Simulation(_Strict):
     (what compensation needs, and what it gets when this is ``model``)."""
     log_samples: int = Field(default=20000, ge=10)
     """At most this many logged samples per run (decimated from the physics steps)."""
-    log_between_samples: Literal["auto"] | bool = "auto"
+    log_between_samples: Literal["auto", True, False] = "auto"
     """With a zero-order hold (``controller.period``): ``false`` logs rows at the controller's
     sample instants only (what a digital controller reads), ``true`` between them too (every
     sample instant is still a row); ``auto`` (default) does the first when the sample instants
@@ -166,6 +168,13 @@ class Simulation(_Strict):
     loop: Literal["auto", "python"] = "auto"
     """``auto``: a plain PD law applied every step runs as MuJoCo actuators (the closed loop in
     MuJoCo's C loop, equal to the Python loop to rounding); ``python``: every law in Python."""
+
+    @field_validator("log_between_samples", mode="before")
+    @classmethod
+    def _auto_or_bool(cls, value: object) -> object:
+        if value == "auto" or value is True or value is False:  # not 1, 0 or 'yes'
+            return value
+        raise ValueError("auto, true or false")
 
 
 class Output(_Strict):

@@ -23,7 +23,7 @@ import numpy as np
 
 from equiv_bench.errors import OutputExistsError
 from equiv_bench.pi_groups import pi_groups
-from equiv_bench.runner import LABELS, RunResult
+from equiv_bench.runner import LABELS, RunResult, native_pd_reason
 from equiv_bench.units import format_si
 
 
@@ -62,6 +62,15 @@ def compensation_summary(result: RunResult) -> dict[str, Any]:
     return out
 
 
+def _rows_on(hold: int, stride: int) -> str:
+    """Which instants the rows of a run are (see ``runner.log_stride``)."""
+    if hold <= 1:
+        return "physics steps"
+    if stride % hold == 0:
+        return "sample instants only"
+    return "physics steps between the samples, and every sample instant" if hold % stride == 0 else "physics steps"
+
+
 def report_dict(result: RunResult) -> dict[str, Any]:
     """Everything ``report.json`` holds."""
     prep = result.prepared
@@ -95,8 +104,13 @@ def report_dict(result: RunResult) -> dict[str, Any]:
                 "duration_s": s.duration,
                 "steps": result.trajectories[label].steps,
                 "loop": result.trajectories[label].loop,
+                "loop_why": "the plain PD law every step runs as MuJoCo actuators"
+                if result.trajectories[label].loop == "native_pd"
+                else f"the law in Python: {native_pd_reason(prep, s)}",
                 "integrator": result.trajectories[label].integrator,
                 "log_stride": s.log_stride,
+                "logged_rows": len(result.trajectories[label].t),
+                "rows_on": _rows_on(s.sample_steps, s.log_stride),
                 "gains": {k: v.tolist() for k, v in s.gains.items()},
                 "gain_units": {k: format_si(1.0, prep.controller_cls.dimensions()[k]).partition(" ")[2] or "1" for k in s.gains},
                 "wall_seconds": result.wall_seconds.get(label),

@@ -95,7 +95,7 @@ def load_side(ref: SystemRef, exp: Experiment, label: str) -> tuple[System, Syst
         nominal = load_system(base / ref.file)
     else:
         design = load_design(base / str(ref.design))
-        nominal = design.system2 if ref.side == "system2" else design.system1
+        nominal = design.system1 if ref.side == "system1" else design.system2
     if not ref.errors and not ref.set:
         return nominal, nominal
     data = nominal.to_dict()

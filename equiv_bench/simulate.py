@@ -20,10 +20,10 @@ import mujoco
 import numpy as np
 
 from equiv_bench.controllers.base import Controller, Target
-from equiv_bench.models.timestep import check_healthy, disable_autoreset, integrator_name
+from equiv_bench.models.timestep import check_healthy, disable_autoreset, integrator_name, warnings_mark
 
-#: Logged samples between divergence checks inside the loop (a diverged run stops early).
-_CHECK_EVERY_LOGS = 500
+#: Physics steps between divergence checks inside the loop, made at logged rows (a diverged run stops early).
+_CHECK_EVERY_STEPS = 2000
 
 
 @dataclass
@@ -86,6 +86,7 @@ def simulate(
     if sample_steps < 1 or log_stride < 1:
         raise ValueError(f"sample_steps and log_stride must be >= 1, got {sample_steps} and {log_stride}")
     disable_autoreset(model)
+    mark = warnings_mark()
     d = mujoco.MjData(model)
     n = controller.n_joints
     d.qpos[:n] = q0
@@ -115,6 +116,7 @@ def simulate(
     # would; the steps in between run in MuJoCo's C loop (mj_step with nstep is exactly nstep
     # calls of mj_step), so a zero-order hold or a sparse log costs no Python per step.
     j = k = next_sample = next_log = 0
+    next_check = _CHECK_EVERY_STEPS
     while True:
         if k == next_sample:  # the final state too when it is a sample instant (always without a hold)
             t = d.time
@@ -143,8 +145,9 @@ def simulate(
             j += 1
             if k == n_steps:
                 break
-            if j % _CHECK_EVERY_LOGS == 0:
-                check_healthy(model, d, where)
+            if k >= next_check:
+                check_healthy(model, d, where, mark)
+                next_check = k + _CHECK_EVERY_STEPS
             next_log += log_stride
             k += 1
         else:
@@ -156,7 +159,7 @@ def simulate(
             else:
                 step(model, d, stop - k)
             k = stop
-    check_healthy(model, d, where)
+    check_healthy(model, d, where, mark)
     deflection = None
     if hub_R_log is not None and tip_log is not None and hub_x_log is not None:
         # Tip minus the rigid tip, in the hub frame: R^T (tip - hub) - local, row by row. The

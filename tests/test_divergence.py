@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -41,3 +44,24 @@ def test_default_step_is_stable_and_a_quarter_of_the_limit() -> None:
     assert model.opt.timestep == pytest.approx(0.25 * 2 / omega_max, rel=1e-9)
     rigid = mujoco.MjModel.from_xml_path(str(EXPERIMENTS.parent / "models" / "rigid_arm_moon.xml"))
     assert rigid.opt.timestep == pytest.approx(1e-3 / 1.0)
+
+
+def test_cli_divergence_is_one_line_quoting_mujoco_and_writes_no_log_file(tmp_path: Path) -> None:
+    """A PID held for 0.1 tau diverges near t = 6.79 s: one stderr line with MuJoCo's time, no MUJOCO_LOG.TXT."""
+    text = (EXPERIMENTS / "rigid_arm_pid.yaml").read_text()
+    text = re.sub(r"period: .*", "period: {tau: 0.1}", text)
+    text = text.replace("systems/", f"{EXPERIMENTS}/systems/").replace("designs/", f"{EXPERIMENTS}/designs/")
+    path = tmp_path / "diverging.yaml"
+    path.write_text(text)
+    exe = Path(sys.executable).parent / "equiv-bench"
+    cli = [str(exe)] if exe.exists() else [sys.executable, "-m", "equiv_bench.cli"]
+    proc = subprocess.run(
+        [*cli, "run", str(path), "--results", str(tmp_path / "r")], capture_output=True, text=True, cwd=tmp_path, timeout=120
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert "diverged by t =" in proc.stderr and "MuJoCo: Nan, Inf or huge value" in proc.stderr, proc.stderr
+    when = float(re.search(r"Time = ([0-9]+\.[0-9]+)", proc.stderr).group(1))  # type: ignore[union-attr]
+    assert 0 < when < 25.0
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert not (tmp_path / "r").exists() or not any((tmp_path / "r").rglob("report.json"))

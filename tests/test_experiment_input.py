@@ -48,6 +48,11 @@ CASES = [
     (["reference", "setpoint", "goal"], ["1 m", 0], r"reference\.goal\[0\]: got '1 m'; expected an angle"),
     (["system2", "errors"], {"M9": 0.1}, r"system2\.errors\.M9: .*a parameter of earth_arm"),
     (["simulation", "timestep"], {"seconds": "1 s"}, r"simulation\.timestep: .*no larger than moon_arm's stable default"),
+    (["simulation", "loop"], "pyhton", r"simulation\.loop: got 'pyhton'; expected 'auto' or 'python'"),
+    (["simulation", "log_between_samples"], "maybe", r"simulation\.log_between_samples: got 'maybe'; expected auto, true or false"),
+    (["simulation", "log_between_samples"], 1, r"simulation\.log_between_samples: got 1; expected auto, true or false"),
+    (["simulation", "log_between_sample"], True, r"simulation\.log_between_sample: .*expected one of the keys timestep, integrator"),
+    (["system1"], {"file": "x.yaml", "side": "system1"}, r"system1: .*'side' only with 'design'"),
 ]
 
 

@@ -168,6 +168,10 @@ def test_report_names_the_loop_of_each_system(tmp_path: Path) -> None:
     result = run(load_experiment(trimmed_yaml(tmp_path, duration={"system2": "0.2 s"})))
     systems = report_dict(result)["systems"]
     assert {label: s["loop"] for label, s in systems.items()} == {"system1": "native_pd", "system2": "native_pd"}
+    assert systems["system2"]["rows_on"] == "physics steps" and systems["system2"]["integrator"] == "Euler"
+    pid = report_dict(run(load_experiment(trimmed_yaml(tmp_path, "rigid_arm_pid.yaml", duration={"system2": "0.5 s"}))))["systems"]
+    assert pid["system2"]["loop_why"] == "the law in Python: controller pid is not the plain PD law"
+    assert pid["system2"]["rows_on"] == "physics steps between the samples, and every sample instant"  # 232 samples: too few
 
 
 class _Counting(Controller):

@@ -56,15 +56,41 @@ def integrator_name(model: mujoco.MjModel) -> str:
     }.get(model.opt.integrator, DEFAULT_INTEGRATOR)
 
 
+#: MuJoCo's warning texts since :func:`capture_mujoco_warnings` (at most the first 1000).
+_MUJOCO_WARNINGS: list[str] = []
+
+
+def capture_mujoco_warnings() -> None:
+    """Keep MuJoCo's warnings (which it would print, and append to MUJOCO_LOG.TXT) for the errors.
+
+    MuJoCo reports an unstable simulation once per warning type and ``MjData``, with the time
+    it happened ("... The simulation is unstable. Time = 6.79."); :func:`check_healthy` quotes
+    the first one of the run instead of letting it reach the terminal as extra lines.
+    """
+
+    def keep(message: str) -> None:
+        if len(_MUJOCO_WARNINGS) < 1000:
+            _MUJOCO_WARNINGS.append(message)
+
+    mujoco.set_mju_user_warning(keep)
+
+
+def warnings_mark() -> int:
+    """A mark to pass to :func:`check_healthy`: only warnings after it belong to the run."""
+    return len(_MUJOCO_WARNINGS)
+
+
 def disable_autoreset(model: mujoco.MjModel) -> None:
     """Keep a diverged state (NaN) instead of MuJoCo's silent reset, so it can be reported."""
     model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
 
 
-def check_healthy(model: mujoco.MjModel, data: mujoco.MjData, where: str) -> None:
+def check_healthy(model: mujoco.MjModel, data: mujoco.MjData, where: str, since: int | None = None) -> None:
     """Raise :class:`SimulationError` if the run diverged (MuJoCo warning or non-finite state).
 
-    The message names the step used, the model's fastest mode and a stable step.
+    The message names the step used, the model's fastest mode and a stable step, and quotes
+    MuJoCo's first warning after the mark ``since`` (:func:`warnings_mark`), which gives the time
+    it went unstable; the check itself may come later.
     """
     warned = [mujoco.mjtWarning(w).name for w in _BAD_WARNINGS if data.warning[w].number > 0]
     finite = bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
@@ -76,6 +102,8 @@ def check_healthy(model: mujoco.MjModel, data: mujoco.MjData, where: str) -> Non
     integ = integrator_name(model)
     limit = stable_limit(omega_max, integ)
     why = ", ".join(warned) if warned else "non-finite state"
+    if since is not None and len(_MUJOCO_WARNINGS) > since:
+        why += f"; MuJoCo: {_MUJOCO_WARNINGS[since].strip()}"
     if math.isfinite(limit):
         advice = (
             f"the fastest mode is {omega_max:.6g} rad/s, so {integ} is stable only for steps below {limit:.3g} s; "
@@ -84,5 +112,5 @@ def check_healthy(model: mujoco.MjModel, data: mujoco.MjData, where: str) -> Non
     else:
         advice = "the model has no stiff mode; the controller or the inputs drive it unstable (try a smaller timestep or gains)"
     raise SimulationError(
-        f"{where}: simulation diverged at t = {data.time:.6g} s ({why}) with timestep {model.opt.timestep:.3g} s: {advice}"
+        f"{where}: simulation diverged by t = {data.time:.6g} s ({why}) with timestep {model.opt.timestep:.3g} s: {advice}"
     )
