@@ -10,7 +10,10 @@ fi
 stamp=.venv/.equiv-bench-installed
 if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   .venv/bin/python -m pip install --quiet --upgrade pip 2>&1 | grep -v "^WARNING: Location" || true
-  .venv/bin/python -m pip install --quiet -e ".[dev]" 2>&1 | grep -v "^WARNING: Location" || true
+  # setuptools warns on every editable install that a folder named like the package may shadow
+  # it; that folder is this project, on purpose. Only that one warning is silenced.
+  PYTHONWARNINGS="ignore:Editable installation:UserWarning" \
+    .venv/bin/python -m pip install --quiet -e ".[dev]" 2>&1 | grep -v "^WARNING: Location" || true
   .venv/bin/python -c "import equiv_bench, mujoco, dm_control, pint" # fail loudly if the install did not work
   touch "$stamp"
 fi
