@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
-import math
 import os
 import platform
 import sys
@@ -53,7 +52,7 @@ from flexible_convergence import markdown, measure  # noqa: E402
 
 from equiv_bench.experiment import Duration, Experiment, Simulation, SystemRef, TimestepTau, load_experiment  # noqa: E402
 from equiv_bench.models.timestep import disable_autoreset  # noqa: E402
-from equiv_bench.runner import Prepared, SideSetup, apply_integrator, native_pd_reason, prepare, run, simulate_side  # noqa: E402
+from equiv_bench.runner import Prepared, SideSetup, apply_integrator, log_stride, native_pd_reason, prepare, run, simulate_side  # noqa: E402
 from equiv_bench.system import load_system  # noqa: E402
 
 EXPERIMENTS = ROOT / "experiments"
@@ -126,14 +125,20 @@ def steps_of(side: SideSetup) -> int:
     return round(side.duration / side.timestep)
 
 
-def raw_c_loop(prepared: Prepared, side: SideSetup) -> tuple[float, np.ndarray]:
-    """(a) ``mj_step(m, d, nstep=n)`` with zero control: the physics alone."""
+def raw_c_loop(
+    prepared: Prepared, side: SideSetup, integrator: mujoco.mjtIntegrator | None = None, torque: float = 0.0
+) -> tuple[float, np.ndarray]:
+    """(a) ``mj_step(m, d, nstep=n)`` with a constant control (zero unless ``torque``): the physics
+    alone; optionally with another ``integrator``. Returns the wall time and the final ``qpos, qvel``."""
     model = plant(side)
+    if integrator is not None:
+        model.opt.integrator = integrator
     d = start_data(model, prepared)
+    d.ctrl[:] = torque
     n_steps = steps_of(side)
     start = time.perf_counter()
     mujoco.mj_step(model, d, nstep=n_steps)
-    return time.perf_counter() - start, d.qpos.copy()
+    return time.perf_counter() - start, np.concatenate([d.qpos, d.qvel])
 
 
 def hand_pd(model: mujoco.MjModel, d: mujoco.MjData, prepared: Prepared, side: SideSetup, n_steps: int, design: mujoco.MjModel) -> None:
@@ -268,7 +273,7 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
         if native:  # the law in Python, as every law ran before the native path
             fns["before"] = partial(testbench, prepared, side, "python")
         elif side.sample_steps > 1:  # rows between the samples too, as before they fell on the sample instants
-            between = math.ceil(n_steps / row.exp.simulation.log_samples)
+            between = log_stride(n_steps, 1, row.exp.simulation.log_samples)  # the plain stride, as if there were no hold
             fns["before"] = partial(testbench, prepared, dataclasses.replace(side, log_stride=between))
         best, final = timed_min(fns, rounds)
         us = {k: v / n_steps * 1e6 for k, v in best.items()}
@@ -325,18 +330,6 @@ def cost_table(rows: list[Row], rounds: Rounds) -> tuple[list[str], list[list[st
 
 
 # ------------------------------------------------------------------ the integrator
-def c_loop_with(prepared: Prepared, side: SideSetup, integrator: mujoco.mjtIntegrator) -> tuple[float, np.ndarray]:
-    """(a) with ``integrator`` and a small constant torque (so the arm moves); the final ``qpos, qvel``."""
-    model = plant(side)
-    model.opt.integrator = integrator
-    d = start_data(model, prepared)
-    d.ctrl[:] = 0.01 * float(model.body_mass.sum() * model.stat.extent * 9.81)  # a torque of the weight's order
-    n_steps = steps_of(side)
-    start = time.perf_counter()
-    mujoco.mj_step(model, d, nstep=n_steps)
-    return time.perf_counter() - start, np.concatenate([d.qpos, d.qvel])
-
-
 def integrator_table(rows: list[Row], rounds: Rounds) -> None:
     """(a) with the models' Euler against implicitfast, and whether the two end in the same state."""
     out, seen = [], set()
@@ -348,10 +341,12 @@ def integrator_table(rows: list[Row], rounds: Rounds) -> None:
             continue
         seen.add(key)
         n_steps = steps_of(side)
+        model = plant(side)
+        torque = 0.01 * float(model.body_mass.sum() * model.stat.extent * 9.81)  # of the weight's order, so the arm moves
         best, final = timed_min(
             {
-                "euler": partial(c_loop_with, prepared, side, mujoco.mjtIntegrator.mjINT_EULER),
-                "fast": partial(c_loop_with, prepared, side, mujoco.mjtIntegrator.mjINT_IMPLICITFAST),
+                "euler": partial(raw_c_loop, prepared, side, mujoco.mjtIntegrator.mjINT_EULER, torque),
+                "fast": partial(raw_c_loop, prepared, side, mujoco.mjtIntegrator.mjINT_IMPLICITFAST, torque),
             },
             rounds,
         )

@@ -220,7 +220,7 @@ def prepare(exp: Experiment) -> Prepared:
     tau_end = to_tau(exp.duration, exp, Omegas, "duration")
     period_tau = to_tau(exp.controller.period, exp, Omegas, "controller.period") if exp.controller.period else None
 
-    sides = {}
+    sides, steps = {}, {}
     for label, (nominal, plant) in systems.items():
         Omega = Omegas[label]
         xml = build_xml(plant)
@@ -243,7 +243,7 @@ def prepare(exp: Experiment) -> Prepared:
             if sample_steps < 1 or abs(ratio - sample_steps) > 1e-6 * ratio:
                 raise InputError(exp.source, "controller.period", period_tau / Omega, f"a whole number of {plant.name}'s steps ({h:.6g} s)")
         duration = tau_end / Omega
-        n_steps = round(duration / h)
+        steps[label] = round(duration / h)
         sides[label] = SideSetup(
             label=label,
             nominal=nominal,
@@ -254,15 +254,13 @@ def prepare(exp: Experiment) -> Prepared:
             duration=duration,
             timestep=h,
             sample_steps=sample_steps,
-            log_stride=max(1, math.ceil(n_steps / exp.simulation.log_samples)),
+            log_stride=1,  # replaced below by the stride common to both systems
         )
     # The same logging instants on both systems when their steps scale (then the holds agree
     # too; holds that differ, from an unscaled step in seconds, get the plain stride).
-    stride = max(s.log_stride for s in sides.values())
     holds = {s.sample_steps for s in sides.values()}
-    if len(holds) == 1:
-        n_steps = max(round(s.duration / s.timestep) for s in sides.values())
-        stride = log_stride(n_steps, holds.pop(), exp.simulation.log_samples, exp.simulation.log_between_samples)
+    hold = holds.pop() if len(holds) == 1 else 1
+    stride = log_stride(max(steps.values()), hold, exp.simulation.log_samples, exp.simulation.log_between_samples)
     integrator = exp.simulation.integrator
     if integrator == "model" and exp.controller.compensation:
         integrator = "euler_explicit"  # Eq. 25 cancels the damping only if it is explicit too

@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.controllers.base import Controller, Target
-from equiv_bench.models.timestep import check_healthy, disable_autoreset, integrator_name, warnings_mark
+from equiv_bench.models.timestep import check_healthy, disable_autoreset, stepped_with, warnings_mark
 
 #: Physics steps between divergence checks inside the loop, made at logged rows (a diverged run stops early).
 _CHECK_EVERY_STEPS = 2000
@@ -57,12 +57,6 @@ def _rigid_tip_local(model: mujoco.MjModel) -> tuple[int, int, np.ndarray] | Non
         return site, -1, np.zeros(3)
     local = d.xmat[hub].reshape(3, 3).T @ (d.site_xpos[site] - d.xpos[hub])
     return site, hub, local
-
-
-def stepped_with(model: mujoco.MjModel) -> str:
-    """The model's integrator by name, noting explicit damping (``euler_explicit``)."""
-    explicit = model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_EULERDAMP
-    return integrator_name(model) + (" (damping explicit)" if explicit else "")
 
 
 def simulate(

@@ -58,7 +58,7 @@ def make_native(model: mujoco.MjModel, gains: Mapping[str, np.ndarray], n_joints
     if model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST:
         model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER  # actuator kv explicit, joint damping implicit
     kp, kd = np.broadcast_to(gains["Kp"], (n_joints,)), np.broadcast_to(gains["Kd"], (n_joints,))
-    limit = gains.get("tau_max")
+    limit = np.broadcast_to(gains["tau_max"], (n_joints,)) if "tau_max" in gains else None
     for j in range(n_joints):
         a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
         # The Python loop clips the law's torque (tau_max), the motor clips ctrl = torque (the
@@ -66,9 +66,8 @@ def make_native(model: mujoco.MjModel, gains: Mapping[str, np.ndarray], n_joints
         # here one clip of the force to their intersection.
         lows, highs = [], []
         if limit is not None:
-            t = float(np.broadcast_to(limit, (n_joints,))[j])
-            lows.append(-t)
-            highs.append(t)
+            lows.append(-float(limit[j]))
+            highs.append(float(limit[j]))
         for limited, (lo, hi) in (
             (model.actuator_ctrllimited[a], model.actuator_ctrlrange[a]),
             (model.actuator_forcelimited[a], model.actuator_forcerange[a]),

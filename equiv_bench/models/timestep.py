@@ -56,6 +56,12 @@ def integrator_name(model: mujoco.MjModel) -> str:
     }.get(model.opt.integrator, DEFAULT_INTEGRATOR)
 
 
+def stepped_with(model: mujoco.MjModel) -> str:
+    """The model's integrator by name, noting explicit damping (``euler_explicit``)."""
+    explicit = model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER and model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_EULERDAMP
+    return integrator_name(model) + (" (damping explicit)" if explicit else "")
+
+
 #: MuJoCo's warning texts since :func:`capture_mujoco_warnings` (at most the first 1000).
 _MUJOCO_WARNINGS: list[str] = []
 
