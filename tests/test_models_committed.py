@@ -120,3 +120,18 @@ def test_euler_steps_exactly_as_implicitfast(name: str, damped: bool) -> None:
     assert mujoco.mjtIntegrator(mujoco.MjModel.from_xml_path(str(_model_path(name))).opt.integrator).name == "mjINT_EULER"
     assert np.array_equal(finals[0], finals[1])
     assert abs(finals[0][0] - 0.4) > 1e-5  # joint 1 moved (on the flexible link it feels no gravity: the torque moved it)
+
+
+def test_euler_and_implicitfast_differ_once_an_actuator_has_a_velocity_gain() -> None:
+    """Negative control of the test above: with a kv on the motors implicitfast integrates it implicitly, Euler not."""
+    finals = []
+    for integrator in (mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST):
+        model = mujoco.MjModel.from_xml_path(str(_model_path("rigid_arm_earth")))
+        model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_AFFINE
+        model.actuator_biasprm[:, 2] = -50.0  # force = ctrl - 50 qd
+        model.opt.integrator = integrator
+        d = mujoco.MjData(model)
+        d.qpos[:2] = (0.4, -0.3)
+        mujoco.mj_step(model, d, 1000)
+        finals.append(d.qpos.copy())
+    assert np.abs(finals[0] - finals[1]).max() > 1e-9

@@ -11,16 +11,18 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 from test_sensitivity import trimmed_yaml
 
 from equiv_bench.controllers.base import Controller, Target
+from equiv_bench.controllers.native_pd import NativePDCommand, make_native
 from equiv_bench.experiment import load_experiment
 from equiv_bench.models import build_model
 from equiv_bench.reference import JointReference
 from equiv_bench.report import report_dict
-from equiv_bench.runner import log_stride, native_pd_reason, prepare, run, simulate_side
+from equiv_bench.runner import log_stride, native_pd_reason, plant_model, prepare, run, simulate_side
 from equiv_bench.simulate import simulate
 from equiv_bench.system import load_system
 
@@ -126,6 +128,27 @@ def test_the_final_row_holds_the_law_at_the_final_state(tmp_path: Path) -> None:
     law = side.gains["Kp"] * (goal.q - traj.q[-1]) + side.gains["Kd"] * (goal.qd - traj.qd[-1])
     assert np.array_equal(traj.u[-1], law)
     assert not np.array_equal(traj.u[-1], traj.u[-2])
+
+
+def test_native_pd_left_on_implicitfast_differs_from_the_python_loop(tmp_path: Path) -> None:
+    """Negative control of the equality tests: without the switch to Euler, implicitfast integrates Kd implicitly."""
+    path = trimmed_yaml(tmp_path, duration={"system2": "2 s"}, simulation={"integrator": "implicitfast"})
+    prepared = prepare(load_experiment(path))
+    side = prepared.sides["system2"]
+    model = plant_model(side)
+    make_native(model, side.gains, side.nominal.n_joints)
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST  # undo make_native's switch
+    ref = prepared.reference
+    command = NativePDCommand(side.gains, side.nominal.n_joints)
+    wrong = simulate(model, command, lambda t: ref.target(t, side.Omega), ref.start, side.duration, log_stride=side.log_stride)
+    slow = simulate_side(prepared, side, loop="python")
+    assert np.max(np.abs(wrong.q - slow.q)) > 1e-6, "implicitfast must differ (docs: 2.3e-3 rad on the sweep experiment)"
+
+
+def test_simulate_side_rejects_an_unknown_loop(tmp_path: Path) -> None:
+    prepared = prepare(load_experiment(trimmed_yaml(tmp_path, duration={"system2": "0.1 s"})))
+    with pytest.raises(ValueError, match="loop must be None or 'python'"):
+        simulate_side(prepared, prepared.sides["system2"], loop="Python")
 
 
 def test_native_pd_on_the_flexible_link(tmp_path: Path) -> None:
