@@ -26,10 +26,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from equiv_bench.design import load_design  # noqa: E402
 from equiv_bench.models.flexible_link import LAYOUTS, flexible_link_spec, hub_beams_from_model, plane_frequencies  # noqa: E402
 from equiv_bench.models.timestep import stable_limit  # noqa: E402
-from equiv_bench.system import System, load_system  # noqa: E402
+from equiv_bench.similitude.design import load_design  # noqa: E402
+from equiv_bench.similitude.system import System, load_system  # noqa: E402
 
 SEGMENTS = (4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 40)
 EARTH = ROOT / "experiments/systems/flexible_link_earth.yaml"

@@ -7,7 +7,7 @@ this one run:
 1. the cost table: for each experiment, microseconds per physics step of
    (a) MuJoCo's C loop ``mj_step(m, d, nstep=n)`` with constant (zero) control,
    (b) the shortest hand-written Python loop that applies the same controller at the same rate,
-   (c) the testbench's own run of the same system (:func:`equiv_bench.runner.simulate_side`:
+   (c) the testbench's own run of the same system (:func:`equiv_bench.experiment.runner.simulate_side`:
        compile the MJCF, build the controller, simulate and log; no plots, no video),
    the ratios (c)/(b) and (c)/(a), the loop (c) used (native PD or python), (c) again with
    logging reduced to the first and last rows, (c) as it ran before the second round of work
@@ -50,10 +50,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from flexible_convergence import markdown, measure  # noqa: E402
 
-from equiv_bench.experiment import Duration, Experiment, Simulation, SystemRef, TimestepTau, load_experiment  # noqa: E402
+from equiv_bench.experiment.files import Duration, Experiment, Simulation, SystemRef, TimestepTau, load_experiment  # noqa: E402
+from equiv_bench.experiment.runner import Prepared, SideSetup, apply_integrator, log_stride, native_pd_reason, prepare, run, simulate_side  # noqa: E402
 from equiv_bench.models.timestep import disable_autoreset  # noqa: E402
-from equiv_bench.runner import Prepared, SideSetup, apply_integrator, log_stride, native_pd_reason, prepare, run, simulate_side  # noqa: E402
-from equiv_bench.system import load_system  # noqa: E402
+from equiv_bench.similitude.system import load_system  # noqa: E402
 
 EXPERIMENTS = ROOT / "experiments"
 EARTH_LINK = EXPERIMENTS / "systems" / "flexible_link_earth.yaml"

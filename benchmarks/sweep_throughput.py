@@ -40,13 +40,13 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from equiv_bench.compare import References, nondimensionalize  # noqa: E402
-from equiv_bench.executors import cpu_count  # noqa: E402
-from equiv_bench.experiment import load_experiment  # noqa: E402
+from equiv_bench.experiment.compare import References, nondimensionalize  # noqa: E402
+from equiv_bench.experiment.files import load_experiment  # noqa: E402
+from equiv_bench.experiment.runner import prepare, simulate_side  # noqa: E402
 from equiv_bench.models import build_spec  # noqa: E402
 from equiv_bench.models.timestep import disable_autoreset  # noqa: E402
-from equiv_bench.runner import prepare, simulate_side  # noqa: E402
-from equiv_bench.sweep import RunContext, as_built, draw_values, side_for, sweep, tolerance_specs  # noqa: E402
+from equiv_bench.tolerances.executors import cpu_count  # noqa: E402
+from equiv_bench.tolerances.sweep import RunContext, as_built, draw_values, side_for, sweep, tolerance_specs  # noqa: E402
 
 EXPERIMENT = ROOT / "experiments" / "rigid_arm_pd_tolerances.yaml"
 SLIDING = ROOT / "experiments" / "rigid_arm_sliding_mode.yaml"

@@ -1,7 +1,7 @@
 """Each system as a dm_control ``Environment``: a set-point task over its own MJCF.
 
 A dm_env agent or policy runs on either system. Between two equivalent systems (scale
-factors from :class:`~equiv_bench.scaling.ScaleFactors`, system 1 -> system 2):
+factors from :class:`~equiv_bench.similitude.scaling.ScaleFactors`, system 1 -> system 2):
 
 - observations ``position`` (rad) and ``error`` are equal; ``velocity`` scales by
   ``1 / time`` (``Omega_2 / Omega_1``);
@@ -24,7 +24,7 @@ from dm_control.rl import control
 from dm_control.suite import base
 
 from equiv_bench.models import build_xml
-from equiv_bench.system import System
+from equiv_bench.similitude.system import System
 
 
 class SetPointTask(base.Task):

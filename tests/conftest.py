@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from equiv_bench.design import Design, load_design
-from equiv_bench.system import System, load_system
+from equiv_bench.similitude.design import Design, load_design
+from equiv_bench.similitude.system import System, load_system
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"

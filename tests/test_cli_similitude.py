@@ -10,10 +10,10 @@ from pathlib import Path
 import pytest
 
 from equiv_bench.cli import main
-from equiv_bench.design import load_design
-from equiv_bench.pi_groups import pi_groups
-from equiv_bench.system import System, load_system
-from equiv_bench.units import parse_quantity
+from equiv_bench.similitude.design import load_design
+from equiv_bench.similitude.pi_groups import pi_groups
+from equiv_bench.similitude.system import System, load_system
+from equiv_bench.similitude.units import parse_quantity
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "experiments" / "systems"

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from conftest import EXPERIMENTS
 
-from equiv_bench.experiment import load_experiment
-from equiv_bench.runner import RunResult, run
+from equiv_bench.experiment.files import load_experiment
+from equiv_bench.experiment.runner import RunResult, run
 
 
 @pytest.fixture(scope="module")
@@ -50,11 +50,11 @@ def test_compensation_is_a_no_op_on_a_correct_arm() -> None:
     """Positive control: on an arm built exactly as designed the wrapper changes nothing (F_x ~ 0)."""
     import mujoco
 
-    from equiv_bench.controllers import PID
-    from equiv_bench.controllers.base import Target
-    from equiv_bench.controllers.compensation import Compensated
+    from equiv_bench.control import PID
+    from equiv_bench.control.base import Target
+    from equiv_bench.control.compensation import Compensated
     from equiv_bench.models import build_model
-    from equiv_bench.system import load_system
+    from equiv_bench.similitude.system import load_system
 
     moon = build_model(load_system(EXPERIMENTS / "systems" / "rigid_arm_moon.yaml"))
     ctrl = Compensated(PID({"Kp": 100.0, "Ki": 10.0, "Kd": 50.0}, 2), moon, moon)

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.signal import find_peaks
 
-from equiv_bench.controllers import PD, PID, SlidingMode, scale_gains
+from equiv_bench.control import PD, PID, SlidingMode, scale_gains
+from equiv_bench.experiment.reference import JointReference
+from equiv_bench.experiment.simulate import simulate
 from equiv_bench.models import build_model
-from equiv_bench.reference import JointReference
-from equiv_bench.simulate import simulate
-from equiv_bench.system import System, system_from_dict
+from equiv_bench.similitude.system import System, system_from_dict
 
 
 def one_link(Omega: float = 10.0) -> tuple[System, float]:
@@ -64,7 +64,7 @@ def test_pid_integral_removes_a_constant_load() -> None:
 def moon() -> System:
     from conftest import EXPERIMENTS
 
-    from equiv_bench.system import load_system
+    from equiv_bench.similitude.system import load_system
 
     return load_system(EXPERIMENTS / "systems" / "rigid_arm_moon.yaml")
 

@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 from conftest import EXPERIMENTS
 
-from equiv_bench.controllers import PD
+from equiv_bench.control import PD
 from equiv_bench.errors import SimulationError
+from equiv_bench.experiment.reference import JointReference
+from equiv_bench.experiment.simulate import simulate
 from equiv_bench.models import build_model
-from equiv_bench.modes import natural_frequencies
-from equiv_bench.reference import JointReference
-from equiv_bench.simulate import simulate
-from equiv_bench.system import load_system
+from equiv_bench.models.modes import natural_frequencies
+from equiv_bench.similitude.system import load_system
 
 
 def test_too_large_step_on_the_flexible_link_is_reported_not_reset() -> None:

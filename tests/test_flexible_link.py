@@ -12,8 +12,6 @@ import numpy as np
 import pytest
 
 from equiv_bench.cli import main
-from equiv_bench.design import load_design
-from equiv_bench.hub_beam import frequency_function, hub_beam_frequencies, hub_beam_roots, hub_beams
 from equiv_bench.models import to_xml
 from equiv_bench.models.flexible_link import (
     NUMERIC_DIMENSIONS,
@@ -22,9 +20,11 @@ from equiv_bench.models.flexible_link import (
     plane_frequencies,
     section_area,
 )
+from equiv_bench.models.hub_beam import frequency_function, hub_beam_frequencies, hub_beam_roots, hub_beams
+from equiv_bench.models.modes import natural_frequencies, stiffness_and_mass
 from equiv_bench.models.timestep import check_healthy, default_timestep, disable_autoreset
-from equiv_bench.modes import natural_frequencies, stiffness_and_mass
-from equiv_bench.system import System, load_system, read_yaml, system_from_dict
+from equiv_bench.similitude.design import load_design
+from equiv_bench.similitude.system import System, load_system, read_yaml, system_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 EARTH = ROOT / "experiments/systems/flexible_link_earth.yaml"

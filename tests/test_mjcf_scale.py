@@ -15,11 +15,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from equiv_bench import mjcf_scale as ms
 from equiv_bench.cli import main
-from equiv_bench.design import load_design
 from equiv_bench.errors import InputError, OutputExistsError
-from equiv_bench.units import DIMENSIONLESS, LENGTH, TORQUE
+from equiv_bench.mjcf import transform as ms
+from equiv_bench.similitude.design import load_design
+from equiv_bench.similitude.units import DIMENSIONLESS, LENGTH, TORQUE
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from conftest import EXPERIMENTS, MODELS
 
-from equiv_bench.design import load_design
 from equiv_bench.models import build_xml
 from equiv_bench.models.flexible_link import NUMERIC_DIMENSIONS as FLEXIBLE_NUMERIC
-from equiv_bench.system import load_system
-from equiv_bench.units import Dimension
+from equiv_bench.similitude.design import load_design
+from equiv_bench.similitude.system import load_system
+from equiv_bench.similitude.units import Dimension
 
 #: committed model -> the system file it is built from
 COMMITTED = {

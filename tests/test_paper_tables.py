@@ -13,11 +13,11 @@ import pytest
 import yaml
 
 from equiv_bench.cli import main
-from equiv_bench.design import design_equivalent, load_design
-from equiv_bench.pi_groups import pi_groups, system_base
-from equiv_bench.scaling import audit_controllers, differing_groups
-from equiv_bench.system import load_system, system_from_dict
-from equiv_bench.units import FREQUENCY, parse_quantity
+from equiv_bench.similitude.design import design_equivalent, load_design
+from equiv_bench.similitude.pi_groups import pi_groups, system_base
+from equiv_bench.similitude.scaling import audit_controllers, differing_groups
+from equiv_bench.similitude.system import load_system, system_from_dict
+from equiv_bench.similitude.units import FREQUENCY, parse_quantity
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEMS = ROOT / "experiments" / "systems"

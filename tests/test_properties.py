@@ -13,10 +13,10 @@ from fractions import Fraction
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from equiv_bench.design import design_equivalent
-from equiv_bench.pi_groups import pi_groups, rank
-from equiv_bench.system import System, system_from_dict
-from equiv_bench.units import Quantity
+from equiv_bench.similitude.design import design_equivalent
+from equiv_bench.similitude.pi_groups import pi_groups, rank
+from equiv_bench.similitude.system import System, system_from_dict
+from equiv_bench.similitude.units import Quantity
 
 RTOL = 1e-12
 SETTINGS = settings(deadline=None, max_examples=50, suppress_health_check=[HealthCheck.too_slow])

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from equiv_bench.models import build_model
-from equiv_bench.system import System, system_from_dict
+from equiv_bench.similitude.system import System, system_from_dict
 
 
 def elbow_dynamics(p: dict[str, float], q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -16,15 +16,15 @@ import numpy as np
 import pytest
 from test_sensitivity import trimmed_yaml
 
-from equiv_bench.controllers.base import Controller, Target
-from equiv_bench.controllers.native_pd import NativePDCommand, make_native
-from equiv_bench.experiment import load_experiment
+from equiv_bench.control.base import Controller, Target
+from equiv_bench.control.native_pd import NativePDCommand, make_native
+from equiv_bench.experiment.files import load_experiment
+from equiv_bench.experiment.reference import JointReference
+from equiv_bench.experiment.runner import log_stride, native_pd_reason, plant_model, prepare, run, simulate_side
+from equiv_bench.experiment.simulate import simulate
 from equiv_bench.models import build_model
-from equiv_bench.reference import JointReference
-from equiv_bench.report import report_dict
-from equiv_bench.runner import log_stride, native_pd_reason, plant_model, prepare, run, simulate_side
-from equiv_bench.simulate import simulate
-from equiv_bench.system import load_system
+from equiv_bench.output.report import report_dict
+from equiv_bench.similitude.system import load_system
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"

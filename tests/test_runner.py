@@ -12,9 +12,9 @@ import yaml
 from conftest import EXPERIMENTS
 
 from equiv_bench.cli import main
-from equiv_bench.experiment import load_experiment
-from equiv_bench.report import write_run
-from equiv_bench.runner import RunResult, run
+from equiv_bench.experiment.files import load_experiment
+from equiv_bench.experiment.runner import RunResult, run
+from equiv_bench.output.report import write_run
 
 RIGID_EQUIVALENT = ["rigid_arm_sliding_mode", "rigid_arm_pid"]
 

@@ -13,12 +13,12 @@ import yaml
 from conftest import EXPERIMENTS
 
 from equiv_bench.cli import main
-from equiv_bench.executors import open_executor
-from equiv_bench.experiment import Experiment, load_experiment
+from equiv_bench.experiment.files import Experiment, load_experiment
+from equiv_bench.experiment.runner import load_side, prepare
 from equiv_bench.models import build_xml
-from equiv_bench.runner import load_side, prepare
-from equiv_bench.sensitivity import SensitivityResult, sensitivity
-from equiv_bench.sweep import RunContext, run_plants, uses_native_pd
+from equiv_bench.tolerances.executors import open_executor
+from equiv_bench.tolerances.sensitivity import SensitivityResult, sensitivity
+from equiv_bench.tolerances.sweep import RunContext, run_plants, uses_native_pd
 
 SHIPPED = EXPERIMENTS / "rigid_arm_pd_tolerances.yaml"
 

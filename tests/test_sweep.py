@@ -14,11 +14,11 @@ from conftest import EXPERIMENTS
 from test_sensitivity import trimmed_yaml
 
 from equiv_bench.cli import main
-from equiv_bench.experiment import Experiment, load_experiment
+from equiv_bench.experiment.files import Experiment, load_experiment
+from equiv_bench.experiment.runner import load_side, prepare
 from equiv_bench.models import build_spec, build_xml
-from equiv_bench.runner import load_side, prepare
-from equiv_bench.sweep import Chunk, RunContext, as_built, draw_values, run_chunk, sweep, tolerance_specs, uses_native_pd
-from equiv_bench.system import System
+from equiv_bench.similitude.system import System
+from equiv_bench.tolerances.sweep import Chunk, RunContext, as_built, draw_values, run_chunk, sweep, tolerance_specs, uses_native_pd
 
 TOLERANCES = {
     "system": "system2",

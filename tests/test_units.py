@@ -1,4 +1,4 @@
-"""Units: pint-parsed quantities in SI with exact rational dimensions (equiv_bench.units)."""
+"""Units: pint-parsed quantities in SI with exact rational dimensions (equiv_bench.similitude.units)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from equiv_bench.errors import InputError
-from equiv_bench.units import (
+from equiv_bench.similitude.units import (
     ACCELERATION,
     BASE_DIMENSIONS,
     DIMENSIONLESS,

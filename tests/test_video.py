@@ -42,13 +42,13 @@ import pytest
 import yaml
 from PIL import Image
 
-from equiv_bench import video
 from equiv_bench.cli import main
-from equiv_bench.compare import References
-from equiv_bench.experiment import load_experiment
+from equiv_bench.experiment.compare import References
+from equiv_bench.experiment.files import load_experiment
+from equiv_bench.experiment.runner import run
 from equiv_bench.models import build_model
-from equiv_bench.report import write_run
-from equiv_bench.runner import run
+from equiv_bench.output import video
+from equiv_bench.output.report import write_run
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 OPTIONS = video.VideoOptions(fps=10, seconds=1, width=320, height=240, keyframes=3, progress=False)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from equiv_bench.errors import InputError, OutputExistsError
 from equiv_bench.models import build_xml
-from equiv_bench.system import load_system
+from equiv_bench.similitude.system import load_system
 
 
 def register(sub: argparse._SubParsersAction) -> None:

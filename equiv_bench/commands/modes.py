@@ -1,10 +1,10 @@
 """``modes``: natural frequencies of a model at rest, beside the analytic hub-beam values.
 
 The model is linearised at ``qpos0`` with gravity off and the actuators passive
-(:mod:`equiv_bench.modes`). For a flexible link (a model whose ``<custom>`` field
+(:mod:`equiv_bench.models.modes`). For a flexible link (a model whose ``<custom>`` field
 ``equiv_kind`` is ``flexible_link``) the modes are split into the decoupled planes (horizontal:
 ``joint1`` and ``bend*_z``; vertical: ``joint2`` and ``bend*_y``; torsion: ``twist*``) and each
-bending mode is shown beside the analytic hub-beam frequency (Eq. 4-5, :mod:`equiv_bench.hub_beam`)
+bending mode is shown beside the analytic hub-beam frequency (Eq. 4-5, :mod:`equiv_bench.models.hub_beam`)
 of its plane, with the relative error.
 """
 
@@ -28,10 +28,10 @@ from equiv_bench.models.flexible_link import (
     is_flexible_link,
     plane_frequencies,
 )
+from equiv_bench.models.modes import natural_frequencies
 from equiv_bench.models.timestep import integrator_name, stable_limit
-from equiv_bench.modes import natural_frequencies
-from equiv_bench.system import load_system
-from equiv_bench.tables import format_table, print_json
+from equiv_bench.output.tables import format_table, print_json
+from equiv_bench.similitude.system import load_system
 
 MODEL_SUFFIXES = (".xml",)
 SYSTEM_SUFFIXES = (".yaml", ".yml")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from equiv_bench.video import VideoOptions, describe, render_run
+from equiv_bench.output.video import VideoOptions, describe, render_run
 
 _DEFAULTS = VideoOptions()
 

@@ -7,10 +7,10 @@ import json
 from pathlib import Path
 
 from equiv_bench.commands.render import add_video_options, video_options
-from equiv_bench.experiment import load_experiment
-from equiv_bench.report import write_run
-from equiv_bench.runner import RunResult, run
-from equiv_bench.video import RenderUnavailableError, describe, render_result, select_backend
+from equiv_bench.experiment.files import load_experiment
+from equiv_bench.experiment.runner import RunResult, run
+from equiv_bench.output.report import write_run
+from equiv_bench.output.video import RenderUnavailableError, describe, render_result, select_backend
 
 
 def register(sub: argparse._SubParsersAction) -> None:

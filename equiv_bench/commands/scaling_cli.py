@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.mjcf_scale import (
+from equiv_bench.mjcf.transform import (
     SCALE_FIELDS,
     ScaleReport,
     check_scaled,
@@ -35,8 +35,8 @@ from equiv_bench.mjcf_scale import (
     scale_file,
     spec_actuator_units,
 )
-from equiv_bench.scaling import NAMED_DIMENSIONS
-from equiv_bench.tables import format_table, print_json
+from equiv_bench.output.tables import format_table, print_json
+from equiv_bench.similitude.scaling import NAMED_DIMENSIONS
 
 
 def _choices(p: argparse.ArgumentParser, what: str) -> None:

@@ -5,13 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from equiv_bench.design import Design, load_design
 from equiv_bench.errors import InputError, OutputExistsError
-from equiv_bench.pi_groups import pi_groups, system_base
-from equiv_bench.scaling import NAMED_DIMENSIONS, audit_controllers
-from equiv_bench.system import System, load_system
-from equiv_bench.tables import format_table, print_json
-from equiv_bench.units import Quantity, display_si, format_si, parse_quantity
+from equiv_bench.output.tables import format_table, print_json
+from equiv_bench.similitude.design import Design, load_design
+from equiv_bench.similitude.pi_groups import pi_groups, system_base
+from equiv_bench.similitude.scaling import NAMED_DIMENSIONS, audit_controllers
+from equiv_bench.similitude.system import System, load_system
+from equiv_bench.similitude.units import Quantity, display_si, format_si, parse_quantity
 
 
 def register(sub: argparse._SubParsersAction) -> None:

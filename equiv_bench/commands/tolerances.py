@@ -7,8 +7,8 @@ import json
 import math
 from pathlib import Path
 
-from equiv_bench.executors import EXECUTOR_KINDS
-from equiv_bench.experiment import load_experiment
+from equiv_bench.experiment.files import load_experiment
+from equiv_bench.tolerances.executors import EXECUTOR_KINDS
 
 
 def _executor_options(p: argparse.ArgumentParser) -> None:
@@ -67,7 +67,7 @@ def _fmt(x: float | None, spec: str = ".3g") -> str:
 
 
 def cmd_sensitivity(args: argparse.Namespace) -> int:
-    from equiv_bench.sensitivity import sensitivity, write_sensitivity
+    from equiv_bench.tolerances.sensitivity import sensitivity, write_sensitivity
 
     _check_scheduler(args)
     exp = load_experiment(args.experiment)
@@ -95,7 +95,7 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from equiv_bench.sweep import sweep, write_sweep
+    from equiv_bench.tolerances.sweep import sweep, write_sweep
 
     _check_scheduler(args)
     exp = load_experiment(args.experiment)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import mujoco
 
-from equiv_bench.system import System
+from equiv_bench.similitude.system import System
 
 
 def build_spec(system: System) -> mujoco.MjSpec:

@@ -43,12 +43,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from equiv_bench.hub_beam import HubBeam, torsion_frequencies
+from equiv_bench.models.hub_beam import HubBeam, torsion_frequencies
+from equiv_bench.models.modes import natural_frequencies, stiffness_and_mass
 from equiv_bench.models.timestep import DEFAULT_INTEGRATOR, default_timestep
-from equiv_bench.modes import natural_frequencies, stiffness_and_mass
-from equiv_bench.parameters import AREA_MOMENT, LINEAR_DENSITY, MODULUS, VISCOSITY
-from equiv_bench.system import System
-from equiv_bench.units import DIMENSIONLESS, FREQUENCY, INERTIA, LENGTH, Dimension
+from equiv_bench.similitude.parameters import AREA_MOMENT, LINEAR_DENSITY, MODULUS, VISCOSITY
+from equiv_bench.similitude.system import System
+from equiv_bench.similitude.units import DIMENSIONLESS, FREQUENCY, INERTIA, LENGTH, Dimension
 
 LAYOUTS: tuple[str, ...] = ("midpoint", "clamp", "clamp-naive")
 

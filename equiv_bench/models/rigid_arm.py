@@ -22,7 +22,7 @@ from __future__ import annotations
 import mujoco
 
 from equiv_bench.models.timestep import DEFAULT_INTEGRATOR, default_timestep
-from equiv_bench.system import System
+from equiv_bench.similitude.system import System
 
 JOINT_AXIS = (0.0, -1.0, 0.0)
 _INTEGRATORS = {
@@ -147,7 +147,7 @@ def rigid_arm_spec(system: System, integrator: str = DEFAULT_INTEGRATOR) -> mujo
 
 def set_default_timestep(spec: mujoco.MjSpec, Omega: float, integrator: str) -> None:
     """Compile, find the fastest natural frequency, and set :func:`default_timestep`."""
-    from equiv_bench.modes import natural_frequencies
+    from equiv_bench.models.modes import natural_frequencies
 
     omega_max = float(natural_frequencies(spec.compile()).max(initial=0.0))
     spec.option.timestep = default_timestep(omega_max, Omega, integrator)

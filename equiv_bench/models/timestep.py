@@ -102,7 +102,7 @@ def check_healthy(model: mujoco.MjModel, data: mujoco.MjData, where: str, since:
     finite = bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
     if not warned and finite:
         return
-    from equiv_bench.modes import natural_frequencies
+    from equiv_bench.models.modes import natural_frequencies
 
     omega_max = float(natural_frequencies(model).max(initial=0.0))
     integ = integrator_name(model)

@@ -32,7 +32,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from equiv_bench.errors import InputError
-from equiv_bench.system import read_yaml
+from equiv_bench.similitude.system import read_yaml
 
 SystemLabel = Literal["system1", "system2"]
 

@@ -28,9 +28,9 @@ yield is the fraction of samples within the experiment's ``tolerance``.
 How a run is computed depends on the experiment only (never on the executor):
 
 * **native PD** (:func:`uses_native_pd`): a plain PD law applied every step runs as MuJoCo
-  actuators (:mod:`equiv_bench.controllers.native_pd`, as ``run`` runs it), a chunk of arms per
+  actuators (:mod:`equiv_bench.control.native_pd`, as ``run`` runs it), a chunk of arms per
   ``mujoco.rollout`` call. It reproduces the Python loop to rounding (1e-15 rad, tested).
-* **python loop**: anything else, :func:`equiv_bench.runner.simulate_side` per run, the law in Python.
+* **python loop**: anything else, :func:`equiv_bench.experiment.runner.simulate_side` per run, the law in Python.
 """
 
 from __future__ import annotations
@@ -49,17 +49,17 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from equiv_bench.compare import References, compare, nondimensionalize
-from equiv_bench.controllers.native_pd import NativePDCommand, make_native
+from equiv_bench.control.native_pd import NativePDCommand, make_native
 from equiv_bench.errors import InputError, SimulationError
-from equiv_bench.executors import ExecutorPlan, open_executor
-from equiv_bench.experiment import Experiment, ToleranceSpec
+from equiv_bench.experiment.compare import References, compare, nondimensionalize
+from equiv_bench.experiment.files import Experiment, ToleranceSpec
+from equiv_bench.experiment.runner import LABELS, Prepared, SideSetup, apply_integrator, native_pd_reason, prepare, simulate_side
 from equiv_bench.models import build_spec, build_xml
 from equiv_bench.models.timestep import disable_autoreset
-from equiv_bench.parameters import find_spec
-from equiv_bench.runner import LABELS, Prepared, SideSetup, apply_integrator, native_pd_reason, prepare, simulate_side
-from equiv_bench.system import System
-from equiv_bench.units import Quantity, format_si, parse_quantity
+from equiv_bench.similitude.parameters import find_spec
+from equiv_bench.similitude.system import System
+from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
+from equiv_bench.tolerances.executors import ExecutorPlan, open_executor
 
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95, 0.99)
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -376,8 +376,8 @@ class SweepResult:
         return len(self.deviation) * self.steps_per_run / self.wall_seconds if self.wall_seconds > 0 else math.inf
 
     def summary(self) -> dict[str, Any]:
-        from equiv_bench.executors import cpu_count
-        from equiv_bench.report import package_versions
+        from equiv_bench.output.report import package_versions
+        from equiv_bench.tolerances.executors import cpu_count
 
         d = self.deviation
         return {
@@ -515,7 +515,7 @@ def write_histogram(result: SweepResult, path: Path) -> Path:
 
 def write_sweep(result: SweepResult, results_root: Path) -> Path:
     """``results/<experiment>/sweep-<run-id>/``: samples.csv, summary.json, histogram.png (written whole, then renamed)."""
-    from equiv_bench.report import staged_run_dir
+    from equiv_bench.output.report import staged_run_dir
 
     with staged_run_dir(results_root, result.experiment.name, prefix="sweep-") as (tmp, final):
         write_samples_csv(result, tmp / "samples.csv")

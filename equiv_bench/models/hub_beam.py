@@ -31,7 +31,7 @@ SCAN_STEP = 0.05
 _BETA_MIN = 1e-3
 
 if TYPE_CHECKING:
-    from equiv_bench.system import System
+    from equiv_bench.similitude.system import System
 
 
 def _sech(b: np.ndarray | float) -> np.ndarray | float:

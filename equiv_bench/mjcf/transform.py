@@ -5,7 +5,7 @@ Three ratios of system 2 to system 1 fix the transform: ``s_M`` (mass), ``s_L`` 
 
     q2 = s_M^a s_L^b s_T^c q1
 
-(:class:`equiv_bench.scaling.ScaleFactors` with the base ``(M, L, T)`` computes every factor).
+(:class:`equiv_bench.similitude.scaling.ScaleFactors` with the base ``(M, L, T)`` computes every factor).
 Angles and dimensionless coefficients are untouched. Two models related this way obey the same
 nondimensional equations of motion, and with the timestep scaled too, MuJoCo's discrete
 dynamics are the same map on the nondimensional state: the trajectories agree to rounding
@@ -49,8 +49,8 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import InputError, OutputExistsError
-from equiv_bench.scaling import ScaleFactors
-from equiv_bench.units import (
+from equiv_bench.similitude.scaling import ScaleFactors
+from equiv_bench.similitude.units import (
     ACCELERATION,
     DIMENSIONLESS,
     FORCE,

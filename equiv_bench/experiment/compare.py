@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from equiv_bench.simulate import Trajectory
-from equiv_bench.system import System
+from equiv_bench.experiment.simulate import Trajectory
+from equiv_bench.similitude.system import System
 
 
 @dataclass(frozen=True)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import importlib
 
-from equiv_bench.controllers.base import Controller, Target, scale_gains
-from equiv_bench.controllers.pd import PD, PID
-from equiv_bench.controllers.sliding_mode import SlidingMode
+from equiv_bench.control.base import Controller, Target, scale_gains
+from equiv_bench.control.pd import PD, PID
+from equiv_bench.control.sliding_mode import SlidingMode
 from equiv_bench.errors import InputError
 
 CONTROLLERS: dict[str, type[Controller]] = {"pd": PD, "pid": PID, "sliding_mode": SlidingMode}
@@ -25,6 +25,6 @@ def load_controller_class(kind: str, *, file: str = "<input>", key: str = "contr
         except (ImportError, AttributeError) as exc:
             raise InputError(file, key, kind, f"an importable 'module:Class' ({exc})") from None
         if not (isinstance(cls, type) and issubclass(cls, Controller)):
-            raise InputError(file, key, kind, "a subclass of equiv_bench.controllers.Controller")
+            raise InputError(file, key, kind, "a subclass of equiv_bench.control.Controller")
         return cls
     raise InputError(file, key, kind, f"one of {', '.join(CONTROLLERS)} or 'module:Class'")

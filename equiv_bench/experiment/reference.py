@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from equiv_bench.controllers.base import Target
+from equiv_bench.control.base import Target
 
 
 @dataclass(frozen=True)

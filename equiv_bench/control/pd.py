@@ -6,8 +6,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from equiv_bench.controllers.base import Controller, Target
-from equiv_bench.units import Dimension
+from equiv_bench.control.base import Controller, Target
+from equiv_bench.similitude.units import Dimension
 
 #: ``K_P [M L^2 T^-2]``, ``K_D [M L^2 T^-1]`` (Eq. 32), ``K_I [M L^2 T^-3]``.
 KP_DIM = Dimension.of(M=1, L=2, T=-2)

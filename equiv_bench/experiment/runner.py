@@ -10,7 +10,7 @@ Stages, in order (data flows one way):
    (a plain PD law as MuJoCo actuators, :func:`native_pd_reason`; anything else in Python).
 3. :func:`evaluate`: nondimensionalise, compare on a common tau grid, decide.
 
-:mod:`equiv_bench.report` writes what this returns.
+:mod:`equiv_bench.output.report` writes what this returns.
 """
 
 from __future__ import annotations
@@ -23,20 +23,20 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from equiv_bench.compare import Comparison, References, compare, nondimensionalize
-from equiv_bench.controllers import Controller, load_controller_class, scale_gains
-from equiv_bench.controllers.compensation import Compensated
-from equiv_bench.controllers.native_pd import NativePDCommand, actuator_reason, make_native
-from equiv_bench.controllers.pd import PD
-from equiv_bench.design import load_design
+from equiv_bench.control import Controller, load_controller_class, scale_gains
+from equiv_bench.control.compensation import Compensated
+from equiv_bench.control.native_pd import NativePDCommand, actuator_reason, make_native
+from equiv_bench.control.pd import PD
 from equiv_bench.errors import InputError
-from equiv_bench.experiment import Duration, Experiment, SystemRef
+from equiv_bench.experiment.compare import Comparison, References, compare, nondimensionalize
+from equiv_bench.experiment.files import Duration, Experiment, SystemRef
+from equiv_bench.experiment.reference import JointReference
+from equiv_bench.experiment.simulate import Trajectory, simulate
 from equiv_bench.models import build_xml
-from equiv_bench.reference import JointReference
-from equiv_bench.scaling import PiMismatch, ScaleFactors, differing_groups
-from equiv_bench.simulate import Trajectory, simulate
-from equiv_bench.system import System, load_system, system_from_dict
-from equiv_bench.units import TIME, format_si, parse_quantity
+from equiv_bench.similitude.design import load_design
+from equiv_bench.similitude.scaling import PiMismatch, ScaleFactors, differing_groups
+from equiv_bench.similitude.system import System, load_system, system_from_dict
+from equiv_bench.similitude.units import TIME, format_si, parse_quantity
 
 LABELS = ("system1", "system2")
 
@@ -309,7 +309,7 @@ def plant_model(side: SideSetup) -> mujoco.MjModel:
 
 
 def native_pd_reason(prepared: Prepared, side: SideSetup, model: mujoco.MjModel | None = None) -> str | None:
-    """Why the side's law cannot run as MuJoCo actuators (:mod:`~equiv_bench.controllers.native_pd`), or ``None``.
+    """Why the side's law cannot run as MuJoCo actuators (:mod:`~equiv_bench.control.native_pd`), or ``None``.
 
     It can when it is the plain PD law applied every step (no hold, no compensation), its
     reference is a set-point or ``K_P > 0`` on every joint, the plant has one torque motor per

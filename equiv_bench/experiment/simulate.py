@@ -6,7 +6,7 @@ states are logged every ``log_stride`` steps. MuJoCo's silent auto-reset is swit
 a diverged run raises :class:`SimulationError` (:func:`check_healthy`).
 
 A controller whose output depends on time only from some instant on (the command of a PD law
-run as MuJoCo actuators, :mod:`equiv_bench.controllers.native_pd`, once the reference holds)
+run as MuJoCo actuators, :mod:`equiv_bench.control.native_pd`, once the reference holds)
 is called no more after that instant (``constant_after``): the steps between logged rows
 then run entirely in MuJoCo's C loop.
 """
@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from equiv_bench.controllers.base import Controller, Target
+from equiv_bench.control.base import Controller, Target
 from equiv_bench.models.timestep import check_healthy, disable_autoreset, stepped_with, warnings_mark
 
 #: Physics steps between divergence checks inside the loop, made at logged rows (a diverged run stops early).

@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 
 from equiv_bench.errors import OutputExistsError
-from equiv_bench.pi_groups import pi_groups
-from equiv_bench.runner import LABELS, RunResult, native_pd_reason
-from equiv_bench.units import format_si
+from equiv_bench.experiment.runner import LABELS, RunResult, native_pd_reason
+from equiv_bench.similitude.pi_groups import pi_groups
+from equiv_bench.similitude.units import format_si
 
 
 def package_versions() -> dict[str, str]:
@@ -201,7 +201,7 @@ def write_run(result: RunResult, results_root: Path) -> Path:
         if exp.output.trajectories:
             write_trajectories(result, tmp)
         if exp.output.plots:
-            from equiv_bench.plots import write_plots
+            from equiv_bench.output.plots import write_plots
 
             write_plots(result, tmp)
     return final

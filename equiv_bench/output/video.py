@@ -307,7 +307,7 @@ def load_tracks(folder: Path) -> list[Track]:
 
 
 def tracks_from_result(result: Any) -> list[Track]:
-    """Both systems' models and logged motion from an in-memory :class:`~equiv_bench.runner.RunResult`."""
+    """Both systems' models and logged motion from an in-memory :class:`~equiv_bench.experiment.runner.RunResult`."""
     tracks = []
     for label in LABELS:
         traj = result.trajectories[label]

@@ -25,8 +25,8 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
-from equiv_bench.controllers.base import Controller, Target
-from equiv_bench.controllers.pd import KD_DIM, KP_DIM
+from equiv_bench.control.base import Controller, Target
+from equiv_bench.control.pd import KD_DIM, KP_DIM
 
 
 def actuator_reason(model: mujoco.MjModel, n_joints: int) -> str | None:

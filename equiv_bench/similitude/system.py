@@ -16,7 +16,7 @@ A system file looks like::
     base: [m1, k1, Omega]    # optional: base variables of the pi groups
     options: {J1: J1xx}      # optional settings (J1 for rigid arms, segments for links)
 
-Every value is parsed into SI by :mod:`equiv_bench.units`; an unknown key, a missing
+Every value is parsed into SI by :mod:`equiv_bench.similitude.units`; an unknown key, a missing
 parameter, a value of the wrong dimension or sign is an :class:`InputError`.
 """
 
@@ -30,7 +30,7 @@ from typing import Any
 import yaml
 
 from equiv_bench.errors import InputError
-from equiv_bench.parameters import (
+from equiv_bench.similitude.parameters import (
     CATALOGUE,
     DEFAULT_BASE,
     DERIVED,
@@ -38,7 +38,7 @@ from equiv_bench.parameters import (
     OPTION_DEFAULTS,
     find_spec,
 )
-from equiv_bench.units import Dimension, Quantity, format_si, parse_quantity
+from equiv_bench.similitude.units import Dimension, Quantity, format_si, parse_quantity
 
 SYSTEM_KEYS = ("kind", "name", "description", "parameters", "controller", "base", "options")
 CONTROLLER_KEYS = ("kind", "gains")

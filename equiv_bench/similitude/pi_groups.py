@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from equiv_bench.errors import InputError
-from equiv_bench.system import System
-from equiv_bench.units import Dimension
+from equiv_bench.similitude.system import System
+from equiv_bench.similitude.units import Dimension
 
 Exponents = tuple[Fraction, ...]
 

@@ -15,7 +15,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Literal
 
-from equiv_bench.units import (
+from equiv_bench.similitude.units import (
     ACCELERATION,
     FREQUENCY,
     INERTIA,

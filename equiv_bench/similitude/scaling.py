@@ -17,9 +17,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from equiv_bench.errors import InputError
-from equiv_bench.pi_groups import Base, exponents_in, pi_groups, system_base
-from equiv_bench.system import System
-from equiv_bench.units import (
+from equiv_bench.similitude.pi_groups import Base, exponents_in, pi_groups, system_base
+from equiv_bench.similitude.system import System
+from equiv_bench.similitude.units import (
     FORCE,
     FREQUENCY,
     LENGTH,

@@ -4,7 +4,7 @@ Sweeps and sensitivity analyses split their runs into chunks and call ``executor
 the chunks, so results come back in submission order whatever the executor and whatever
 the scheduling. A chunk computes the same function of its samples wherever it runs: the
 executor decides only *where*, never *what* (which simulation path a run takes is decided
-by the experiment, see :func:`equiv_bench.sweep.uses_native_pd`).
+by the experiment, see :func:`equiv_bench.tolerances.sweep.uses_native_pd`).
 
 Kinds (``--executor``):
 
@@ -86,7 +86,7 @@ def cpu_count() -> int:
 def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
     """A process pool whose workers fork from a clean server process (no threads inherited)."""
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["equiv_bench.sweep"])
+    ctx.set_forkserver_preload(["equiv_bench.tolerances.sweep"])
     return ProcessPoolExecutor(max_workers=workers or cpu_count(), mp_context=ctx)
 
 

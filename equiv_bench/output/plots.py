@@ -13,7 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from equiv_bench.runner import RunResult
+from equiv_bench.experiment.runner import RunResult
 
 _TINY = 1e-18  # floor of the log-scale error plot
 

@@ -19,8 +19,8 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
-from equiv_bench.controllers.base import Controller, Target
-from equiv_bench.units import Dimension
+from equiv_bench.control.base import Controller, Target
+from equiv_bench.similitude.units import Dimension
 
 
 def sat(x: np.ndarray) -> np.ndarray:

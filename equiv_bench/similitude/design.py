@@ -28,10 +28,10 @@ from fractions import Fraction
 from pathlib import Path
 
 from equiv_bench.errors import InputError
-from equiv_bench.pi_groups import matrix_rank, pi_groups, solve_exact, system_base
-from equiv_bench.scaling import ScaleFactors
-from equiv_bench.system import ControllerGains, System, check_keys, load_system, read_yaml, system_from_dict
-from equiv_bench.units import Quantity, format_si, parse_quantity
+from equiv_bench.similitude.pi_groups import matrix_rank, pi_groups, solve_exact, system_base
+from equiv_bench.similitude.scaling import ScaleFactors
+from equiv_bench.similitude.system import ControllerGains, System, check_keys, load_system, read_yaml, system_from_dict
+from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
 
 DESIGN_KEYS = ("system", "name", "fix", "add", "base", "output", "description")
 

@@ -7,7 +7,7 @@ no hand-written conversion: ``phi_2 = phi_1 * prod_k r_k^e_k`` for ``phi`` of di
 
 To add a controller of your own, subclass :class:`Controller`, declare ``PARAMS`` and write
 :meth:`Controller.torque`; name it in an experiment as ``kind: "package.module:ClassName"``
-(or register it in :data:`equiv_bench.controllers.CONTROLLERS`).
+(or register it in :data:`equiv_bench.control.CONTROLLERS`).
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
-from equiv_bench.scaling import ScaleFactors
-from equiv_bench.units import TORQUE, Dimension
+from equiv_bench.similitude.scaling import ScaleFactors
+from equiv_bench.similitude.units import TORQUE, Dimension
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
-from equiv_bench.controllers.base import Controller, Target
+from equiv_bench.control.base import Controller, Target
 
 
 class _Dynamics:

@@ -2,7 +2,7 @@
 
 For one system of an experiment (default system 2), every parameter ``p_j`` of its as-built
 plant is changed by a relative step ``+delta`` and ``-delta`` (``SystemRef.errors``, applied by
-:func:`equiv_bench.runner.load_side` to the plant only: the controller keeps its gains and
+:func:`equiv_bench.experiment.runner.load_side` to the plant only: the controller keeps its gains and
 its nominal design model) and the closed loop is run on the nominal step and tau grid.
 With the base variables held fixed, ``Pi_j = p_j / prod_k b_k^e_k`` changes by the same
 relative amount as ``p_j``, and
@@ -43,13 +43,13 @@ from typing import Any
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.executors import open_executor
-from equiv_bench.experiment import Experiment
-from equiv_bench.pi_groups import pi_groups, system_base
-from equiv_bench.runner import LABELS, load_side, prepare
-from equiv_bench.sweep import RunContext, _progress_bar, run_plants, uses_native_pd
-from equiv_bench.system import System
-from equiv_bench.units import format_si
+from equiv_bench.experiment.files import Experiment
+from equiv_bench.experiment.runner import LABELS, load_side, prepare
+from equiv_bench.similitude.pi_groups import pi_groups, system_base
+from equiv_bench.similitude.system import System
+from equiv_bench.similitude.units import format_si
+from equiv_bench.tolerances.executors import open_executor
+from equiv_bench.tolerances.sweep import RunContext, _progress_bar, run_plants, uses_native_pd
 
 STEP = 1e-3  #: first relative step
 MIN_PHYSICAL_STEP = 1e-6  #: smallest step tried when larger ones give a non-physical plant
@@ -149,7 +149,7 @@ class SensitivityResult:
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        from equiv_bench.report import package_versions
+        from equiv_bench.output.report import package_versions
 
         def clean(v: Any) -> Any:
             return None if isinstance(v, float) and not math.isfinite(v) else v
@@ -391,7 +391,7 @@ def write_plots(result: SensitivityResult, folder: Path) -> list[Path]:
 
 def write_sensitivity(result: SensitivityResult, results_root: Path) -> Path:
     """``results/<experiment>/sensitivity-<run-id>/``: json, ranked csv, npz of X, plots (written whole, then renamed)."""
-    from equiv_bench.report import staged_run_dir
+    from equiv_bench.output.report import staged_run_dir
 
     with staged_run_dir(results_root, result.experiment.name, prefix="sensitivity-") as (tmp, final):
         (tmp / "sensitivity.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")

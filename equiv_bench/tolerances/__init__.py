@@ -1,0 +1,1 @@
+"""Many runs: pi-group sensitivity (Sec. IV.A), Monte Carlo sweeps and the executors they run on."""
