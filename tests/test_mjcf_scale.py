@@ -15,11 +15,13 @@ import mujoco
 import numpy as np
 import pytest
 
+from equiv_bench import mjcf as ms
 from equiv_bench.cli import main
 from equiv_bench.errors import InputError, OutputExistsError
-from equiv_bench.mjcf import transform as ms
+from equiv_bench.mjcf.elements import Pristine, Scaler
 from equiv_bench.similitude.design import load_design
-from equiv_bench.similitude.units import DIMENSIONLESS, LENGTH, TORQUE
+from equiv_bench.similitude.scaling import ScaleFactors
+from equiv_bench.similitude.units import ACCELERATION, DIMENSIONLESS, LENGTH, TORQUE
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"
@@ -130,11 +132,11 @@ def compiled(path: Path) -> mujoco.MjModel:
     return ms.load_spec(path).compile()
 
 
-def factors_for(path: Path, choice: dict[str, float]) -> ms.ScaleFactors:
+def factors_for(path: Path, choice: dict[str, float]) -> ScaleFactors:
     return ms.resolve_factors(**choice, model_gravity=ms.model_gravity(ms.load_spec(path)))
 
 
-def scaled_pair(path: Path, out: Path, choice: dict[str, float]) -> tuple[mujoco.MjModel, mujoco.MjModel, ms.ScaleFactors]:
+def scaled_pair(path: Path, out: Path, choice: dict[str, float]) -> tuple[mujoco.MjModel, mujoco.MjModel, ScaleFactors]:
     report = ms.scale_file(path, out, **choice)
     return compiled(path), compiled(out), report.factors
 
@@ -180,7 +182,7 @@ def relative(a: np.ndarray, b: np.ndarray) -> float:
 def test_factors_from_gravity_and_length() -> None:
     f = ms.resolve_factors(length=0.4, mass=2.5, gravity=9.81, model_gravity=1.62)
     assert f.time == pytest.approx((0.4 * 1.62 / 9.81) ** 0.5, rel=1e-15)
-    assert f.factor(ms.ACCELERATION) == pytest.approx(9.81 / 1.62, rel=1e-14)
+    assert f.factor(ACCELERATION) == pytest.approx(9.81 / 1.62, rel=1e-14)
     g = ms.resolve_factors(time=f.time, mass=2.5, gravity=9.81, model_gravity=1.62)
     assert g.length == pytest.approx(0.4, rel=1e-14)
     assert f.torque == pytest.approx(2.5 * 0.4**2 / f.time**2, rel=1e-14)
@@ -473,13 +475,13 @@ def test_unknown_attribute_is_an_error() -> None:
     spec = ms.load_spec(SUITE / "pendulum.xml")
     geom = spec.geoms[0]
     geom.priority = 3
-    sc = ms._Scaler(ms.model_factors(1, 2, 1))
+    sc = Scaler(ms.model_factors(1, 2, 1))
     kept_without_priority = {"quat", "alt", "type", "contype", "conaffinity", "condim", "solmix", "group", "rgba", "material"}
     sc.leftovers(
         "geom 'g'",
         geom,
         kept_without_priority | {"pos", "size", "fromto", "mass", "density", "friction", "margin", "gap"},
-        ms._Pristine().geom,
+        Pristine().geom,
     )
     assert any("priority = 3" in p for p in sc.problems)
 

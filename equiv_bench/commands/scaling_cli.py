@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.mjcf.transform import (
+from equiv_bench.mjcf import (
     SCALE_FIELDS,
     ScaleReport,
     check_scaled,
