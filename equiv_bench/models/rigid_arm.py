@@ -8,8 +8,11 @@ Physics, exactly as the system file says (nothing is recomputed from a geometry)
 
 - link i: mass ``m_i`` at ``(lc_i, 0, 0)`` with principal inertias ``(J_i^xx, J_i^yy, J_i^zz)``
   about its COM, x along the link, y the joint axis;
-- joint j: hinge with armature ``I_j^h`` (rotor inertia) and damping ``c_vj`` (Eq. 18); its
-  mass ``M_j`` is a point-mass body at the joint, carried by the link before it;
+- joint j: hinge with armature ``I_j^h`` (rotor inertia) and damping ``c_vj`` (Eq. 18), and
+  ``frictionloss`` ``f_cj`` (Coulomb friction) when the file gives it; its mass ``M_j`` is a
+  point-mass body at the joint, carried by the link before it;
+- a payload, when the file gives ``mp``: a body ``payload`` at the tip of the last link with
+  mass ``m_p`` and inertia ``J_p`` about every axis through its centre;
 - torque motors ``motor_j`` with gear 1, limited to ``tau_max_j`` if the file gives it.
 
 Visual geoms (cylinders of the link's length and radius, spheres at the joints) have no mass
@@ -107,13 +110,15 @@ def rigid_arm_spec(system: System, integrator: str = DEFAULT_INTEGRATOR) -> mujo
         link.ipos = (system.get(f"lc{i}", length / 2), 0.0, 0.0)
         link.inertia = (system.value(f"J{i}xx"), system.value(f"J{i}yy"), system.value(f"J{i}zz"))
         link.explicitinertial = True
-        link.add_joint(
+        joint = link.add_joint(
             name=f"joint{i}",
             type=mujoco.mjtJoint.mjJNT_HINGE,
             axis=JOINT_AXIS,
             armature=system.value(f"Ih{i}"),
             damping=system.get(f"cv{i}", 0.0),
         )
+        if system.has(f"fc{i}"):
+            joint.frictionloss = system.value(f"fc{i}")
         link.add_geom(
             name=f"link{i}_geom",
             type=mujoco.mjtGeom.mjGEOM_CYLINDER,
@@ -126,6 +131,8 @@ def rigid_arm_spec(system: System, integrator: str = DEFAULT_INTEGRATOR) -> mujo
         parent = link
         joint_pos = (length, 0.0, 0.0)
     parent.add_site(name="tip", pos=joint_pos, size=(link_radius(system, n), 0, 0))
+    if system.has("mp"):
+        add_payload(parent, joint_pos, system.value("mp"), system.get("Jp", 0.0), link_radius(system, n))
 
     for j in range(1, n + 1):
         act = spec.add_actuator(name=f"motor{j}", target=f"joint{j}", trntype=mujoco.mjtTrn.mjTRN_JOINT)
@@ -143,6 +150,16 @@ def rigid_arm_spec(system: System, integrator: str = DEFAULT_INTEGRATOR) -> mujo
     spec.add_numeric(name="equiv_Omega", data=[system.value("Omega")])
     set_default_timestep(spec, system.value("Omega"), integrator)
     return spec
+
+
+def add_payload(link: mujoco.MjsBody, pos: tuple[float, float, float], mass: float, inertia: float, radius: float) -> None:
+    """The payload: a body at the tip with ``mass`` and ``inertia`` about every axis through its centre."""
+    body = link.add_body(name="payload", pos=pos)
+    body.mass = mass
+    body.ipos = (0.0, 0.0, 0.0)
+    body.inertia = (inertia, inertia, inertia)
+    body.explicitinertial = True
+    body.add_geom(name="payload_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=(2 * radius,) * 3, rgba=_JOINT_RGBA, contype=0, conaffinity=0)
 
 
 def set_default_timestep(spec: mujoco.MjSpec, Omega: float, integrator: str) -> None:

@@ -66,7 +66,10 @@ RIGID_ARM: tuple[ParamSpec, ...] = (
     ParamSpec("M{j}", MASS, "nonnegative", True, "mass of joint j, a point mass at joint j"),
     ParamSpec("Ih{j}", INERTIA, "nonnegative", True, "rotor inertia of joint j about its axis"),
     ParamSpec("cv{j}", VISCOUS_FRICTION, "nonnegative", False, "viscous friction of joint j, Eq. 18 (default 0)"),
+    ParamSpec("fc{j}", TORQUE, "nonnegative", False, "Coulomb (dry) friction torque of joint j, MuJoCo's frictionloss (default 0)"),
     ParamSpec("tau_max{j}", TORQUE, "positive", False, "torque limit of joint j's actuator (default unlimited)"),
+    ParamSpec("mp", MASS, "nonnegative", False, "payload mass, its centre at the tip of the last link (default: no payload)"),
+    ParamSpec("Jp", INERTIA, "nonnegative", False, "payload inertia about every axis through its centre (with mp; default 0, a point mass)"),
     ParamSpec("g", ACCELERATION, "nonnegative", True, "acceleration due to gravity"),
     ParamSpec("Omega", FREQUENCY, "positive", True, "time scaling frequency"),
 )

@@ -283,6 +283,8 @@ def _check_complete(kind: str, params: dict[str, Quantity], options: dict[str, A
                         params[f"J{i}{name}"].text,
                         f"principal inertias of a real body (each at most the sum of the other two: J{i}xx, J{i}yy, J{i}zz)",
                     )
+    if kind == "rigid_arm" and "Jp" in params and "mp" not in params:
+        raise InputError(source, "parameters.Jp", params["Jp"].text, "the payload mass mp with the payload inertia Jp")
     if kind == "rigid_arm" and options["J1"] not in params:
         raise InputError(source, "options.J1", options["J1"], "a parameter of this system")
 
