@@ -12,6 +12,11 @@ come from MuJoCo models at the current state. The extra effort is
 
 Compensation is exact in discrete time only if the plant's damping is integrated explicitly,
 like the compensation computed at the start of the step (see ``simulation.integrator``).
+
+Coulomb friction (``frictionloss``) is a constraint force in MuJoCo, not a passive one, so
+``C`` cannot hold it. When the as-built model has any, the second inverse dynamics is MuJoCo's
+own: ``F = mj_inverse(built, q, qd, qacc = M^-1 (w - C))``, the force that gives the desired
+acceleration with the constraint forces included (the same ``Mbar qdd + Cbar`` otherwise).
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ class _Dynamics:
     def __init__(self, model: mujoco.MjModel, n: int) -> None:
         self.model, self.data, self.n = model, mujoco.MjData(model), n
         self.M = np.zeros((model.nv, model.nv))
+        self.has_friction = bool(np.any(model.dof_frictionloss > 0))
 
     def __call__(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         d, n = self.data, self.n
@@ -37,6 +43,13 @@ class _Dynamics:
         mujoco.mj_forward(self.model, d)
         mujoco.mj_fullM(self.model, d, self.M)
         return self.M[:n, :n], (d.qfrc_bias - d.qfrc_passive)[:n]
+
+    def inverse(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """MuJoCo's inverse dynamics, constraint forces (friction loss) included: the force that gives ``qdd``."""
+        d, n = self.data, self.n
+        d.qpos[:n], d.qvel[:n], d.qacc[:n] = q, qd, qdd
+        mujoco.mj_inverse(self.model, d)
+        return d.qfrc_inverse[:n].copy()
 
 
 class Compensated(Controller):
@@ -60,7 +73,10 @@ class Compensated(Controller):
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
         w = self.inner(t, q, qd, target, dt)
         M, C = self.desired(q, qd)
-        Mbar, Cbar = self.built(q, qd)
-        F = Mbar @ np.linalg.solve(M, w - C) + Cbar
+        if self.built.has_friction:
+            F = self.built.inverse(q, qd, np.linalg.solve(M, w - C))
+        else:
+            Mbar, Cbar = self.built(q, qd)
+            F = Mbar @ np.linalg.solve(M, w - C) + Cbar
         self.last = {"compensation": F - w, "inner": w}
         return F
