@@ -1,0 +1,294 @@
+"""What the flight arm will do, from what its prototype did: a measured log mapped by the scale factors, with a bound.
+
+The experiment's system 1 is the flight arm, system 2 the prototype's design; the log is the
+prototype running the experiment (its controller, reference and duration; system 2's gains).
+
+- **Prediction.** The log in nondimensional form (``tau = Omega_2 t``, ``q``, ``qd / Omega_2``,
+  ``tau / (m1 k1^2 Omega^2)_2``) *is* the flight arm's predicted motion; in the flight arm's own
+  units: time divided by the time scale, angles equal, torques divided by the torque scale.
+- **The comparison** with the flight arm's own simulation (its own MJCF, simulated by ``run``'s
+  code) is ``run``'s: :func:`~equiv_bench.experiment.runner.evaluate`, the same channels, tolerance
+  and verdict, so a measured log and a simulation are judged alike.
+- **The bound** on ``|y_log - y_flight|`` (per channel, joint and tau), from the identification:
+
+  * first order (Sec. IV.A): ``|sum_j S_j dp_j| + sum_j |S_j| h_j + 5 sigma_noise``, with
+    ``S_j`` the sensitivities at the as-built point (:func:`~equiv_bench.identify.flight.sensitivities`),
+    ``dp_j`` the identified deviations from the design, ``h_j`` their intervals, ``sigma_noise``
+    the log's noise (angles: the identification's residual; velocities and torques: from the
+    log's second differences, a robust estimate);
+  * Monte Carlo: ``N`` prototypes drawn from the identified distribution (Gaussian with the
+    statistical covariance, plus the step error uniform within its width), each simulated with
+    the identified delay, the log's sensor rate and noise; ``|mean| + 4 std`` of their deviation
+    from the flight arm's simulation;
+  * either plus the flight simulation's own step error (twice the change when its step is
+    halved: Euler is first order).
+
+  The stated bound is the larger of the two. The prediction is *within its bound* when
+  ``|y_log - y_flight| <= bound`` at every instant of every channel.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from equiv_bench.errors import InputError
+from equiv_bench.experiment.compare import References, nondimensionalize, resample
+from equiv_bench.experiment.files import Experiment
+from equiv_bench.experiment.runner import Prepared, RunResult, evaluate, prepare, simulate_side
+from equiv_bench.experiment.simulate import Trajectory
+from equiv_bench.identify.flight import CHANNELS, Identified, pi_group_table, sensitivities
+from equiv_bench.identify.logs import Log
+from equiv_bench.identify.prototype import run_prototype
+from equiv_bench.identify.timing import Sensor, Timing
+from equiv_bench.identify.unknowns import DELAY, as_built
+
+NOISE_SIGMAS = 5.0
+MC_SIGMAS = 4.0
+DEFAULT_SAMPLES = 32
+
+
+def noise_sigma(values: np.ndarray) -> np.ndarray:
+    """Per column: the white-noise std from second differences, ``median|d2 x| / (0.6745 sqrt 6)``."""
+    if len(values) < 3:
+        return np.zeros(values.shape[1])
+    d2 = values[2:] - 2 * values[1:-1] + values[:-2]
+    return np.median(np.abs(d2), axis=0) / (0.6745 * math.sqrt(6))
+
+
+def log_trajectory(log: Log) -> Trajectory:
+    """The log on its angle instants: ``q``; ``qd`` (logged, or the gradient of q); ``u`` the command held (ZOH)."""
+    t = log.q.t
+    qd = resample(log.qd.t, log.qd.values, t) if log.qd is not None else np.gradient(log.q.values, t, axis=0)
+    k = np.clip(np.searchsorted(log.tau.t, t, side="right") - 1, 0, len(log.tau.t) - 1)
+    return Trajectory(t=t, q=log.q.values, qd=qd, u=log.tau.values[k])
+
+
+@dataclass
+class Prediction:
+    prepared: Prepared
+    log: Log
+    result: RunResult  #: the comparison and verdict, as ``run``'s
+    bound: dict[str, np.ndarray]  #: channel -> (N, n) on the comparison's tau grid
+    first_order: dict[str, np.ndarray]
+    monte_carlo: dict[str, np.ndarray]
+    error: dict[str, np.ndarray]  #: |y_log - y_flight| on the grid
+    pi_groups: list[dict[str, Any]]
+    samples: int
+    seconds: float
+    noise: dict[str, list[float]]
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def within(self) -> dict[str, bool]:
+        return {c: bool(np.all(self.error[c] <= self.bound[c])) for c in self.bound}
+
+    def to_dict(self) -> dict[str, Any]:
+        exp = self.prepared.experiment
+        s = self.prepared.scales
+        channels = {}
+        for c in self.bound:
+            ratio = self.error[c] / np.where(self.bound[c] > 0, self.bound[c], np.inf)
+            channels[c] = {
+                "max_error": float(self.error[c].max()),
+                "max_bound": float(self.bound[c].max()),
+                "max_first_order_bound": float(self.first_order[c].max()),
+                "max_monte_carlo_bound": float(self.monte_carlo[c].max()),
+                "max_error_over_bound": float(ratio.max()),
+                "within_bound": self.within[c],
+                "noise_sigma": self.noise.get(c),
+            }
+        return {
+            "experiment": exp.name,
+            "source": exp.source,
+            "log": self.log.summary(),
+            "verdict": {
+                "equivalent": self.result.equivalent,
+                "decided_on": "the comparison of run (runner.evaluate): the measured prototype, nondimensional, against the flight arm's simulation",
+                "tolerance": exp.tolerance,
+                "errors": {c: {"max_abs": e.max_abs, "rms": e.rms, "per_joint": e.per_component_max} for c, e in self.result.comparison.errors.items()},
+            },
+            "prediction": {
+                "flight_arm": self.prepared.sides["system1"].nominal.name,
+                "time_scale_flight_over_prototype": 1 / s.time,
+                "torque_scale_flight_over_prototype": 1 / s.torque,
+                "within_bound": all(self.within.values()),
+                "channels": channels,
+                "bound": "max(first order: |sum S_j dp_j| + sum |S_j| h_j + 5 sigma_noise, Monte Carlo: |mean| + 4 std) + flight step error",
+                "monte_carlo_samples": self.samples,
+            },
+            "pi_groups": self.pi_groups,
+            "seconds": self.seconds,
+        } | self.info
+
+
+def _on_grid(nd: dict[str, np.ndarray], tau: np.ndarray) -> dict[str, np.ndarray]:
+    return {c: resample(nd["tau"], nd[c], tau) for c in CHANNELS}
+
+
+def _flight_step_error(prepared: Prepared) -> dict[str, np.ndarray]:
+    """Twice the change of the flight arm's simulation when its step (and hold) is halved, on its own grid."""
+    side = prepared.sides["system1"]
+    fine = replace(side, timestep=side.timestep / 2, sample_steps=side.sample_steps * 2, log_stride=side.log_stride * 2)
+    refs = References.of(side.nominal)
+    coarse = nondimensionalize(simulate_side(prepared, side), refs)
+    halved = nondimensionalize(simulate_side(prepared, fine), refs)
+    h = _on_grid(halved, coarse["tau"])
+    return {c: 2 * np.abs(coarse[c] - h[c]) for c in CHANNELS}
+
+
+def predict(
+    exp: Experiment,
+    log: Log,
+    ident: Identified,
+    *,
+    samples: int = DEFAULT_SAMPLES,
+    seed: int = 0,
+    progress: Any = None,
+) -> Prediction:
+    """Map the log to the flight arm, compare with its simulation as ``run`` does, and bound the difference."""
+    start = time.perf_counter()
+    if samples < 1:
+        raise InputError("<argument>", "--samples", samples, "at least 1 Monte Carlo sample")
+    prepared = prepare(exp)
+    proto, flight = prepared.sides["system2"], prepared.sides["system1"]
+    if log.n_joints != proto.nominal.n_joints:
+        raise InputError(log.source, "<header>", f"{log.n_joints} joints", f"the {proto.nominal.n_joints} joints of {proto.nominal.name}")
+    ident.check_design(proto.nominal, exp.source)
+    flight_traj = simulate_side(prepared, flight)
+    result = evaluate(prepared, {"system1": flight_traj, "system2": log_trajectory(log)})
+    comp = result.comparison
+    tau = comp.tau
+    nd_flight = result.nondimensional["system1"]
+    keep = np.isin(nd_flight["tau"], tau)
+    flight_on = {c: nd_flight[c][keep] for c in CHANNELS}
+    error = {c: np.abs(comp.system2_on_grid[c] - flight_on[c]) for c in CHANNELS}
+
+    step = {c: v[keep] for c, v in _flight_step_error(prepared).items()}
+    sens = sensitivities(prepared, ident, progress=progress)
+    refs = References.of(proto.nominal)
+    # Noise of the log, nondimensional: angles from the identification, the rest from the log itself.
+    lt = log_trajectory(log)
+    noise = {
+        "q": np.maximum(ident.residual_rms, noise_sigma(log.q.values)),
+        "qd": noise_sigma(lt.qd) / refs.Omega,
+        "torque": noise_sigma(log.tau.values) / refs.torque,
+    }
+    first = {}
+    for c in CHANNELS:
+        e = resample(sens.tau, sens.effect(ident, c), tau)
+        u = resample(sens.tau, sens.uncertainty(ident, c), tau)
+        first[c] = np.abs(e) + u + NOISE_SIGMAS * noise[c][None, :] + step[c]
+    mc = _monte_carlo(prepared, ident, log, flight_on, tau, samples, seed, noise, progress)
+    mc = {c: mc[c] + step[c] for c in CHANNELS}
+    bound = {c: np.maximum(first[c], mc[c]) for c in CHANNELS}
+    table = pi_group_table(flight.nominal, ident, sens)
+    return Prediction(
+        prepared=prepared,
+        log=log,
+        result=result,
+        bound=bound,
+        first_order=first,
+        monte_carlo=mc,
+        error=error,
+        pi_groups=table,
+        samples=samples,
+        seconds=time.perf_counter() - start,
+        noise={c: [float(x) for x in v] for c, v in noise.items()},
+        info={"sensitivity_runs": sens.runs, "delay_s": ident.delay},
+    )
+
+
+def _monte_carlo(
+    prepared: Prepared,
+    ident: Identified,
+    log: Log,
+    flight_on: dict[str, np.ndarray],
+    tau: np.ndarray,
+    samples: int,
+    seed: int,
+    noise: dict[str, np.ndarray],
+    progress: Any,
+) -> dict[str, np.ndarray]:
+    """``|mean| + 4 std`` over ``samples`` drawn prototypes of their logs' deviation from the flight arm."""
+    rng = np.random.default_rng(seed)
+    nominal = prepared.sides["system2"].nominal
+    refs = References.of(nominal)
+    free = ident.free
+    lam, V = np.linalg.eigh(ident.covariance) if free else (np.zeros(0), np.zeros((0, 0)))
+    L = V * np.sqrt(np.maximum(lam, 0.0))[None, :]  # covariance = L L^T
+    lows = {name: 0.0 for name in free}
+    q_noise = float(np.sqrt(np.mean(ident.residual_rms**2)))
+    qd_noise = float(np.mean(noise["qd"]) * refs.Omega)
+    sensor_rate = 1.0 / log.q.period
+    devs = {c: [] for c in CHANNELS}
+    for _ in range(samples):
+        dp = L @ rng.standard_normal(len(free)) + rng.uniform(-1, 1, len(free)) * np.array([ident.step_error[k] for k in free])
+        vals = dict(ident.values)
+        for k, d in zip(free, dp, strict=True):
+            vals[k] = max(vals[k] + d, lows[k])
+        timing = Timing(delay=vals.get(DELAY, 0.0), q=Sensor(rate=sensor_rate, noise=q_noise), qd=Sensor(noise=qd_noise))
+        try:
+            run = run_prototype(prepared, as_built(nominal, vals), timing, rng=rng)
+        except Exception as exc:  # a draw outside physics (a bound) is a draw the arm cannot have
+            raise InputError("<identification>", "covariance", str(exc), "intervals narrow enough that every draw is a physical arm") from None
+        lt = log_trajectory(run.controller.log("monte carlo"))
+        nd = nondimensionalize(lt, refs)
+        on = _on_grid(nd, tau)
+        for c in CHANNELS:
+            devs[c].append(on[c] - flight_on[c])
+        if progress is not None:
+            progress(1)
+    out = {}
+    for c in CHANNELS:
+        a = np.stack(devs[c])
+        out[c] = np.abs(a.mean(axis=0)) + MC_SIGMAS * (a.std(axis=0, ddof=1) if samples > 1 else 0.0)
+    return out
+
+
+def load_identified(folder: str | Path) -> Identified:
+    """An ``identify`` output folder: its ``identification.json`` and the design it names."""
+    from equiv_bench.similitude.system import load_system
+
+    p = Path(folder)
+    f = p / "identification.json"
+    try:
+        data = json.loads(f.read_text())
+    except FileNotFoundError:
+        raise InputError(p, "identification.json", str(f), "an identify output folder (with identification.json)") from None
+    except (OSError, ValueError) as exc:
+        raise InputError(f, "<file>", str(f), f"readable JSON ({type(exc).__name__})") from None
+    try:
+        design = load_system(_resolve(p, data["design"]))
+        params = data["parameters"]
+        values = {r["parameter"]: (r["identified"] if r["identifiable"] else r["held_at"]) for r in params}
+        ok = [r for r in params if r["identifiable"]]
+        cov = data["covariance_statistical"]
+        free = list(cov["order"])
+        return Identified(
+            design=design,
+            values=values,
+            intervals={r["parameter"]: r["interval"] for r in ok},
+            statistical={r["parameter"]: r["interval_statistical"] for r in ok},
+            step_error={r["parameter"]: r["interval_step_error"] for r in ok},
+            covariance=np.array(cov["matrix"], dtype=float).reshape(len(free), len(free)),
+            free=free,
+            scales={r["parameter"]: r.get("scale", 0.0) for r in params},
+            residual_rms=np.array(list(data["fit"]["residual_rms_rad"].values()), dtype=float),
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f, str(exc), None, "identification.json as equiv-bench identify writes it") from None
+
+
+def _resolve(folder: Path, design: str) -> Path:
+    """The design path as written (relative to the folder, or absolute, or relative to the working directory)."""
+    p = Path(design)
+    if not p.is_absolute() and (folder / p).exists():
+        return folder / p
+    return p

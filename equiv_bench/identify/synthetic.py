@@ -1,0 +1,290 @@
+"""Realistic prototype logs without hardware: an as-built arm that differs from its design, simulated.
+
+A log recipe (YAML, strict like experiment files) says which design, how the built arm differs,
+how it moves, and what its controller hardware and sensors do::
+
+    system: ../systems/rigid_arm_earth.yaml      # the design (relative to this file)
+    as_built:                                    # the truth identification must find
+      errors: {m2: 0.07, J2yy: -0.05, J2zz: -0.05}   # relative, as in experiment files
+      set: {cv1: 0.15 N*m*s, fc1: 0.3 N*m}           # values the design lacks, with units
+    motion:
+      excitation:                                # a multi-sine reference tracked by a law
+        controller: {kind: pd, gains: {Kp: 400 N*m/rad, Kd: 40 N*m*s/rad}}
+        center: [0.6, -0.5]                      # rad (or '30 deg', pi/4)
+        amplitude: [1.0, 1.2]                    # the reference stays within center +- amplitude
+        band: [0.1 Hz, 1.5 Hz]
+        components: 5
+      # or  experiment: ../rigid_arm_prototype_pd.yaml  (its system2 side runs the experiment)
+    duration: 20 s                               # excitation only (an experiment has its own)
+    controller_period: 1 ms                      # excitation only (an experiment has its own)
+    delay: 2 ms                                  # transport delay of the commands
+    sensors:
+      q: {rate: 500 Hz, noise: 5e-5 rad, resolution: 9.5874e-5 rad}   # 16-bit encoder
+      qd: {noise: 2e-3 rad/s}                    # read with q, used by the law, logged
+    substeps: 4                                  # physics steps of "reality" per model step
+    seed: 1
+
+The reality is the as-built arm's own MJCF stepped ``substeps`` times finer than the design
+model's default step (the model identification uses), the law reading the sensors (the latest
+reading, held) at its own period, its command acting after the delay
+(:mod:`~equiv_bench.identify.timing`). Everything random comes from ``default_rng(seed)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from equiv_bench.control import load_controller_class
+from equiv_bench.control.base import Target
+from equiv_bench.errors import InputError
+from equiv_bench.experiment.files import load_experiment
+from equiv_bench.experiment.runner import parse_gains, prepare
+from equiv_bench.experiment.simulate import Trajectory, simulate
+from equiv_bench.identify.logs import Log
+from equiv_bench.identify.prototype import run_prototype
+from equiv_bench.identify.timing import Sensor, Timed, Timing
+from equiv_bench.models import build_model
+from equiv_bench.similitude.system import System, load_system, read_yaml, system_from_dict
+from equiv_bench.similitude.units import DIMENSIONLESS, FREQUENCY, TIME, Dimension, format_si, parse_quantity
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class AsBuilt(_Strict):
+    errors: dict[str, float] = Field(default_factory=dict)
+    """Relative errors: the built value is ``(1 + e)`` times the design's."""
+    set: dict[str, str] = Field(default_factory=dict)
+    """Built values with units (replacing, or adding to, the design's)."""
+
+
+class ExcitationController(_Strict):
+    kind: str
+    gains: dict[str, str | float | list[str | float]]
+
+
+class Excitation(_Strict):
+    controller: ExcitationController
+    center: list[str | float]
+    amplitude: list[str | float]
+    band: list[str] = Field(min_length=2, max_length=2)
+    components: int = Field(default=5, ge=1, le=50)
+
+
+class Motion(_Strict):
+    excitation: Excitation | None = None
+    experiment: str | None = None
+
+
+class SensorSpec(_Strict):
+    rate: str | None = None
+    noise: str | float = 0.0
+    resolution: str | float = 0.0
+
+
+class Sensors(_Strict):
+    q: SensorSpec
+    qd: SensorSpec | None = None
+
+
+class Recipe(_Strict):
+    system: str | None = None
+    as_built: AsBuilt = AsBuilt()
+    motion: Motion
+    duration: str | None = None
+    controller_period: str | None = None
+    delay: str = "0 s"
+    sensors: Sensors
+    substeps: int = Field(default=4, ge=1, le=100)
+    seed: int = 0
+    source: str = Field(default="<memory>", exclude=True)
+
+
+def load_recipe(path: str | Path) -> Recipe:
+    p = Path(path)
+    data = read_yaml(p)
+    try:
+        recipe = Recipe.model_validate(data)
+    except ValidationError as exc:
+        err = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")[0]
+        key = ".".join(str(x) for x in err["loc"]) or "<top level>"
+        expected = "no such key" if err["type"] == "extra_forbidden" else err["msg"].removeprefix("Value error, ")
+        raise InputError(p, key, err.get("input") if err["type"] != "missing" else None, expected) from None
+    m = recipe.motion
+    if (m.excitation is None) == (m.experiment is None):
+        raise InputError(p, "motion", data.get("motion"), "exactly one of excitation or experiment")
+    if m.experiment is not None:
+        for key in ("duration", "controller_period", "system"):
+            if getattr(recipe, key) is not None:
+                raise InputError(p, key, getattr(recipe, key), f"no {key} with motion.experiment (the experiment's own is used)")
+    else:
+        for key in ("duration", "system"):
+            if getattr(recipe, key) is None:
+                raise InputError(p, key, None, f"the key '{key}' (an excitation needs the design and a duration)")
+    return recipe.model_copy(update={"source": str(p)})
+
+
+def _quantity(recipe: Recipe, key: str, value: object, dim: Dimension, what: str, positive: bool = False) -> float:
+    q = parse_quantity(value, file=recipe.source, key=key)
+    if q.dimension != dim:
+        raise InputError(recipe.source, key, value, f"{what} (dimension {dim}, not {q.dimension})")
+    if q.value < 0 or (positive and q.value == 0):
+        raise InputError(recipe.source, key, value, f"{what} {'> 0' if positive else '>= 0'}")
+    return q.value
+
+
+def true_system(recipe: Recipe, design: System) -> System:
+    """The design with the recipe's ``as_built`` errors and values: what identification must find."""
+    data = design.to_dict()
+    params = data["parameters"]
+    for name, e in recipe.as_built.errors.items():
+        if name not in design.parameters:
+            raise InputError(recipe.source, f"as_built.errors.{name}", e, f"a parameter of {design.name}: {', '.join(design.parameters)}")
+        q = design.parameters[name]
+        params[name] = format_si(q.value * (1 + e), q.dimension)
+    params.update(recipe.as_built.set)
+    return system_from_dict(data | {"name": f"{design.name}_true"}, source=f"{recipe.source} (as_built)")
+
+
+@dataclass(frozen=True)
+class MultiSine:
+    """``q(t) = c + s(t/T) sum_k a_k sin(2 pi f_k t + phi_k)`` per joint, ``s`` a smoothstep over ``T`` (starts at rest)."""
+
+    center: np.ndarray  #: (n,)
+    amplitudes: np.ndarray  #: (n, K)
+    frequencies: np.ndarray  #: (n, K) Hz
+    phases: np.ndarray  #: (n, K)
+    ramp: float  #: s
+
+    def target(self, t: float) -> Target:
+        w = 2 * np.pi * self.frequencies
+        arg = w * t + self.phases
+        s = np.sum(self.amplitudes * np.sin(arg), axis=1)
+        sd = np.sum(self.amplitudes * w * np.cos(arg), axis=1)
+        sdd = -np.sum(self.amplitudes * w**2 * np.sin(arg), axis=1)
+        x = min(max(t / self.ramp, 0.0), 1.0)
+        e = x * x * (3 - 2 * x)
+        ed = 6 * x * (1 - x) / self.ramp
+        edd = (6 - 12 * x) / self.ramp**2 if x < 1 else 0.0
+        return Target(q=self.center + e * s, qd=ed * s + e * sd, qdd=edd * s + 2 * ed * sd + e * sdd)
+
+
+def multisine(recipe: Recipe, design: System, rng: np.random.Generator) -> MultiSine:
+    exc = recipe.motion.excitation
+    assert exc is not None
+    n = design.n_joints
+    center = _angles(recipe, exc.center, n, "motion.excitation.center")
+    amplitude = _angles(recipe, exc.amplitude, n, "motion.excitation.amplitude")
+    lo, hi = (_quantity(recipe, f"motion.excitation.band[{i}]", b, FREQUENCY, "a frequency in Hz, e.g. '0.1 Hz'", True) for i, b in enumerate(exc.band))
+    if not lo < hi:
+        raise InputError(recipe.source, "motion.excitation.band", exc.band, "a band [low, high] with low < high")
+    K = exc.components
+    base = np.geomspace(lo, hi, K) if K > 1 else np.array([lo])
+    freqs = np.stack([base * (1 + 0.07 * j) for j in range(n)])  # Hz (pint's Hz is 1/s); the joints detuned
+    phases = rng.uniform(0, 2 * np.pi, (n, K))
+    amps = np.repeat((np.abs(amplitude) / K)[:, None], K, axis=1)
+    return MultiSine(center, amps, freqs, phases, ramp=1.0 / lo)
+
+
+def _angles(recipe: Recipe, values: list[str | float], n: int, key: str) -> np.ndarray:
+    if len(values) != n:
+        raise InputError(recipe.source, key, values, f"{n} angles (one per joint)")
+    return np.array([_quantity_any(recipe, f"{key}[{i}]", v) for i, v in enumerate(values)])
+
+
+def _quantity_any(recipe: Recipe, key: str, value: object) -> float:
+    q = parse_quantity(value, file=recipe.source, key=key)
+    if q.dimension != DIMENSIONLESS:
+        raise InputError(recipe.source, key, value, "an angle (rad, deg, or a number such as pi/4)")
+    return q.value
+
+
+def sensors(recipe: Recipe) -> tuple[Sensor, Sensor | None]:
+    s = recipe.sensors
+    rate = _quantity(recipe, "sensors.q.rate", s.q.rate, FREQUENCY, "a sample rate, e.g. '500 Hz'", True) if s.q.rate else 0.0
+    q = Sensor(
+        rate=rate,
+        noise=_quantity(recipe, "sensors.q.noise", s.q.noise, DIMENSIONLESS, "an angle noise (std), e.g. '5e-5 rad'"),
+        resolution=_quantity(recipe, "sensors.q.resolution", s.q.resolution, DIMENSIONLESS, "an encoder resolution, e.g. '9.6e-5 rad'"),
+    )
+    qd = None
+    if s.qd is not None:
+        if s.qd.rate is not None:
+            raise InputError(recipe.source, "sensors.qd.rate", s.qd.rate, "no rate: velocities are read with the angles")
+        qd = Sensor(noise=_quantity(recipe, "sensors.qd.noise", s.qd.noise, FREQUENCY, "a velocity noise (std), e.g. '2e-3 rad/s'"))
+    return q, qd
+
+
+@dataclass
+class Synthetic:
+    """A generated log, the true as-built system behind it, and the noise-free states."""
+
+    log: Log
+    truth: System
+    design: System
+    delay: float
+    trajectory: Trajectory
+    info: dict[str, Any]
+
+
+def make_log(recipe: Recipe) -> Synthetic:
+    """Simulate the recipe's as-built arm and record what its sensors and controller would have logged."""
+    rng = np.random.default_rng(recipe.seed)
+    base = Path(recipe.source).parent
+    delay = _quantity(recipe, "delay", recipe.delay, TIME, "a delay, e.g. '2 ms'")
+    q_sensor, qd_sensor = sensors(recipe)
+    motion = recipe.motion
+    if motion.experiment is not None:
+        exp = load_experiment(base / motion.experiment)
+        prepared = prepare(exp)
+        design = prepared.sides["system2"].nominal
+        truth = true_system(recipe, design)
+        run = run_prototype(prepared, truth, Timing(None, delay, q_sensor, qd_sensor), substeps=recipe.substeps, rng=rng)
+        timed, traj = run.controller, run.trajectory
+        describe = f"experiment {exp.name} ({exp.source}), system2 side"
+    else:
+        design = load_system(base / str(recipe.system))
+        truth = true_system(recipe, design)
+        reference = multisine(recipe, design, rng)
+        exc = motion.excitation
+        assert exc is not None
+        cls = load_controller_class(exc.controller.kind, file=recipe.source, key="motion.excitation.controller.kind")
+        gains = parse_gains(cls, _GainsView(exc.controller, recipe.source), design.n_joints)  # type: ignore[arg-type]
+        model = build_model(truth)
+        h = model.opt.timestep / recipe.substeps
+        model.opt.timestep = h
+        inner = cls(gains, design.n_joints, build_model(design) if cls.NEEDS_MODEL else None)
+        period = _quantity(recipe, "controller_period", recipe.controller_period, TIME, "a period", True) if recipe.controller_period else None
+        timed = Timed(inner, Timing(period, delay, q_sensor, qd_sensor), h, rng)
+        duration = _quantity(recipe, "duration", recipe.duration, TIME, "a duration, e.g. '20 s'", True)
+        traj = simulate(
+            model, timed, reference.target, reference.target(0.0).q, duration,
+            log_stride=max(1, math.ceil(duration / h / 20000)), where=f"{recipe.source}: {truth.name}",
+        )  # fmt: skip
+        describe = f"multi-sine excitation under {exc.controller.kind}"
+    log = replace(timed.log(recipe.source), source=recipe.source)
+    info = {
+        "recipe": recipe.source,
+        "seed": recipe.seed,
+        "motion": describe,
+        "delay_s": delay,
+        "physics_step_s": traj.timestep,
+        "controller_period_s": timed.timing.period,
+        "sensors": {"q": vars(q_sensor), "qd": vars(qd_sensor) if qd_sensor else None},
+    }
+    return Synthetic(log, truth, design, delay, traj, info)
+
+
+class _GainsView:
+    """The slice of an experiment that :func:`~equiv_bench.experiment.runner.parse_gains` reads."""
+
+    def __init__(self, controller: ExcitationController, source: str) -> None:
+        self.controller = controller
+        self.source = source
