@@ -29,12 +29,18 @@ def test_uncompensated_errant_arm_is_not_equivalent(vi_c: dict[str, RunResult]) 
     assert {m.name for m in r.differing} == {"m2", "J1yy", "J1zz", "J2yy", "J2zz", "M1", "Ih2", "cv1", "cv2"}
 
 
-def test_compensated_errant_arm_is_equivalent_below_1e_6(vi_c: dict[str, RunResult]) -> None:
-    """Fig. 9: Eq. 25 around the same PID makes the errant arm follow the Earth arm to < 1e-6."""
+def test_compensated_errant_arm_moves_like_the_earth_arm_below_1e_6(vi_c: dict[str, RunResult]) -> None:
+    """Fig. 9: Eq. 25 around the same PID makes the errant arm follow the Earth arm to < 1e-6, and the
+    controller's command agrees; its actuators deliver the compensation effort on top, so the torques
+    differ and the verdict is 'motion' (not equivalent), saying why."""
     r = vi_c["compensated"]
     assert r.comparison.max_error("q") < 1e-6
-    assert r.equivalent
-    assert r.differing, "the pi groups still differ: the compensation, not the hardware, makes it equivalent"
+    assert r.verdict.motion_equivalent and not r.equivalent
+    assert r.verdict.failing == ["torque"] and r.comparison.relative_error("torque") > 0.1
+    assert r.comparison.relative_error("command") < 1e-12
+    assert "compensation effort" in r.verdict.text and "Eq. 25" in r.verdict.text
+    assert r.verdict.meets(r.prepared.experiment.expect_equivalent)
+    assert r.differing, "the pi groups still differ: the compensation, not the hardware, makes the motion agree"
 
 
 def test_compensation_torques_are_logged_and_obey_eq_26(vi_c: dict[str, RunResult]) -> None:

@@ -9,6 +9,7 @@ from pathlib import Path
 from equiv_bench.commands.render import add_video_options, video_options
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.experiment.runner import RunResult, run
+from equiv_bench.experiment.verdict import CHANNEL_LABELS
 from equiv_bench.output.report import write_run
 from equiv_bench.output.video import RenderUnavailableError, describe, render_result, select_backend
 
@@ -27,16 +28,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 def summary(result: RunResult, folder: Path) -> list[str]:
     exp = result.prepared.experiment
     s1, s2 = (result.prepared.sides[k] for k in ("system1", "system2"))
-    err = result.comparison.errors
-    lines = [
-        f"{exp.name}: {s1.plant.name} vs {s2.plant.name}: {'EQUIVALENT' if result.equivalent else 'NOT EQUIVALENT'}",
-        f"  max |q_hat error| = {err['q'].max_abs:.3e} (tolerance {exp.tolerance:g}); torque_hat {err['torque'].max_abs:.3e}",
-        f"  time scale (1/2) {1 / result.prepared.scales.time:.6g}, torque scale (1/2) {1 / result.prepared.scales.torque:.6g}",
-    ]
-    if result.differing:
-        lines.append("  pi groups that differ (system 2 vs 1): " + ", ".join(f"Pi_{m.name} ({m.relative:+.2%})" for m in result.differing))
-    elif not result.equivalent:
-        lines.append("  no pi group differs: the difference comes from the simulation settings (an unscaled step or sample period?)")
+    verdict = result.verdict
+    lines = [f"{exp.name}: {s1.name} vs {s2.name}: {verdict.text}"]
+    for c, v in verdict.channels.items():
+        mark = "ok  " if v.passed else "FAIL"
+        lines.append(f"  {mark} {CHANNEL_LABELS[c]:<17} max {v.absolute:.3e} nondimensional, {v.relative:.2e} of its scale {v.scale:.3g} (tolerance {v.tolerance:g})")
+    lines.append(f"  time scale (1/2) {1 / result.prepared.scales.time:.6g}, torque scale (1/2) {1 / result.prepared.scales.torque:.6g}")
     lines += [f"  report: {folder / 'report.json'}", f"  plots:  {folder}/*.png"]
     return lines
 
@@ -57,13 +54,20 @@ def cmd_run(args: argparse.Namespace) -> int:
             print("\n".join(summary(result, folder)))
             raise RenderUnavailableError(f"rendering failed ({type(exc).__name__}: {exc}); the run is kept in {folder}") from None
     if args.json:
-        out = {"equivalent": result.equivalent, "run_dir": str(folder), "max_q_error": result.comparison.max_error("q")}
+        out = {
+            "equivalent": result.equivalent,
+            "verdict": result.verdict.text,
+            "run_dir": str(folder),
+            "max_q_error": result.comparison.max_error("q"),
+            "channels": {c: {"max_abs": v.absolute, "relative": v.relative, "passed": v.passed} for c, v in result.verdict.channels.items()},
+        }
         print(json.dumps(out | ({"video": str(video.video)} if video else {})))
     else:
         print("\n".join(summary(result, folder)))
         if video is not None:
             print("\n".join(describe(video)))
-    if args.check and exp.expect_equivalent is not None and exp.expect_equivalent != result.equivalent:
-        print(f"equiv-bench: check failed: expected equivalent={exp.expect_equivalent}, got {result.equivalent}")
+    if args.check and result.verdict.meets(exp.expect_equivalent) is False:
+        got = "equivalent" if result.equivalent else "motion only" if result.verdict.motion_equivalent else "not equivalent"
+        print(f"equiv-bench: check failed: expected equivalent={exp.expect_equivalent}, got {got}")
         return 1
     return 0

@@ -23,6 +23,7 @@ import numpy as np
 from equiv_bench.errors import InputError
 from equiv_bench.mjcf import (
     SCALE_FIELDS,
+    CheckResult,
     ScaleReport,
     check_scaled,
     factors_between,
@@ -35,6 +36,7 @@ from equiv_bench.mjcf import (
     scale_file,
     spec_actuator_units,
 )
+from equiv_bench.mjcf.check import EPS, PROBE
 from equiv_bench.output.tables import format_table, print_json
 from equiv_bench.similitude.scaling import NAMED_DIMENSIONS
 
@@ -75,27 +77,43 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.set_defaults(func=cmd_scale)
 
-    p = sub.add_parser("check-scaled", help="simulate a model and its scaled version and report the max nondimensional deviation")
+    p = sub.add_parser(
+        "check-scaled",
+        help="excite a model and its scaled version from the same nondimensional state and report the deviation",
+        description="Both models start from the same nondimensional state, perturbed (--perturb), and are driven by the same "
+        "piecewise-constant random controls in each actuator's own units (--random-controls), scaled for model 2. A run in "
+        "which the models barely move is 'not exercised', never equivalent. A third run (model 1 from a state 1e-12 away) "
+        "shows how much the dynamics alone amplify a small difference, so a bad scale can be told from sensitive dynamics.",
+    )
     p.add_argument("model1", type=Path, help="original MJCF file (system 1)")
     p.add_argument("model2", type=Path, help="scaled MJCF file (system 2)")
     _choices(p, "model2/model1 (default: read from the models' equiv_scale_* fields)")
     p.add_argument("--steps", default="1000", help="number of steps (default 1000)")
     p.add_argument("--key", help="start from this keyframe (name or index) instead of qpos0")
-    p.add_argument("--perturb", default="0", metavar="SIGMA", help="random nondimensional perturbation of the initial state (default 0)")
+    p.add_argument(
+        "--perturb", default="0.1", metavar="SIGMA", help="random nondimensional perturbation of the initial state (default 0.1; 0: none)"
+    )
     p.add_argument("--seed", default="0", help="seed of the perturbation (default 0)")
     group = p.add_mutually_exclusive_group()
     group.add_argument(
         "--controls", type=Path, metavar="FILE.npy", help="system-1 controls: shape (rows >= steps, nu), or (nu,) held constant"
     )
     group.add_argument(
-        "--random-controls", metavar="SEED", help="random system-1 controls with this seed (uniform in ctrlrange if limited)"
+        "--random-controls",
+        default="0",
+        metavar="SEED",
+        help="random system-1 controls with this seed (default 0): uniform in ctrlrange if limited, else a tenth of the reference "
+        "value of each actuator's own unit (a motor's force or torque, a servo's angle or length)",
     )
+    group.add_argument("--zero-controls", action="store_true", help="no controls (then --perturb alone must move the models)")
+    p.add_argument("--hold", metavar="STEPS", help="steps each random control is held (default steps/20: equal nondimensional time on both)")
     p.add_argument("--tol", default="1e-8", help="largest nondimensional deviation counted as equivalent (default 1e-8)")
     p.add_argument(
         "--solver-tol",
         metavar="TOL",
         help="override both models' constraint-solver tolerance for the check (0 disables early termination; see docs/scaling_models.md)",
     )
+    p.add_argument("--plot", type=Path, metavar="PNG", help="plot the deviation over time, beside the growth of a 1e-12 perturbation, into PNG")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_check_scaled)
 
@@ -184,11 +202,12 @@ def _key_index(model: mujoco.MjModel, text: str | None) -> int | None:
 
 
 def _controls(args: argparse.Namespace, model: mujoco.MjModel, units: list, steps: int) -> np.ndarray | None:
-    if args.random_controls is not None:
-        seed = _number(args.random_controls, "--random-controls", positive=False, integer=True)
-        return random_controls(model, units, steps, int(seed))  # type: ignore[arg-type]
-    if args.controls is None:
+    if args.zero_controls:
         return None
+    if args.controls is None:
+        seed = _number(args.random_controls, "--random-controls", positive=False, integer=True)
+        hold = _number(args.hold, "--hold", integer=True) if args.hold is not None else max(1, steps // 20)
+        return random_controls(model, units, steps, int(seed), hold=int(hold))  # type: ignore[arg-type]
     try:
         u = np.load(args.controls, allow_pickle=False)
     except (OSError, ValueError) as exc:
@@ -199,6 +218,40 @@ def _controls(args: argparse.Namespace, model: mujoco.MjModel, units: list, step
     if u.ndim != 2 or u.shape[1] != model.nu or u.shape[0] < steps or not np.isfinite(u).all():
         raise InputError(args.controls, "shape", list(u.shape), f"finite controls of shape ({steps}, {model.nu}) or ({model.nu},)")
     return u
+
+
+_SAID = {"equivalent": "equivalent", "not equivalent": "NOT equivalent", "not exercised": "not exercised (NOT equivalent)"}
+
+
+def plot_check(result: CheckResult, path: Path, title: str) -> Path:
+    """The deviation over time, beside the growth of a 1e-12 perturbation of model 1 alone (scaled to rounding level)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    steps = np.arange(1, result.steps + 1)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.semilogy(steps, np.maximum(result.deviation, 1e-18), label="|model 2 - model 1|, nondimensional")  # type: ignore[arg-type]
+    growth = np.maximum(result.growth * (EPS / PROBE), 1e-18)  # type: ignore[operator]
+    ax.semilogy(steps, growth, "--", label="rounding (eps) amplified as model 1 amplifies a 1e-12 perturbation")
+    ax.axhline(result.tol, color="r", ls=":", label=f"tolerance {result.tol:g}")
+    ax.set_xlabel("step")
+    ax.set_ylabel("largest nondimensional deviation")
+    ax.set_title(f"{title}: {result.verdict}", fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.partial.png")
+    try:
+        fig.savefig(tmp, dpi=110)
+        tmp.replace(path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise InputError("<argument>", "--plot", str(path), f"a writable PNG path ({exc.strerror or exc})") from None
+    finally:
+        plt.close(fig)
+    return path
 
 
 def cmd_check_scaled(args: argparse.Namespace) -> int:
@@ -225,19 +278,26 @@ def cmd_check_scaled(args: argparse.Namespace) -> int:
     result = check_scaled(
         m1, m2, units, factors, steps=steps, key=_key_index(m1, args.key), perturb=perturb, seed=seed, controls=controls, tol=tol
     )
-    verdict = "equivalent" if result.equivalent else "NOT equivalent"
+    if args.plot is not None:
+        plot_check(result, args.plot, f"{args.model1.name} vs {args.model2.name}")
+    controls_kind = "file" if args.controls else "zero" if args.zero_controls else "random, piecewise constant"
     if args.json:
-        print_json(result.to_dict() | {"model1": str(args.model1), "model2": str(args.model2)})
+        extra = {"model1": str(args.model1), "model2": str(args.model2), "controls": controls_kind, "perturb": perturb}
+        print_json(result.to_dict() | extra | ({"plot": str(args.plot)} if args.plot else {}))
     else:
         ref = result.reference
         print(f"{args.model1} -> {args.model2}: mass x{factors.mass:.9g}, length x{factors.length:.9g}, time x{factors.time:.9g}")
         print(
             f"nondimensional with model 1's mass {ref.mass:.6g} kg, length {ref.length:.6g} m, time {ref.time:.6g} s; "
-            f"{steps} steps, controls: {'file' if args.controls else 'random' if args.random_controls is not None else 'zero'}, "
+            f"{steps} steps, perturbation {perturb:g}, controls: {controls_kind}, "
             f"max contacts {result.max_contacts}, constraint rows {result.max_constraints}"
         )
-        print(f"initial-state deviation {result.initial_deviation:.3e}")
+        print(f"initial-state deviation {result.initial_deviation:.3e}; largest change of the state {result.excursion:.3g}")
         print(
-            f"max nondimensional deviation {result.max_deviation:.3e} ({result.worst or '-'} at step {result.worst_step}); tol {tol:g}: {verdict}"
+            f"max nondimensional deviation {result.max_deviation:.3e} ({result.worst or '-'} at step {result.worst_step}); "
+            f"tol {tol:g}: {_SAID[result.verdict]}"
         )
+        print(f"  {result.explanation()}")
+        if args.plot:
+            print(f"plot: {args.plot}")
     return 0 if result.equivalent else 1

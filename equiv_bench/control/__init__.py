@@ -6,12 +6,13 @@ import importlib
 
 from equiv_bench.control.base import Controller, Target, scale_gains
 from equiv_bench.control.pd import PD, PID
+from equiv_bench.control.servo import PositionServo
 from equiv_bench.control.sliding_mode import SlidingMode
 from equiv_bench.errors import InputError
 
-CONTROLLERS: dict[str, type[Controller]] = {"pd": PD, "pid": PID, "sliding_mode": SlidingMode}
+CONTROLLERS: dict[str, type[Controller]] = {"pd": PD, "pid": PID, "sliding_mode": SlidingMode, "position_servo": PositionServo}
 
-__all__ = ["CONTROLLERS", "PD", "PID", "Controller", "SlidingMode", "Target", "load_controller_class", "scale_gains"]
+__all__ = ["CONTROLLERS", "PD", "PID", "Controller", "PositionServo", "SlidingMode", "Target", "load_controller_class", "scale_gains"]
 
 
 def load_controller_class(kind: str, *, file: str = "<input>", key: str = "controller.kind") -> type[Controller]:

@@ -20,6 +20,7 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
+from equiv_bench.control.joints import JointMap
 from equiv_bench.similitude.scaling import ScaleFactors
 from equiv_bench.similitude.units import TORQUE, Dimension
 
@@ -43,6 +44,9 @@ class Controller(ABC):
     design_model
         The nominal MuJoCo model of the system the controller runs on (model-based laws use
         its ``M(q)`` and bias forces); it need not be the plant.
+    joints
+        Where the controlled joints are in ``design_model`` (default: the first ``n_joints``
+        joints and dofs, as in the generated models).
     """
 
     #: Parameter name -> dimension (Eq. 27). Every one is required.
@@ -53,11 +57,22 @@ class Controller(ABC):
     NEEDS_MODEL: ClassVar[bool] = False
     #: Names of internal signals (each ``(n_joints,)``) in ``self.last`` that runs log.
     logged: ClassVar[tuple[str, ...]] = ()
+    #: What the output is: ``torque`` (N m, for torque motors) or ``position`` (rad, the
+    #: command of position servos, :class:`~equiv_bench.control.servo.PositionServo`).
+    OUTPUT: ClassVar[str] = "torque"
 
-    def __init__(self, gains: Mapping[str, np.ndarray], n_joints: int, design_model: mujoco.MjModel | None = None) -> None:
+    def __init__(
+        self,
+        gains: Mapping[str, np.ndarray],
+        n_joints: int,
+        design_model: mujoco.MjModel | None = None,
+        *,
+        joints: JointMap | None = None,
+    ) -> None:
         self.gains = {k: np.broadcast_to(np.asarray(v, dtype=float), (n_joints,)).copy() for k, v in gains.items()}
         self.n_joints = n_joints
         self.design_model = design_model
+        self.joints = joints if joints is not None else JointMap.first(n_joints)
         self._tau_max = self.gains.get("tau_max")
         self.reset()
 

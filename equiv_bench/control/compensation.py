@@ -22,21 +22,24 @@ import mujoco
 import numpy as np
 
 from equiv_bench.control.base import Controller, Target
+from equiv_bench.control.joints import JointMap
 
 
 class _Dynamics:
-    """``M(q)`` and ``C(q, qd)`` of one MuJoCo model, evaluated on its own MjData."""
+    """``M(q)`` and ``C(q, qd)`` of one MuJoCo model at the controlled joints, evaluated on its own MjData."""
 
-    def __init__(self, model: mujoco.MjModel, n: int) -> None:
-        self.model, self.data, self.n = model, mujoco.MjData(model), n
+    def __init__(self, model: mujoco.MjModel, joints: JointMap) -> None:
+        self.model, self.data = model, mujoco.MjData(model)
+        self.qi, self.di = joints.qpos_index, joints.dof_index
+        self.block = (self.di, self.di) if isinstance(self.di, slice) else np.ix_(self.di, self.di)
         self.M = np.zeros((model.nv, model.nv))
 
     def __call__(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        d, n = self.data, self.n
-        d.qpos[:n], d.qvel[:n] = q, qd
+        d = self.data
+        d.qpos[self.qi], d.qvel[self.di] = q, qd
         mujoco.mj_forward(self.model, d)
         mujoco.mj_fullM(self.model, d, self.M)
-        return self.M[:n, :n], (d.qfrc_bias - d.qfrc_passive)[:n]
+        return self.M[self.block], (d.qfrc_bias - d.qfrc_passive)[self.di]
 
 
 class Compensated(Controller):
@@ -48,9 +51,9 @@ class Compensated(Controller):
     def __init__(self, inner: Controller, desired_model: mujoco.MjModel, built_model: mujoco.MjModel) -> None:
         self.inner = inner
         n = inner.n_joints
-        self.desired = _Dynamics(desired_model, n)
-        self.built = _Dynamics(built_model, n)
-        super().__init__({}, n)
+        self.desired = _Dynamics(desired_model, inner.joints)
+        self.built = _Dynamics(built_model, inner.joints)
+        super().__init__({}, n, joints=inner.joints)
         self.last = {"compensation": np.zeros(n), "inner": np.zeros(n)}
 
     def reset(self) -> None:

@@ -26,41 +26,58 @@ import mujoco
 import numpy as np
 
 from equiv_bench.control.base import Controller, Target
+from equiv_bench.control.joints import JointMap
 from equiv_bench.control.pd import KD_DIM, KP_DIM
 
 
-def actuator_reason(model: mujoco.MjModel, n_joints: int) -> str | None:
+def _joint_map(joints: JointMap | int) -> JointMap:
+    return JointMap.first(joints) if isinstance(joints, int) else joints
+
+
+def actuator_reason(model: mujoco.MjModel, joints: JointMap | int) -> str | None:
     """Why the model's motors cannot carry the PD law, or ``None``: one plain torque motor per joint.
 
     Plain: on its joint, gear 1, force = ctrl (fixed gain 1, no bias, no activation dynamics).
+    ``joints``: the controlled joints and their actuators (an int ``n``: ``motor1..n`` on ``joint1..n``).
     """
     if model.opt.integrator not in (mujoco.mjtIntegrator.mjINT_EULER, mujoco.mjtIntegrator.mjINT_IMPLICITFAST):
         return f"integrator {mujoco.mjtIntegrator(model.opt.integrator).name} (native PD reproduces Euler and implicitfast only)"
-    for j in range(n_joints):
-        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
-        joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"joint{j + 1}")
-        if a < 0 or model.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT or model.actuator_trnid[a, 0] != joint:
-            return f"no motor{j + 1} on joint{j + 1}"
-        plain = (
-            model.actuator_gear[a, 0] == 1
-            and model.actuator_dyntype[a] == mujoco.mjtDyn.mjDYN_NONE
-            and model.actuator_gaintype[a] == mujoco.mjtGain.mjGAIN_FIXED
-            and model.actuator_gainprm[a, 0] == 1
-            and model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE
-        )
-        if not plain:
-            return f"motor{j + 1} is not a plain torque motor"
+    jm = _joint_map(joints)
+    for j, (name, a) in enumerate(zip(jm.names, jm.actuators, strict=True)):
+        if isinstance(joints, int):
+            a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
+        joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        label = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) if 0 <= a < model.nu else f"motor{j + 1}"
+        if a < 0 or a >= model.nu or model.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT or model.actuator_trnid[a, 0] != joint:
+            return f"no {label} on {name}"
+        if not is_plain_motor(model, a):
+            return f"{label} is not a plain torque motor"
     return None
 
 
-def make_native(model: mujoco.MjModel, gains: Mapping[str, np.ndarray], n_joints: int) -> None:
-    """Turn ``motor1..n`` of ``model`` (in place) into the PD law of ``gains`` (``Kp``, ``Kd``, optional ``tau_max``)."""
+def is_plain_motor(model: mujoco.MjModel, a: int) -> bool:
+    """Actuator ``a`` is a torque motor with force = ctrl: gear 1, fixed gain 1, no bias, no activation dynamics."""
+    return bool(
+        model.actuator_gear[a, 0] == 1
+        and model.actuator_dyntype[a] == mujoco.mjtDyn.mjDYN_NONE
+        and model.actuator_gaintype[a] == mujoco.mjtGain.mjGAIN_FIXED
+        and model.actuator_gainprm[a, 0] == 1
+        and model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE
+    )
+
+
+def make_native(model: mujoco.MjModel, gains: Mapping[str, np.ndarray], joints: JointMap | int) -> None:
+    """Turn the controlled joints' motors of ``model`` (in place) into the PD law of ``gains`` (``Kp``, ``Kd``, optional ``tau_max``).
+
+    ``joints``: as in :func:`actuator_reason` (an int ``n``: ``motor1..n``)."""
     if model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST:
         model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER  # actuator kv explicit, joint damping implicit
+    jm = _joint_map(joints)
+    n_joints = jm.n
     kp, kd = np.broadcast_to(gains["Kp"], (n_joints,)), np.broadcast_to(gains["Kd"], (n_joints,))
     limit = np.broadcast_to(gains["tau_max"], (n_joints,)) if "tau_max" in gains else None
     for j in range(n_joints):
-        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}")
+        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor{j + 1}") if isinstance(joints, int) else jm.actuators[j]
         # The Python loop clips the law's torque (tau_max), the motor clips ctrl = torque (the
         # plant's ctrlrange), and MuJoCo clips the force (forcerange): clips of one scalar, so
         # here one clip of the force to their intersection.
@@ -98,10 +115,10 @@ class NativePDCommand(Controller):
     PARAMS: ClassVar = {"Kp": KP_DIM, "Kd": KD_DIM}
     OPTIONAL: ClassVar = {}
 
-    def __init__(self, gains: Mapping[str, np.ndarray], n_joints: int) -> None:
+    def __init__(self, gains: Mapping[str, np.ndarray], n_joints: int, *, joints: JointMap | None = None) -> None:
         # Only the gains: the torque limit is the actuator's forcerange, and the command (rad)
         # must not be clipped by it.
-        super().__init__({k: gains[k] for k in self.PARAMS}, n_joints)
+        super().__init__({k: gains[k] for k in self.PARAMS}, n_joints, joints=joints)
 
     def reset(self) -> None:
         kp, kd = self.gains["Kp"], self.gains["Kd"]

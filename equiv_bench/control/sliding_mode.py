@@ -43,11 +43,13 @@ class SlidingMode(Controller):
             raise ValueError("SlidingMode needs the design model of the system it runs on")
         self._data = mujoco.MjData(self.design_model)
         self._M = np.zeros((self.design_model.nv, self.design_model.nv))
-        self._dofs = np.arange(self.n_joints)
         # Views into the design data, bound once (they stay valid for its lifetime).
-        n, d = self.n_joints, self._data
-        self._q, self._qd, self._bias, self._passive = d.qpos[:n], d.qvel[:n], d.qfrc_bias[:n], d.qfrc_passive[:n]
-        self._Mn = self._M[:n, :n]
+        d, qi, di = self._data, self.joints.qpos_index, self.joints.dof_index
+        self._qi, self._di = qi, di
+        self._q, self._qd = d.qpos[qi], d.qvel[di]
+        self._bias, self._passive = d.qfrc_bias[di], d.qfrc_passive[di]
+        self._Mn = self._M[di, di] if isinstance(di, slice) else None
+        self._views = isinstance(qi, slice) and isinstance(di, slice)
 
     def sliding_variable(self, q: np.ndarray, qd: np.ndarray, target: Target) -> np.ndarray:
         """``sigma = lambda (q - q_ref) + (qd - qd_ref)``."""
@@ -55,12 +57,19 @@ class SlidingMode(Controller):
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
         m, d = self.design_model, self._data
-        self._q[:] = q
-        self._qd[:] = qd
+        if self._views:
+            self._q[:] = q
+            self._qd[:] = qd
+        else:
+            d.qpos[self._qi] = q
+            d.qvel[self._di] = qd
         mujoco.mj_forward(m, d)
         mujoco.mj_fullM(m, d, self._M)
         lam = self.gains["lambda"]
         qd_err = qd - target.qd
         sigma = lam * (q - target.q) + qd_err  # sliding_variable(), sharing qd - qd_ref with acc
         acc = target.qdd - lam * qd_err - self.gains["K"] * sat(sigma / self.gains["Delta"])
-        return (self._bias - self._passive) + self._Mn @ acc
+        if self._views:
+            return (self._bias - self._passive) + self._Mn @ acc
+        di = self._di
+        return (d.qfrc_bias[di] - d.qfrc_passive[di]) + self._M[np.ix_(di, di)] @ acc

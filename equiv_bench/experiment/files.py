@@ -16,7 +16,7 @@ write::
       setpoint: {start: [0, 0], goal: [pi/2, -pi/2]}
     duration: {system2: 5 s}                        # or {system1: ...} or {tau: ...}
     simulation: {timestep: model}                   # or {tau: 1e-3} or {seconds: 1e-4}
-    tolerance: 1e-6                                 # max nondimensional joint-angle error
+    tolerance: 1e-9                                 # every channel, relative to its scale (or {q: .., torque: ..})
     output: {plots: true, trajectories: true}
 
 Paths are relative to the experiment file. Durations and periods with units are in the
@@ -26,7 +26,7 @@ named system's own seconds; ``tau`` is nondimensional time ``Omega t``.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -41,27 +41,63 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class ScaleChoice(_Strict):
+    """Three independent choices that fix the MJCF similitude transform (system 2 over system 1).
+
+    Any three of ``length``, ``mass``, ``time`` (ratios) and ``gravity`` (system 2's gravity
+    with units); gravity scales as ``L / T^2``, so length, time and gravity together are
+    dependent and an error (:func:`equiv_bench.mjcf.dimensions.resolve_factors`).
+    """
+
+    length: float | None = Field(default=None, gt=0)
+    mass: float | None = Field(default=None, gt=0)
+    time: float | None = Field(default=None, gt=0)
+    gravity: str | None = None
+
+
 class SystemRef(_Strict):
-    """Where a system comes from, and how the as-built one deviates from it."""
+    """Where a system comes from, and how the as-built one deviates from it.
+
+    Exactly one source: ``file`` (a system file), ``design`` (a design file), ``model`` (an
+    MJCF file of any arm) or, for system 2 only, ``scale`` alone (system 1's model transformed
+    by the MJCF similitude transform). ``model`` with ``scale`` on system 2 states the factors a
+    hand-built model is meant to have (without them, they are read from the model's
+    ``equiv_scale_*`` fields written by ``equiv-bench scale``).
+    """
 
     file: str | None = None
     """A system file (YAML)."""
     design: str | None = None
     """A design file: the system is its designed system 2."""
+    model: str | None = None
+    """An MJCF model file (any arm): the controller acts on its named hinge joints."""
+    scale: ScaleChoice | None = None
+    """System 2 only: the MJCF transform from system 1's model (alone: system 2 is that transform)."""
     errors: dict[str, float] = Field(default_factory=dict)
-    """As-built relative errors: parameter -> e, the built value is ``(1 + e)`` times nominal."""
+    """As-built relative errors: parameter -> e, the built value is ``(1 + e)`` times nominal.
+    For a model: ``element.name.attribute`` keys, e.g. ``body.forearm.mass: 0.05``."""
     set: dict[str, str] = Field(default_factory=dict)
-    """As-built values that replace nominal ones, with units (e.g. ``cv1: 50 kg*m^2/s``)."""
+    """As-built values that replace nominal ones, with units (e.g. ``cv1: 50 kg*m^2/s``); system files only."""
     side: SystemLabel | None = None
     """With ``design``: which system of the design file this is (default its designed system 2)."""
 
     @model_validator(mode="after")
     def _one_source(self) -> SystemRef:
-        if (self.file is None) == (self.design is None):
-            raise ValueError("exactly one of 'file' or 'design'")
+        sources = [k for k in ("file", "design", "model") if getattr(self, k) is not None]
+        if len(sources) > 1 or (not sources and self.scale is None):
+            raise ValueError("exactly one of 'file', 'design', 'model' (or 'scale' alone, for system 2)")
+        if self.scale is not None and sources and sources != ["model"]:
+            raise ValueError("'scale' only alone or with 'model' (an MJCF transform), not with a system or design file")
         if self.side is not None and self.design is None:
             raise ValueError("'side' only with 'design' (which system of the design file)")
+        if self.set and self.file is None and self.design is None:
+            raise ValueError("'set' only with a system or design file (give a model's as-built changes as 'errors')")
         return self
+
+    @property
+    def is_model(self) -> bool:
+        """An MJCF source (``model`` and/or ``scale``) rather than a system or design file."""
+        return self.model is not None or self.scale is not None
 
 
 class ToleranceSpec(_Strict):
@@ -106,16 +142,23 @@ class Duration(_Strict):
 
 class ControllerConfig(_Strict):
     kind: str
-    """``pd``, ``pid``, ``sliding_mode``, or ``"package.module:ClassName"``."""
+    """``pd``, ``pid``, ``sliding_mode``, ``position_servo`` or ``"package.module:ClassName"``."""
     designed_on: SystemLabel
     """The system whose units the gains are in; the other system's gains follow from Eq. 27."""
-    gains: dict[str, str | float | list[str | float]]
+    gains: dict[str, str | float | list[str | float]] = Field(default_factory=dict)
     """Gain name -> value with units (one, or one per joint)."""
     period: Duration | None = None
     """Zero-order-hold sample period (default: every physics step). Scales with ``1/Omega``."""
     compensation: bool = False
     """Wrap the law in the double-inverse-dynamics compensation (Eq. 25) on every system whose
     as-built parameters differ from its nominal ones (Sec. IV.B)."""
+    joints: list[str] | None = None
+    """MJCF systems: the hinge joints the controller drives, in order (default: every hinge joint)."""
+    actuators: Literal["auto", "motors", "model"] = "auto"
+    """MJCF systems: ``model`` drives the model's own actuators on the joints (plain torque motors
+    for a torque law, position servos for ``position_servo``); ``motors`` replaces whatever acts
+    on the joints by torque motors (gear 1, ctrl = torque); ``auto``: the model's own where they
+    suit the law, else motors."""
 
 
 class Setpoint(_Strict):
@@ -183,6 +226,24 @@ class Output(_Strict):
     video: bool = False
 
 
+#: Default tolerance of each channel, relative to the channel's scale (docs/equivalence.md:
+#: equivalent runs reach 1e-15 (rigid arm) to 2e-10 (the flexible link's deflection)).
+DEFAULT_TOLERANCES: dict[str, float] = {"q": 1e-8, "qd": 1e-8, "torque": 1e-8, "deflection": 1e-8}
+
+
+class ChannelTolerances(_Strict):
+    """Per-channel tolerances, each relative to the channel's scale (max of range and peak)."""
+
+    q: float = Field(default=DEFAULT_TOLERANCES["q"], gt=0, allow_inf_nan=False)
+    """Joint angles."""
+    qd: float = Field(default=DEFAULT_TOLERANCES["qd"], gt=0, allow_inf_nan=False)
+    """Joint velocities."""
+    torque: float = Field(default=DEFAULT_TOLERANCES["torque"], gt=0, allow_inf_nan=False)
+    """Actuator torques (the generalised actuator force on each controlled joint)."""
+    deflection: float = Field(default=DEFAULT_TOLERANCES["deflection"], gt=0, allow_inf_nan=False)
+    """Tip deflection (flexible link)."""
+
+
 class Experiment(_Strict):
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
@@ -192,15 +253,24 @@ class Experiment(_Strict):
     reference: Reference
     duration: Duration
     simulation: Simulation = Simulation()
-    tolerance: float = Field(default=1e-6, gt=0)
-    """Two systems are equivalent when their nondimensional joint angles differ by at most this."""
-    expect_equivalent: bool | None = None
-    """What the experiment is expected to show (for CI assertions); ``None``: no expectation."""
+    tolerance: Annotated[float, Field(gt=0, allow_inf_nan=False)] | ChannelTolerances = Field(default_factory=lambda: ChannelTolerances())
+    """Largest error of each channel relative to its scale over the run (one number: every
+    channel; a mapping: per channel, the rest at their defaults, :data:`DEFAULT_TOLERANCES`)."""
+    expect_equivalent: bool | Literal["motion"] | None = None
+    """What the experiment is expected to show (for CI assertions): ``true`` (every channel agrees),
+    ``false``, or ``motion`` (the motion agrees while the actuator torques do not: a compensated or
+    model-based controller making an errant arm move like the equivalent one); ``None``: no expectation."""
     output: Output = Output()
     tolerances: Tolerances | None = None
     """Manufacturing tolerances for ``equiv-bench sweep``."""
     # Set by the loader, not the file:
     source: str = Field(default="<memory>", exclude=True)
+
+    def channel_tolerances(self) -> dict[str, float]:
+        """The tolerance of every channel the verdict checks (relative to the channel's scale)."""
+        if isinstance(self.tolerance, ChannelTolerances):
+            return self.tolerance.model_dump()
+        return dict.fromkeys(DEFAULT_TOLERANCES, float(self.tolerance))
 
 
 def _as_ref(value: Any) -> Any:
@@ -222,6 +292,15 @@ def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str] | N
     if current is None:
         return None
     return [k for k in current.model_fields if k != "source"]
+
+
+def _union_tag(part: object) -> bool:
+    """A part of pydantic's error location that names a union member, not a key of the file
+    (``function-after[...]``, ``constrained-float``, ``str``, a model class such as ``ChannelTolerances``)."""
+    if not isinstance(part, str):
+        return False
+    models = {c.__name__ for c in _Strict.__subclasses__()}
+    return part in models or part in {"str", "float", "int", "bool", "list", "dict"} or "-" in part or "[" in part
 
 
 def _plain(msg: str) -> str:
@@ -248,10 +327,11 @@ def load_experiment(path: str | Path) -> Experiment:
     try:
         exp = Experiment.model_validate(data)
     except ValidationError as exc:
-        # An unknown key first: a misspelt key also shows up as a missing one.
-        errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")
+        # An unknown key first: a misspelt key also shows up as a missing one; then the deepest
+        # location (of a union, the member the value was meant for).
+        errors = sorted(exc.errors(), key=lambda e: (e["type"] != "extra_forbidden", -len(e["loc"])))  # the most specific first
         err = errors[0]
-        loc = tuple(x for x in err["loc"] if not (isinstance(x, str) and x.startswith("function-")))
+        loc = tuple(x for x in err["loc"] if not _union_tag(x))
         key = ".".join(str(x) for x in loc) or "<top level>"
         if err["type"] == "extra_forbidden":
             allowed = _allowed_keys(Experiment, loc)

@@ -2,13 +2,14 @@
 
 Stages, in order (data flows one way):
 
-1. :func:`prepare`: load each system (nominal, and as built with the experiment's errors),
-   the scale factors between the nominal systems, the controller gains on both sides
-   (designed on one, mapped by Eq. 27 to the other), steps and sample periods in each
-   system's seconds.
+1. :func:`prepare`: load each system (nominal, and as built with the experiment's errors)
+   from its system file or MJCF model (:mod:`~equiv_bench.experiment.sources`), the scale
+   factors between the nominal systems, the controller gains on both sides (designed on one,
+   mapped by Eq. 27 to the other), steps and sample periods in each system's seconds.
 2. :func:`simulate_side`: compile each as-built system's MJCF text and run it in MuJoCo
    (a plain PD law as MuJoCo actuators, :func:`native_pd_reason`; anything else in Python).
-3. :func:`evaluate`: nondimensionalise, compare on a common tau grid, decide.
+3. :func:`evaluate`: nondimensionalise, compare on a common tau grid, decide on every channel
+   (:mod:`~equiv_bench.experiment.verdict`).
 
 :mod:`equiv_bench.output.report` writes what this returns.
 """
@@ -18,36 +19,39 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from equiv_bench.control import Controller, load_controller_class, scale_gains
 from equiv_bench.control.compensation import Compensated
+from equiv_bench.control.joints import JointMap
 from equiv_bench.control.native_pd import NativePDCommand, actuator_reason, make_native
 from equiv_bench.control.pd import PD
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.compare import Comparison, References, compare, nondimensionalize
-from equiv_bench.experiment.files import Duration, Experiment, SystemRef
+from equiv_bench.experiment.files import Duration, Experiment
 from equiv_bench.experiment.reference import JointReference
 from equiv_bench.experiment.simulate import Trajectory, simulate
+from equiv_bench.experiment.sources import LABELS, FieldMismatch, ModelSide, load_side, model_pair
+from equiv_bench.experiment.verdict import Verdict, decide
 from equiv_bench.models import build_xml
-from equiv_bench.similitude.design import load_design
 from equiv_bench.similitude.scaling import PiMismatch, ScaleFactors, differing_groups
-from equiv_bench.similitude.system import System, load_system, system_from_dict
-from equiv_bench.similitude.units import TIME, format_si, parse_quantity
-
-LABELS = ("system1", "system2")
+from equiv_bench.similitude.system import System
+from equiv_bench.similitude.units import TIME, parse_quantity
 
 
 @dataclass
 class SideSetup:
-    """One system of an experiment, ready to simulate."""
+    """One system of an experiment, ready to simulate.
+
+    A system-file side has ``nominal`` and ``plant`` systems; an MJCF side has ``model``
+    (:class:`~equiv_bench.experiment.sources.ModelSide`) and no systems.
+    """
 
     label: str
-    nominal: System
-    plant: System
+    nominal: System | None
+    plant: System | None
     xml: str  #: MJCF of the as-built plant
     design_xml: str  #: MJCF of the nominal system (the controller's design model)
     gains: dict[str, np.ndarray]
@@ -57,10 +61,38 @@ class SideSetup:
     log_stride: int
     integrator: str = "model"  #: as in ``simulation.integrator``
     compensate: bool = False  #: wrap the controller in Eq. 25 (plant differs from nominal)
+    model: ModelSide | None = None  #: an MJCF system (instead of ``nominal``/``plant``)
+
+    @property
+    def name(self) -> str:
+        """The as-built system's name."""
+        return self.plant.name if self.plant is not None else self.model.name  # type: ignore[union-attr]
+
+    @property
+    def refs(self) -> References:
+        """The references that make this system's signals nondimensional."""
+        return References.of(self.nominal) if self.nominal is not None else self.model.refs  # type: ignore[union-attr]
 
     @property
     def Omega(self) -> float:
-        return self.nominal.value("Omega")
+        return self.refs.Omega
+
+    @property
+    def joints(self) -> JointMap:
+        return self.model.joints if self.model is not None else JointMap.first(self.nominal.n_joints)  # type: ignore[union-attr]
+
+    @property
+    def n_joints(self) -> int:
+        return self.joints.n
+
+    @property
+    def gravity(self) -> float:
+        """|g| of the as-built system, m/s^2."""
+        return self.plant.value("g") if self.plant is not None else self.model.gravity  # type: ignore[union-attr]
+
+    @property
+    def as_built_differs(self) -> bool:
+        return bool(self.model.errors) if self.model is not None else self.plant is not self.nominal
 
 
 @dataclass
@@ -70,6 +102,7 @@ class Prepared:
     scales: ScaleFactors  #: nominal system 1 -> nominal system 2
     reference: JointReference
     sides: dict[str, SideSetup]
+    mismatches: list[FieldMismatch] = field(default_factory=list)  #: MJCF systems: fields breaking the common scale
 
 
 @dataclass
@@ -78,38 +111,17 @@ class RunResult:
     trajectories: dict[str, Trajectory]
     nondimensional: dict[str, dict[str, np.ndarray]]
     comparison: Comparison
-    equivalent: bool
+    verdict: Verdict
     differing: list[PiMismatch]
     wall_seconds: dict[str, float] = field(default_factory=dict)
 
+    @property
+    def equivalent(self) -> bool:
+        """Every channel within its tolerance (:class:`~equiv_bench.experiment.verdict.Verdict`)."""
+        return self.verdict.equivalent
+
 
 # ------------------------------------------------------------------ prepare
-def _exp_dir(exp: Experiment) -> Path:
-    return Path(exp.source).parent
-
-
-def load_side(ref: SystemRef, exp: Experiment, label: str) -> tuple[System, System]:
-    """``(nominal, as built)`` for one system reference of an experiment."""
-    base = _exp_dir(exp)
-    if ref.file:
-        nominal = load_system(base / ref.file)
-    else:
-        design = load_design(base / str(ref.design))
-        nominal = design.system1 if ref.side == "system1" else design.system2
-    if not ref.errors and not ref.set:
-        return nominal, nominal
-    data = nominal.to_dict()
-    params = data["parameters"]
-    for name, err in ref.errors.items():
-        if name not in nominal.parameters:
-            raise InputError(exp.source, f"{label}.errors.{name}", err, f"a parameter of {nominal.name}: {', '.join(nominal.parameters)}")
-        q = nominal.parameters[name]
-        params[name] = format_si(q.value * (1 + err), q.dimension)
-    params.update(ref.set)
-    plant = system_from_dict(data | {"name": f"{nominal.name}_as_built"}, source=f"{exp.source} ({label} as built)")
-    return nominal, plant
-
-
 def _seconds(value: str, exp: Experiment, key: str) -> float:
     q = parse_quantity(value, file=exp.source, key=key)
     if q.dimension != TIME or not q.value > 0:
@@ -191,8 +203,19 @@ def log_stride(n_steps: int, hold: int, log_samples: int, between: bool | str = 
     return next(d for d in range(stride, hold + 1) if hold % d == 0)
 
 
-def prepare(exp: Experiment) -> Prepared:
-    """Resolve everything a run needs, before any simulation (so bad input fails fast)."""
+def _sources(exp: Experiment) -> tuple[dict[str, SideSetup], ScaleFactors, list[FieldMismatch]]:
+    """Both systems' plants and design models (gains and steps still unset), the scale factors, field mismatches."""
+    blank = {"gains": {}, "duration": 0.0, "timestep": 0.0, "sample_steps": 1, "log_stride": 1}
+    if exp.system1.is_model or exp.system2.is_model:
+        if not (exp.system1.is_model and exp.system2.is_model):
+            which = "system2" if exp.system1.is_model else "system1"
+            raise InputError(exp.source, which, "...", "an MJCF system too ({model: ...} or {scale: ...}): both systems are models, or both system files")
+        pair = model_pair(exp)
+        sides = {
+            label: SideSetup(label=label, nominal=None, plant=None, xml=m.xml, design_xml=m.design_xml, model=m, **blank)  # type: ignore[arg-type]
+            for label, m in pair.sides.items()
+        }
+        return sides, pair.factors, pair.mismatches
     systems = {label: load_side(getattr(exp, label), exp, label) for label in LABELS}
     nom1, nom2 = systems["system1"][0], systems["system2"][0]
     if nom1.kind != nom2.kind or nom1.n_joints != nom2.n_joints:
@@ -202,16 +225,44 @@ def prepare(exp: Experiment) -> Prepared:
             nom2.name,
             f"a system of the same kind and joint count as {nom1.name} ({nom1.kind}, {nom1.n_joints} joints)",
         )
-    scales = ScaleFactors.of_systems(nom1, nom2)
-    n = nom1.n_joints
+    sides = {}
+    for label, (nominal, plant) in systems.items():
+        xml = build_xml(plant)
+        design_xml = build_xml(nominal) if plant is not nominal else xml
+        sides[label] = SideSetup(label=label, nominal=nominal, plant=plant, xml=xml, design_xml=design_xml, **blank)  # type: ignore[arg-type]
+    return sides, ScaleFactors.of_systems(nom1, nom2), []
+
+
+def _check_controller(exp: Experiment, cls: type[Controller], sides: dict[str, SideSetup]) -> None:
+    """What the law needs of the systems: position servos (MJCF), every dof for a model-based law."""
+    if cls.OUTPUT == "position" and any(s.model is None for s in sides.values()):
+        raise InputError(exp.source, "controller.kind", exp.controller.kind, "a torque law for system files (position servos are a model's own actuators: use MJCF systems)")
+    if cls.NEEDS_MODEL or exp.controller.compensation:
+        for s in sides.values():
+            design = mujoco.MjModel.from_xml_string(s.design_xml)
+            if not s.joints.covers_all_dofs(design):
+                raise InputError(
+                    exp.source,
+                    "controller.joints",
+                    list(s.joints.names),
+                    f"every degree of freedom of the model ({exp.controller.kind}{' with compensation' if exp.controller.compensation else ''} "
+                    f"uses its full dynamics; {design.nv} dofs, {s.joints.n} controlled)",
+                )
+
+
+def prepare(exp: Experiment) -> Prepared:
+    """Resolve everything a run needs, before any simulation (so bad input fails fast)."""
     cls = load_controller_class(exp.controller.kind, file=exp.source)
+    sides, scales, mismatches = _sources(exp)
+    _check_controller(exp, cls, sides)
+    n = sides["system1"].n_joints
     gains_on = parse_gains(cls, exp, n)
     to_other = scales if exp.controller.designed_on == "system1" else scales.inverse()
     gains = {exp.controller.designed_on: gains_on}
     other = "system2" if exp.controller.designed_on == "system1" else "system1"
     gains[other] = scale_gains(cls, gains_on, to_other)
 
-    Omegas = {"system1": nom1.value("Omega"), "system2": nom2.value("Omega")}
+    Omegas = {label: s.Omega for label, s in sides.items()}
     ref_cfg = exp.reference.setpoint or exp.reference.min_jerk
     start = _angles(ref_cfg.start, n, exp, "reference.start")  # type: ignore[union-attr]
     goal = _angles(ref_cfg.goal, n, exp, "reference.goal")  # type: ignore[union-attr]
@@ -220,11 +271,10 @@ def prepare(exp: Experiment) -> Prepared:
     tau_end = to_tau(exp.duration, exp, Omegas, "duration")
     period_tau = to_tau(exp.controller.period, exp, Omegas, "controller.period") if exp.controller.period else None
 
-    sides, steps = {}, {}
-    for label, (nominal, plant) in systems.items():
+    steps = {}
+    for label, side in sides.items():
         Omega = Omegas[label]
-        xml = build_xml(plant)
-        model_step = mujoco.MjModel.from_xml_string(xml).opt.timestep
+        model_step = mujoco.MjModel.from_xml_string(side.xml).opt.timestep
         ts = exp.simulation.timestep
         if ts == "model":
             h = model_step
@@ -233,29 +283,16 @@ def prepare(exp: Experiment) -> Prepared:
         else:
             h = _seconds(ts.seconds, exp, "simulation.timestep.seconds")  # type: ignore[union-attr]
         if h > model_step * (1 + 1e-9):
-            raise InputError(
-                exp.source, "simulation.timestep", h, f"a step no larger than {plant.name}'s stable default {model_step:.4g} s"
-            )
+            raise InputError(exp.source, "simulation.timestep", h, f"a step no larger than {side.name}'s stable default {model_step:.4g} s")
         sample_steps = 1
         if period_tau is not None:
             ratio = period_tau / Omega / h
             sample_steps = round(ratio)
             if sample_steps < 1 or abs(ratio - sample_steps) > 1e-6 * ratio:
-                raise InputError(exp.source, "controller.period", period_tau / Omega, f"a whole number of {plant.name}'s steps ({h:.6g} s)")
+                raise InputError(exp.source, "controller.period", period_tau / Omega, f"a whole number of {side.name}'s steps ({h:.6g} s)")
         duration = tau_end / Omega
         steps[label] = round(duration / h)
-        sides[label] = SideSetup(
-            label=label,
-            nominal=nominal,
-            plant=plant,
-            xml=xml,
-            design_xml=build_xml(nominal) if plant is not nominal else xml,
-            gains=gains[label],
-            duration=duration,
-            timestep=h,
-            sample_steps=sample_steps,
-            log_stride=1,  # replaced below by the stride common to both systems
-        )
+        sides[label] = replace(side, gains=gains[label], duration=duration, timestep=h, sample_steps=sample_steps)
     # The same logging instants on both systems when their steps scale (then the holds agree
     # too; holds that differ, from an unscaled step in seconds, get the plain stride).
     holds = {s.sample_steps for s in sides.values()}
@@ -265,10 +302,10 @@ def prepare(exp: Experiment) -> Prepared:
     if integrator == "model" and exp.controller.compensation:
         integrator = "euler_explicit"  # Eq. 25 cancels the damping only if it is explicit too
     sides = {
-        k: replace(s, log_stride=stride, integrator=integrator, compensate=exp.controller.compensation and s.plant is not s.nominal)
+        k: replace(s, log_stride=stride, integrator=integrator, compensate=exp.controller.compensation and s.as_built_differs)
         for k, s in sides.items()
     }
-    return Prepared(exp, cls, scales, reference, sides)
+    return Prepared(exp, cls, scales, reference, sides, mismatches)
 
 
 # ------------------------------------------------------------------ simulate
@@ -276,7 +313,7 @@ def make_controller(prepared: Prepared, side: SideSetup) -> Controller:
     """The side's controller; wrapped in the compensation of Eq. 25 when the side asks for it."""
     needs_design = prepared.controller_cls.NEEDS_MODEL or side.compensate
     design_model = mujoco.MjModel.from_xml_string(side.design_xml) if needs_design else None
-    law = prepared.controller_cls(side.gains, side.nominal.n_joints, design_model)
+    law = prepared.controller_cls(side.gains, side.n_joints, design_model, joints=side.joints)
     if not side.compensate:
         return law
     return Compensated(law, desired_model=design_model, built_model=mujoco.MjModel.from_xml_string(side.xml))  # type: ignore[arg-type]
@@ -326,7 +363,7 @@ def native_pd_reason(prepared: Prepared, side: SideSetup, model: mujoco.MjModel 
         return "a zero-order hold longer than one step"
     if exp.reference.min_jerk is not None and np.any(side.gains["Kp"] <= 0):
         return "a moving reference needs Kp > 0 on every joint"
-    return actuator_reason(model if model is not None else plant_model(side), side.nominal.n_joints)
+    return actuator_reason(model if model is not None else plant_model(side), side.joints)
 
 
 def simulate_side(prepared: Prepared, side: SideSetup, *, loop: str | None = None) -> Trajectory:
@@ -341,8 +378,8 @@ def simulate_side(prepared: Prepared, side: SideSetup, *, loop: str | None = Non
     ref = prepared.reference
     native = loop != "python" and native_pd_reason(prepared, side, model) is None
     if native:
-        make_native(model, side.gains, side.nominal.n_joints)
-        controller: Controller = NativePDCommand(side.gains, side.nominal.n_joints)
+        make_native(model, side.gains, side.joints)
+        controller: Controller = NativePDCommand(side.gains, side.n_joints, joints=side.joints)
         # The command is constant once the reference holds (tau >= move_tau; the margin keeps
         # the first held call past the move in floating point too).
         constant_after = max(ref.move_tau, 0.0) / Omega * (1 + 1e-12)
@@ -357,20 +394,22 @@ def simulate_side(prepared: Prepared, side: SideSetup, *, loop: str | None = Non
         side.duration,
         sample_steps=side.sample_steps,
         log_stride=side.log_stride,
-        where=f"{prepared.experiment.source}: {side.label} ({side.plant.name})",
+        where=f"{prepared.experiment.source}: {side.label} ({side.name})",
         constant_after=constant_after,
         loop="native_pd" if native else "python",
+        joints=side.joints,
     )
 
 
 def evaluate(prepared: Prepared, trajectories: dict[str, Trajectory], wall: dict[str, float] | None = None) -> RunResult:
-    """Nondimensionalise both runs, compare them, and decide."""
-    nd = {label: nondimensionalize(trajectories[label], References.of(prepared.sides[label].nominal)) for label in LABELS}
+    """Nondimensionalise both runs, compare them, and decide on every channel."""
+    command = any(s.compensate for s in prepared.sides.values())
+    nd = {label: nondimensionalize(trajectories[label], prepared.sides[label].refs, command=command) for label in LABELS}
     comparison = compare(nd["system1"], nd["system2"])
-    equivalent = comparison.max_error("q") <= prepared.experiment.tolerance
     s1, s2 = prepared.sides["system1"], prepared.sides["system2"]
-    differing = differing_groups(s1.plant, s2.plant, base=s1.nominal.base)
-    return RunResult(prepared, trajectories, nd, comparison, equivalent, differing, wall or {})
+    differing = differing_groups(s1.plant, s2.plant, base=s1.nominal.base) if s1.plant is not None and s2.plant is not None else []
+    verdict = decide(prepared, comparison, differing)
+    return RunResult(prepared, trajectories, nd, comparison, verdict, differing, wall or {})
 
 
 def run(exp: Experiment) -> RunResult:

@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.control.base import Controller, Target
+from equiv_bench.control.joints import JointMap
 from equiv_bench.models.timestep import check_healthy, disable_autoreset, stepped_with, warnings_mark
 
 #: Physics steps between divergence checks inside the loop, made at logged rows (a diverged run stops early).
@@ -71,11 +72,15 @@ def simulate(
     where: str = "simulation",
     constant_after: float | None = None,
     loop: str = "python",
+    joints: JointMap | None = None,
 ) -> Trajectory:
     """Run ``duration`` seconds from rest at ``q0``; ``reference(t)`` gives the target.
 
     ``constant_after``: the controller's output is the same at every sample from this time (s)
     on, so it is called once at or past it and then held. ``loop`` is recorded in the result.
+    ``joints``: the controlled joints and their actuators (default: the controller's). The
+    logged torque is the generalised actuator force on each controlled joint
+    (``qfrc_actuator``: the motor's force times its gear, summed over the joint's actuators).
     """
     if sample_steps < 1 or log_stride < 1:
         raise ValueError(f"sample_steps and log_stride must be >= 1, got {sample_steps} and {log_stride}")
@@ -83,7 +88,9 @@ def simulate(
     mark = warnings_mark()
     d = mujoco.MjData(model)
     n = controller.n_joints
-    d.qpos[:n] = q0
+    jm = joints if joints is not None else controller.joints
+    qi, di, ci = jm.qpos_index, jm.dof_index, jm.ctrl_index
+    d.qpos[qi] = q0
     mujoco.mj_forward(model, d)
     h = model.opt.timestep
     n_steps = round(duration / h)
@@ -100,8 +107,10 @@ def simulate(
     controller.reset()
     dt = sample_steps * h
     # Views into MjData stay valid for its lifetime; binding them once keeps the loop lean.
-    q_view, qd_view, ctrl_view = d.qpos[:n], d.qvel[:n], d.ctrl[:n]
-    qpos_view, force_view = d.qpos, d.actuator_force[:n]
+    # Views where the addresses are contiguous (the generated models: 0 .. n-1); copies otherwise.
+    views = isinstance(qi, slice) and isinstance(di, slice) and isinstance(ci, slice)
+    q_view, qd_view, ctrl_view = (d.qpos[qi], d.qvel[di], d.ctrl[ci]) if views else (None, None, None)
+    qpos_view, force_view = d.qpos, d.qfrc_actuator[di] if isinstance(di, slice) else None
     if tip_info is not None:
         site, hub, _ = tip_info
         site_view, hub_x_view, hub_R_view = d.site_xpos[site], d.xpos[hub], d.xmat[hub]
@@ -114,13 +123,16 @@ def simulate(
     while True:
         if k == next_sample:  # the final state too when it is a sample instant (always without a hold)
             t = d.time
-            ctrl_view[:] = controller(t, q_view, qd_view, reference(t), dt)
+            if views:
+                ctrl_view[:] = controller(t, q_view, qd_view, reference(t), dt)
+            else:
+                d.ctrl[ci] = controller(t, d.qpos[qi], d.qvel[di], reference(t), dt)
             next_sample += sample_steps
             if constant_after is not None and t >= constant_after:
                 next_sample = n_steps + 1  # held from here to the end
         if k == next_log or k == n_steps:
             t_log[j] = d.time
-            qd_log[j] = qd_view
+            qd_log[j] = qd_view if views else d.qvel[di]
             qpos_log[j] = qpos_view
             if extra_log:
                 last = controller.last
@@ -130,7 +142,7 @@ def simulate(
                 step(model, d)  # its forward pass computes forces and positions at state k
             else:
                 forward(model, d)
-            u_log[j] = force_view
+            u_log[j] = force_view if force_view is not None else d.qfrc_actuator[di]
             if tip_log is not None:
                 tip_log[j] = site_view
                 if hub_R_log is not None:
@@ -161,7 +173,7 @@ def simulate(
         R_T = hub_R_log[:j].reshape(j, 3, 3).transpose(0, 2, 1)
         deflection = np.matmul(R_T, (tip_log[:j] - hub_x_log[:j])[:, :, None])[:, :, 0] - tip_info[2]  # type: ignore[index]
     return Trajectory(
-        t=t_log[:j], q=qpos_log[:j, :n].copy(), qd=qd_log[:j], u=u_log[:j],
+        t=t_log[:j], q=qpos_log[:j, qi].copy(), qd=qd_log[:j], u=u_log[:j],
         tip=None if tip_log is None else tip_log[:j],
         deflection=deflection,
         qpos=qpos_log[:j],

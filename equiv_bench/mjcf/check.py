@@ -91,6 +91,15 @@ class StateMap:
         return np.asarray(out, dtype=float)
 
 
+#: Largest nondimensional excursion of the state below which a check is "not exercised": models
+#: that barely move agree whatever their scale (two unrelated models at rest, say).
+MIN_EXCURSION = 1e-3
+#: Size of the perturbation whose growth in model 1 alone measures how sensitive the dynamics are.
+PROBE = 1e-12
+#: Machine epsilon: the rounding with which the scaled state starts.
+EPS = float(np.finfo(float).eps)
+
+
 @dataclass(frozen=True)
 class CheckResult:
     """Outcome of :func:`check_scaled`."""
@@ -105,10 +114,49 @@ class CheckResult:
     factors: ScaleFactors
     max_contacts: int
     max_constraints: int = 0  #: largest number of constraint rows (contacts, limits, equalities, friction loss)
+    excursion: float = 0.0  #: largest nondimensional change of model 1's state from its start
+    deviation: np.ndarray | None = None  #: (steps,) largest nondimensional deviation after each step
+    growth: np.ndarray | None = None  #: (steps,) deviation of model 1 from itself started PROBE away
+    min_excursion: float = MIN_EXCURSION
+
+    @property
+    def exercised(self) -> bool:
+        """Whether the models moved enough for the check to mean anything."""
+        return self.excursion >= self.min_excursion
+
+    @property
+    def amplification(self) -> float:
+        """How much model 1 alone amplifies a small perturbation of its state, by the end (max over time)."""
+        return float(self.growth.max() / PROBE) if self.growth is not None and len(self.growth) else 1.0
+
+    @property
+    def sensitive(self) -> bool:
+        """The deviation is within what rounding, amplified by the dynamics alone, can explain (100 eps x amplification)."""
+        return self.max_deviation <= 100 * EPS * max(self.amplification, 1.0)
 
     @property
     def equivalent(self) -> bool:
-        return self.max_deviation <= self.tol and self.initial_deviation <= self.tol
+        return self.exercised and self.max_deviation <= self.tol and self.initial_deviation <= self.tol
+
+    @property
+    def verdict(self) -> str:
+        if not self.exercised:
+            return "not exercised"
+        return "equivalent" if self.equivalent else "not equivalent"
+
+    def explanation(self) -> str:
+        """One sentence on what the deviation means."""
+        if not self.exercised:
+            return (
+                f"the models barely moved (largest nondimensional change of the state {self.excursion:.1e} < {self.min_excursion:g}): "
+                "excite them (--perturb, random controls) before calling them equivalent"
+            )
+        amp = f"model 1 alone amplifies a {PROBE:g} perturbation {self.amplification:.3g}-fold"
+        if self.equivalent:
+            return f"the deviation stays at rounding level ({amp})"
+        if self.sensitive:
+            return f"{amp}, so rounding alone can grow to this deviation: sensitive (chaotic or contact) dynamics, not necessarily a bad scale"
+        return f"{amp}, far less than the deviation needs: the models are not a scaled copy of each other"
 
     def to_dict(self) -> dict[str, object]:
         return {
@@ -118,7 +166,12 @@ class CheckResult:
             "worst_entry": self.worst,
             "worst_step": self.worst_step,
             "tol": self.tol,
-            "verdict": "equivalent" if self.equivalent else "not equivalent",
+            "verdict": self.verdict,
+            "explanation": self.explanation(),
+            "excursion": self.excursion,
+            "min_excursion": self.min_excursion,
+            "amplification_of_1e-12": self.amplification,
+            "sensitive_dynamics": self.sensitive,
             "max_contacts": self.max_contacts,
             "max_constraint_rows": self.max_constraints,
             "reference": {"mass": self.reference.mass, "length": self.reference.length, "time": self.reference.time},
@@ -141,6 +194,15 @@ def _entry_names(model: mujoco.MjModel) -> list[str]:
     return names
 
 
+def _scalar_qpos(model: mujoco.MjModel) -> np.ndarray:
+    """Mask of the ``qpos`` entries of hinge and slide joints (quaternions and free positions excluded)."""
+    scalar = np.zeros(model.nq, dtype=bool)
+    for j in range(model.njnt):
+        if model.jnt_type[j] in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+            scalar[model.jnt_qposadr[j]] = True
+    return scalar
+
+
 def check_scaled(
     model1: mujoco.MjModel,
     model2: mujoco.MjModel,
@@ -153,6 +215,7 @@ def check_scaled(
     seed: int = 0,
     controls: np.ndarray | Callable[[int], np.ndarray] | None = None,
     tol: float = 1e-8,
+    min_excursion: float = MIN_EXCURSION,
 ) -> CheckResult:
     """Simulate both models from the same nondimensional state with scaled controls.
 
@@ -162,8 +225,10 @@ def check_scaled(
     ``k``, zero if ``None``), multiplied by each actuator's ctrl factor for model 2. Both models
     take ``steps`` steps with their own timesteps; after every step the states are made
     nondimensional with :func:`reference_base` (model 2's reference is model 1's times the
-    factors) and the largest absolute difference of any entry is recorded. Divergence raises
-    :class:`SimulationError`.
+    factors) and the largest absolute difference of any entry is recorded. A third run, model 1
+    again from a state ``PROBE`` away, measures how much the dynamics alone amplify a small
+    difference (:attr:`CheckResult.sensitive`). A run whose state changes by less than
+    ``min_excursion`` is "not exercised". Divergence raises :class:`SimulationError`.
     """
     from equiv_bench.models.timestep import check_healthy, disable_autoreset
 
@@ -174,9 +239,9 @@ def check_scaled(
             f"nq/nv/nu/na {model1.nq}/{model1.nv}/{model1.nu}/{model1.na} vs {model2.nq}/{model2.nv}/{model2.nu}/{model2.na}",
             "two models with the same joints and actuators",
         )
-    m1, m2 = _copy_model(model1), _copy_model(model2)
-    disable_autoreset(m1)
-    disable_autoreset(m2)
+    m1, m2, mp = _copy_model(model1), _copy_model(model2), _copy_model(model1)
+    for m in (m1, m2, mp):
+        disable_autoreset(m)
     smap = StateMap.of(m1, units)
     ref1 = reference_base(m1, steps)
     ref2 = ScaleFactors(BASE_NAMES, BASE_DIMENSIONS, tuple(r * f for r, f in zip(ref1.ratios, factors.ratios, strict=True)))
@@ -184,19 +249,16 @@ def check_scaled(
     n1 = [smap.factors(ref1, w) for w in ("qpos", "qvel", "act")]
     n2 = [smap.factors(ref2, w) for w in ("qpos", "qvel", "act")]
 
-    d1, d2 = mujoco.MjData(m1), mujoco.MjData(m2)
+    d1, d2, dp = mujoco.MjData(m1), mujoco.MjData(m2), mujoco.MjData(mp)
     if key is not None:
         if not 0 <= key < m1.nkey:
             raise InputError("<argument>", "--key", key, f"a keyframe index below {m1.nkey}")
-        mujoco.mj_resetDataKeyframe(m1, d1, key)
-        mujoco.mj_resetDataKeyframe(m2, d2, key)
+        for m, d in ((m1, d1), (m2, d2), (mp, dp)):
+            mujoco.mj_resetDataKeyframe(m, d, key)
     initial = float(np.max(np.abs(_nondim(d1, n1, ref1) - _nondim(d2, n2, ref2))))
+    scalar = _scalar_qpos(m1)
+    rng = np.random.default_rng(seed)
     if perturb:
-        rng = np.random.default_rng(seed)
-        scalar = np.zeros(m1.nq, dtype=bool)
-        for j in range(m1.njnt):
-            if m1.jnt_type[j] in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
-                scalar[m1.jnt_qposadr[j]] = True
         d1.qpos[scalar] += perturb * rng.standard_normal(int(scalar.sum())) * n1[0][scalar]
         d1.qvel[:] += perturb * rng.standard_normal(m1.nv) * n1[1]
     d2.time = d1.time * factors.time
@@ -205,39 +267,67 @@ def check_scaled(
     d2.act[:] = d1.act * fa
     d2.mocap_pos[:] = d1.mocap_pos * factors.length
     d2.mocap_quat[:] = d1.mocap_quat
+    # The twin of model 1, PROBE away in a random nondimensional direction of its hinges, slides and velocities.
+    dp.time, dp.act[:] = d1.time, d1.act
+    dp.qpos[:], dp.qvel[:] = d1.qpos, d1.qvel
+    direction = np.concatenate([rng.standard_normal(int(scalar.sum())), rng.standard_normal(m1.nv)])
+    direction *= PROBE / max(float(np.max(np.abs(direction))), 1e-300)
+    dp.qpos[scalar] += direction[: int(scalar.sum())] * n1[0][scalar]
+    dp.qvel[:] += direction[int(scalar.sum()) :] * n1[1]
+
+    start = _nondim(d1, n1, ref1)
     names = _entry_names(m1)
-    worst, worst_step, max_dev, max_con, max_efc = "", 0, 0.0, 0, 0
+    deviation, growth = np.empty(steps), np.empty(steps)
+    worst, worst_step, max_dev, max_con, max_efc, excursion = "", 0, 0.0, 0, 0, 0.0
     for k in range(steps):
         if controls is not None:
             u = controls(k) if callable(controls) else controls[k]
-            d1.ctrl[:] = u
+            d1.ctrl[:] = dp.ctrl[:] = u
             d2.ctrl[:] = np.asarray(u, dtype=float) * fc
         mujoco.mj_step(m1, d1)
         mujoco.mj_step(m2, d2)
+        mujoco.mj_step(mp, dp)
         check_healthy(m1, d1, "system 1")
         check_healthy(m2, d2, "system 2")
         max_con = max(max_con, d1.ncon, d2.ncon)
         max_efc = max(max_efc, d1.nefc, d2.nefc)
-        diff = np.abs(_nondim(d1, n1, ref1) - _nondim(d2, n2, ref2))
+        x1 = _nondim(d1, n1, ref1)
+        diff = np.abs(x1 - _nondim(d2, n2, ref2))
         i = int(np.argmax(diff))
+        deviation[k] = diff[i]
+        growth[k] = float(np.max(np.abs(x1[1:] - _nondim(dp, n1, ref1)[1:]))) if np.isfinite(dp.qpos).all() else np.inf
+        excursion = max(excursion, float(np.max(np.abs(x1[1:] - start[1:]), initial=0.0)))
         if diff[i] > max_dev:
             max_dev, worst, worst_step = float(diff[i]), names[i], k + 1
-    return CheckResult(steps, max_dev, initial, worst, worst_step, tol, ref1, factors, max_con, max_efc)
+    return CheckResult(
+        steps, max_dev, initial, worst, worst_step, tol, ref1, factors, max_con, max_efc,
+        excursion=excursion, deviation=deviation, growth=growth, min_excursion=min_excursion,
+    )  # fmt: skip
 
 
-def random_controls(model: mujoco.MjModel, units: Sequence[ActuatorUnits], steps: int, seed: int) -> np.ndarray:
-    """``(steps, nu)`` system-1 controls: uniform in ``ctrlrange`` where limited, else Gaussian
-    with a tenth of the reference value of the control's dimension (:func:`reference_base`)."""
+def random_controls(
+    model: mujoco.MjModel, units: Sequence[ActuatorUnits], steps: int, seed: int, hold: int = 1
+) -> np.ndarray:
+    """``(steps, nu)`` system-1 controls, piecewise constant over ``hold`` steps (equal nondimensional
+    time on both models, whose steps scale): uniform in ``ctrlrange`` where limited, else Gaussian
+    with a tenth of the reference value of the control's own dimension (:func:`reference_base`):
+    a motor's a force or torque, a position servo's a length or an angle (0.1 rad) about ``qpos0``."""
+    if hold < 1:
+        raise InputError("<argument>", "--hold", hold, "a whole number of steps >= 1")
     rng = np.random.default_rng(seed)
     ref = reference_base(model, steps)
-    out = np.empty((steps, model.nu))
+    segments = -(-steps // hold)
+    out = np.empty((segments, model.nu))
     for i, u in enumerate(units):
         lo, hi = model.actuator_ctrlrange[i]
         if model.actuator_ctrllimited[i] and hi > lo:
-            out[:, i] = rng.uniform(lo, hi, steps)
+            out[:, i] = rng.uniform(lo, hi, segments)
         else:
-            out[:, i] = 0.1 * ref.factor(u.ctrl) * rng.standard_normal(steps)
-    return out
+            centre = 0.0
+            if u.ctrl == u.length and model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT:  # a position servo on a joint
+                centre = float(model.qpos0[model.jnt_qposadr[model.actuator_trnid[i, 0]]])
+            out[:, i] = centre + 0.1 * ref.factor(u.ctrl) * rng.standard_normal(segments)
+    return np.repeat(out, hold, axis=0)[:steps]
 
 
 def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:

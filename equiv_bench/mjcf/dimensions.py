@@ -104,6 +104,7 @@ def resolve_factors(
     gravity: float | None = None,
     model_gravity: float | None = None,
     source: str = "<argument>",
+    key: str | None = None,
 ) -> ScaleFactors:
     """The transform fixed by exactly three independent choices.
 
@@ -111,33 +112,40 @@ def resolve_factors(
     Gravity scales as ``L/T^2``, so it gives ``s_T = sqrt(s_L |g1| / |g2|)`` with a length ratio or
     ``s_L = s_T^2 |g2| / |g1|`` with a time ratio; length, time and gravity together are dependent
     (and leave mass free), so they are an error, as is any other count than three.
+    ``key``: the mapping the choices come from in a file (e.g. ``system2.scale``); without it
+    they are command-line options (``--length`` ...).
     """
+
+    def name(choice: str) -> str:
+        return f"{key}.{choice}" if key else f"--{choice}"
+
+    where = key or "scale choices"
     given = {k: v for k, v in (("length", length), ("mass", mass), ("time", time), ("gravity", gravity)) if v is not None}
-    flags = ", ".join(f"--{k}" for k in given) or "none"
+    flags = ", ".join(name(k) for k in given) or "none"
     if len(given) != 3:
-        raise InputError(
-            source,
-            "scale choices",
-            flags,
-            "exactly three of --length, --mass, --time, --gravity (e.g. --gravity '9.81 m/s^2' --length 0.5 --mass 2)",
-        )
+        example = "{gravity: 1.62 m/s^2, length: 2, mass: 8}" if key else "--gravity '9.81 m/s^2' --length 0.5 --mass 2"
+        raise InputError(source, where, flags, f"exactly three of {', '.join(name(k) for k in ('length', 'mass', 'time', 'gravity'))} (e.g. {example})")
     for k, v in given.items():
         if not (math.isfinite(v) and v > 0):
-            raise InputError(source, f"--{k}", v, "a positive, finite value")
+            raise InputError(source, name(k), v, "a positive, finite value")
     if gravity is None:
         return model_factors(mass, length, time)  # type: ignore[arg-type]
     if mass is None:
         raise InputError(
             source,
-            "scale choices",
+            where,
             flags,
-            "independent choices: gravity fixes length/time^2, so --length, --time and --gravity over-determine it and leave mass free",
+            f"independent choices: gravity fixes length/time^2, so {name('length')}, {name('time')} and {name('gravity')} "
+            "over-determine it and leave mass free",
         )
     if model_gravity is None or not model_gravity > 0:
-        raise InputError(source, "--gravity", gravity, "a model with nonzero gravity (this model's gravity is zero: choose --time instead)")
+        raise InputError(
+            source, name("gravity"), gravity, f"a model with nonzero gravity (this model's gravity is zero: choose {name('time')} instead)"
+        )
     if length is not None:
         return model_factors(mass, length, math.sqrt(length * model_gravity / gravity))
-    assert time is not None
+    if time is None:  # unreachable: three choices with gravity and mass leave one of length, time
+        raise InputError(source, where, flags, "a length or time ratio with gravity and mass")
     return model_factors(mass, time**2 * gravity / model_gravity, time)
 
 

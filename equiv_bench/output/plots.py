@@ -19,7 +19,7 @@ _TINY = 1e-18  # floor of the log-scale error plot
 
 
 def _names(result: RunResult) -> dict[str, str]:
-    return {label: side.plant.name for label, side in result.prepared.sides.items()}
+    return {label: side.name for label, side in result.prepared.sides.items()}
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
@@ -59,7 +59,7 @@ def _dimensional_torques(result: RunResult, path: Path) -> Path:
         tr = result.trajectories[label]
         for c in range(tr.u.shape[1]):
             ax.plot(tr.t, tr.u[:, c], label=f"joint {c + 1}")
-        _style(ax, f"{names[label]} (g = {result.prepared.sides[label].plant.value('g'):.4g} m/s$^2$)", "time, s", "torque, N m")
+        _style(ax, f"{names[label]} (g = {result.prepared.sides[label].gravity:.4g} m/s$^2$)", "time, s", "torque, N m")
     return _save(fig, path)
 
 
@@ -72,7 +72,8 @@ def _errors(result: RunResult, path: Path) -> Path:
         v1 = nd1[name][keep] if len(nd1[name]) != len(comp.tau) else nd1[name]
         err = np.max(np.abs(v2 - v1).reshape(len(comp.tau), -1), axis=1)
         ax.semilogy(comp.tau, np.maximum(err, _TINY), label=f"{name} (max {comp.errors[name].max_abs:.2e})")
-    ax.axhline(result.prepared.experiment.tolerance, color="r", ls=":", label="tolerance (joint angles)")
+    tol = result.prepared.experiment.channel_tolerances()["q"]
+    ax.axhline(tol * comp.errors["q"].scale, color="r", ls=":", label="tolerance (joint angles)")
     verdict = "EQUIVALENT" if result.equivalent else "NOT equivalent"
     _style(ax, f"|system 2 - system 1|, nondimensional: {verdict}", r"$\tau$", "max abs error")
     return _save(fig, path)
@@ -102,8 +103,10 @@ def write_plots(result: RunResult, folder: Path) -> list[Path]:
             result,
             "torque",
             r"torque $\hat H = H / (m_1 k_1^2 \Omega^2)$"
-            if result.prepared.sides["system1"].nominal.kind == "rigid_arm"
-            else r"torque $\hat H = H / (m l^2 \Omega^2)$",
+            if result.prepared.sides["system1"].nominal is not None and result.prepared.sides["system1"].nominal.kind == "rigid_arm"
+            else r"torque $\hat H = H / (m l^2 \Omega^2)$"
+            if result.prepared.sides["system1"].nominal is not None
+            else r"torque $\hat H = H / (M L^2 \Omega^2)$",
             "Control torques, nondimensional (Fig. 4 / 7)",
             folder / "torques.png",
         ),

@@ -14,7 +14,6 @@ import shutil
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import asdict
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
@@ -48,7 +47,7 @@ def compensation_summary(result: RunResult) -> dict[str, Any]:
         total = np.abs(traj.u).max(axis=0)
         joints = []
         for j in range(len(fx)):
-            limit = side.plant.get(f"tau_max{j + 1}", float("inf"))
+            limit = side.plant.get(f"tau_max{j + 1}", float("inf")) if side.plant is not None else float(side.gains.get("tau_max", [np.inf] * (j + 1))[j])
             joints.append(
                 {
                     "joint": j + 1,
@@ -81,24 +80,33 @@ def report_dict(result: RunResult) -> dict[str, Any]:
         "source": exp.source,
         "equivalent": result.equivalent,
         "expect_equivalent": exp.expect_equivalent,
-        "expectation_met": None if exp.expect_equivalent is None else exp.expect_equivalent == result.equivalent,
-        "tolerance": exp.tolerance,
-        "decided_on": "max |q_hat_2 - q_hat_1| over the common tau grid",
-        "errors": {name: asdict(err) for name, err in result.comparison.errors.items()},
+        "expectation_met": result.verdict.meets(exp.expect_equivalent),
+        "verdict": result.verdict.to_dict(),
+        "tolerance": exp.channel_tolerances(),
+        "decided_on": "every channel (q, qd, torque; deflection for the flexible link): max |x_hat_2 - x_hat_1| over the common "
+        "tau grid, relative to the channel's scale on system 1 (the larger of its range and its peak magnitude), at most its tolerance",
+        "errors": {name: err.to_dict() for name, err in result.comparison.errors.items()},
         "tau_grid": {
             "start": float(result.comparison.tau[0]),
             "end": float(result.comparison.tau[-1]),
             "samples": len(result.comparison.tau),
         },
         "scale_factors": prep.scales.to_dict(),
-        "pi_groups": {label: [g.to_dict() for g in pi_groups(sides[label].plant, sides["system1"].nominal.base)] for label in LABELS},
+        "pi_groups": {label: [g.to_dict() for g in pi_groups(sides[label].plant, sides["system1"].nominal.base)] for label in LABELS}
+        if sides["system1"].plant is not None
+        else None,
         "differing_groups": [m.to_dict() for m in result.differing],
+        "differing_model_fields": [m.to_dict() for m in prep.mismatches],
         "systems": {
             label: {
-                "name": s.plant.name,
-                "nominal": s.nominal.name,
-                "as_built_differs_from_nominal": s.plant is not s.nominal,
-                "parameters": s.plant.to_dict()["parameters"],
+                "name": s.name,
+                "nominal": s.nominal.name if s.nominal is not None else s.model.name.removesuffix("_as_built"),  # type: ignore[union-attr]
+                "as_built_differs_from_nominal": s.as_built_differs,
+                "parameters": s.plant.to_dict()["parameters"] if s.plant is not None else None,
+                "model_errors": s.model.errors if s.model is not None else None,
+                "joints": list(s.joints.names),
+                "actuation": s.model.actuation if s.model is not None else "motors",
+                "references": {"Omega_per_s": s.refs.Omega, "length_m": s.refs.length, "torque_Nm": s.refs.torque},
                 "timestep_s": s.timestep,
                 "sample_steps": s.sample_steps,
                 "duration_s": s.duration,
