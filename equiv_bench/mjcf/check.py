@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -118,6 +118,7 @@ class CheckResult:
     deviation: np.ndarray | None = None  #: (steps,) largest nondimensional deviation after each step
     growth: np.ndarray | None = None  #: (steps,) deviation of model 1 from itself started PROBE away
     min_excursion: float = MIN_EXCURSION
+    exact_solver_deviation: float | None = None  #: the same check with the constraint solver run to convergence
 
     @property
     def exercised(self) -> bool:
@@ -154,6 +155,12 @@ class CheckResult:
         amp = f"model 1 alone amplifies a {PROBE:g} perturbation {self.amplification:.3g}-fold"
         if self.equivalent:
             return f"the deviation stays at rounding level ({amp})"
+        if self.exact_solver_deviation is not None and self.exact_solver_deviation <= self.tol:
+            return (
+                f"with the constraint solver run to convergence (tolerance 0) the deviation is {self.exact_solver_deviation:.1e}: "
+                "the scale is right; the difference comes from the solver's early termination, whose stopping test is not "
+                "scale-invariant (docs/scaling_models.md)"
+            )
         if self.sensitive:
             return f"{amp}, so rounding alone can grow to this deviation: sensitive (chaotic or contact) dynamics, not necessarily a bad scale"
         return f"{amp}, far less than the deviation needs: the models are not a scaled copy of each other"
@@ -172,6 +179,7 @@ class CheckResult:
             "min_excursion": self.min_excursion,
             "amplification_of_1e-12": self.amplification,
             "sensitive_dynamics": self.sensitive,
+            "exact_solver_deviation": self.exact_solver_deviation,
             "max_contacts": self.max_contacts,
             "max_constraint_rows": self.max_constraints,
             "reference": {"mass": self.reference.mass, "length": self.reference.length, "time": self.reference.time},
@@ -216,6 +224,7 @@ def check_scaled(
     controls: np.ndarray | Callable[[int], np.ndarray] | None = None,
     tol: float = 1e-8,
     min_excursion: float = MIN_EXCURSION,
+    exact_solver: bool = True,
 ) -> CheckResult:
     """Simulate both models from the same nondimensional state with scaled controls.
 
@@ -228,10 +237,11 @@ def check_scaled(
     factors) and the largest absolute difference of any entry is recorded. A third run, model 1
     again from a state ``PROBE`` away, measures how much the dynamics alone amplify a small
     difference (:attr:`CheckResult.sensitive`). A run whose state changes by less than
-    ``min_excursion`` is "not exercised". Divergence raises :class:`SimulationError`.
+    ``min_excursion`` is "not exercised". When the pair fails with constraints active and
+    ``exact_solver``, the check is repeated with the constraint solver run to convergence
+    (tolerance 0), whose stopping test is then out of play (:attr:`CheckResult.exact_solver_deviation`).
+    Divergence raises :class:`SimulationError`.
     """
-    from equiv_bench.models.timestep import check_healthy, disable_autoreset
-
     if model1.nq != model2.nq or model1.nv != model2.nv or model1.nu != model2.nu or model1.na != model2.na:
         raise InputError(
             "<models>",
@@ -239,70 +249,100 @@ def check_scaled(
             f"nq/nv/nu/na {model1.nq}/{model1.nv}/{model1.nu}/{model1.na} vs {model2.nq}/{model2.nv}/{model2.nu}/{model2.na}",
             "two models with the same joints and actuators",
         )
-    m1, m2, mp = _copy_model(model1), _copy_model(model2), _copy_model(model1)
-    for m in (m1, m2, mp):
-        disable_autoreset(m)
-    smap = StateMap.of(m1, units)
-    ref1 = reference_base(m1, steps)
-    ref2 = ScaleFactors(BASE_NAMES, BASE_DIMENSIONS, tuple(r * f for r, f in zip(ref1.ratios, factors.ratios, strict=True)))
-    fq, fv, fa, fc = (smap.factors(factors, w) for w in ("qpos", "qvel", "act", "ctrl"))
-    n1 = [smap.factors(ref1, w) for w in ("qpos", "qvel", "act")]
-    n2 = [smap.factors(ref2, w) for w in ("qpos", "qvel", "act")]
+    if key is not None and not 0 <= key < model1.nkey:
+        raise InputError("<argument>", "--key", key, f"a keyframe index below {model1.nkey}")
+    run = _Pair(model1, model2, units, factors, steps, key, perturb, seed, controls)
+    result = run.simulate()
+    result = replace(result, tol=tol, min_excursion=min_excursion)
+    if exact_solver and not result.equivalent and result.exercised and result.max_constraints > 0 and model1.opt.tolerance > 0:
+        exact = _Pair(model1, model2, units, factors, steps, key, perturb, seed, controls, solver_tol=0.0).simulate()
+        result = replace(result, exact_solver_deviation=exact.max_deviation)
+    return result
 
-    d1, d2, dp = mujoco.MjData(m1), mujoco.MjData(m2), mujoco.MjData(mp)
-    if key is not None:
-        if not 0 <= key < m1.nkey:
-            raise InputError("<argument>", "--key", key, f"a keyframe index below {m1.nkey}")
-        for m, d in ((m1, d1), (m2, d2), (mp, dp)):
-            mujoco.mj_resetDataKeyframe(m, d, key)
-    initial = float(np.max(np.abs(_nondim(d1, n1, ref1) - _nondim(d2, n2, ref2))))
-    scalar = _scalar_qpos(m1)
-    rng = np.random.default_rng(seed)
-    if perturb:
-        d1.qpos[scalar] += perturb * rng.standard_normal(int(scalar.sum())) * n1[0][scalar]
-        d1.qvel[:] += perturb * rng.standard_normal(m1.nv) * n1[1]
-    d2.time = d1.time * factors.time
-    d2.qpos[:] = d1.qpos * fq
-    d2.qvel[:] = d1.qvel * fv
-    d2.act[:] = d1.act * fa
-    d2.mocap_pos[:] = d1.mocap_pos * factors.length
-    d2.mocap_quat[:] = d1.mocap_quat
-    # The twin of model 1, PROBE away in a random nondimensional direction of its hinges, slides and velocities.
-    dp.time, dp.act[:] = d1.time, d1.act
-    dp.qpos[:], dp.qvel[:] = d1.qpos, d1.qvel
-    direction = np.concatenate([rng.standard_normal(int(scalar.sum())), rng.standard_normal(m1.nv)])
-    direction *= PROBE / max(float(np.max(np.abs(direction))), 1e-300)
-    dp.qpos[scalar] += direction[: int(scalar.sum())] * n1[0][scalar]
-    dp.qvel[:] += direction[int(scalar.sum()) :] * n1[1]
 
-    start = _nondim(d1, n1, ref1)
-    names = _entry_names(m1)
-    deviation, growth = np.empty(steps), np.empty(steps)
-    worst, worst_step, max_dev, max_con, max_efc, excursion = "", 0, 0.0, 0, 0, 0.0
-    for k in range(steps):
-        if controls is not None:
-            u = controls(k) if callable(controls) else controls[k]
-            d1.ctrl[:] = dp.ctrl[:] = u
-            d2.ctrl[:] = np.asarray(u, dtype=float) * fc
-        mujoco.mj_step(m1, d1)
-        mujoco.mj_step(m2, d2)
-        mujoco.mj_step(mp, dp)
-        check_healthy(m1, d1, "system 1")
-        check_healthy(m2, d2, "system 2")
-        max_con = max(max_con, d1.ncon, d2.ncon)
-        max_efc = max(max_efc, d1.nefc, d2.nefc)
-        x1 = _nondim(d1, n1, ref1)
-        diff = np.abs(x1 - _nondim(d2, n2, ref2))
-        i = int(np.argmax(diff))
-        deviation[k] = diff[i]
-        growth[k] = float(np.max(np.abs(x1[1:] - _nondim(dp, n1, ref1)[1:]))) if np.isfinite(dp.qpos).all() else np.inf
-        excursion = max(excursion, float(np.max(np.abs(x1[1:] - start[1:]), initial=0.0)))
-        if diff[i] > max_dev:
-            max_dev, worst, worst_step = float(diff[i]), names[i], k + 1
-    return CheckResult(
-        steps, max_dev, initial, worst, worst_step, tol, ref1, factors, max_con, max_efc,
-        excursion=excursion, deviation=deviation, growth=growth, min_excursion=min_excursion,
-    )  # fmt: skip
+@dataclass
+class _Pair:
+    """One run of :func:`check_scaled`: model 1, model 2 and model 1's twin, stepped together."""
+
+    model1: mujoco.MjModel
+    model2: mujoco.MjModel
+    units: Sequence[ActuatorUnits]
+    factors: ScaleFactors
+    steps: int
+    key: int | None
+    perturb: float
+    seed: int
+    controls: np.ndarray | Callable[[int], np.ndarray] | None
+    solver_tol: float | None = None
+
+    def simulate(self) -> CheckResult:
+        from equiv_bench.models.timestep import check_healthy, disable_autoreset
+
+        factors, steps, controls = self.factors, self.steps, self.controls
+        m1, m2, mp = _copy_model(self.model1), _copy_model(self.model2), _copy_model(self.model1)
+        for m in (m1, m2, mp):
+            disable_autoreset(m)
+            if self.solver_tol is not None:
+                m.opt.tolerance = self.solver_tol
+        smap = StateMap.of(m1, self.units)
+        ref1 = reference_base(m1, steps)
+        ref2 = ScaleFactors(BASE_NAMES, BASE_DIMENSIONS, tuple(r * f for r, f in zip(ref1.ratios, factors.ratios, strict=True)))
+        fq, fv, fa, fc = (smap.factors(factors, w) for w in ("qpos", "qvel", "act", "ctrl"))
+        n1 = [smap.factors(ref1, w) for w in ("qpos", "qvel", "act")]
+        n2 = [smap.factors(ref2, w) for w in ("qpos", "qvel", "act")]
+
+        d1, d2, dp = mujoco.MjData(m1), mujoco.MjData(m2), mujoco.MjData(mp)
+        if self.key is not None:
+            for m, d in ((m1, d1), (m2, d2), (mp, dp)):
+                mujoco.mj_resetDataKeyframe(m, d, self.key)
+        initial = float(np.max(np.abs(_nondim(d1, n1, ref1) - _nondim(d2, n2, ref2))))
+        scalar = _scalar_qpos(m1)
+        rng = np.random.default_rng(self.seed)
+        if self.perturb:
+            d1.qpos[scalar] += self.perturb * rng.standard_normal(int(scalar.sum())) * n1[0][scalar]
+            d1.qvel[:] += self.perturb * rng.standard_normal(m1.nv) * n1[1]
+        d2.time = d1.time * factors.time
+        d2.qpos[:] = d1.qpos * fq
+        d2.qvel[:] = d1.qvel * fv
+        d2.act[:] = d1.act * fa
+        d2.mocap_pos[:] = d1.mocap_pos * factors.length
+        d2.mocap_quat[:] = d1.mocap_quat
+        # The twin of model 1, PROBE away in a random nondimensional direction of its hinges, slides and velocities.
+        dp.time, dp.act[:] = d1.time, d1.act
+        dp.qpos[:], dp.qvel[:] = d1.qpos, d1.qvel
+        direction = np.concatenate([rng.standard_normal(int(scalar.sum())), rng.standard_normal(m1.nv)])
+        direction *= PROBE / max(float(np.max(np.abs(direction))), 1e-300)
+        dp.qpos[scalar] += direction[: int(scalar.sum())] * n1[0][scalar]
+        dp.qvel[:] += direction[int(scalar.sum()) :] * n1[1]
+
+        start = _nondim(d1, n1, ref1)
+        names = _entry_names(m1)
+        deviation, growth = np.empty(steps), np.empty(steps)
+        worst, worst_step, max_dev, max_con, max_efc, excursion = "", 0, 0.0, 0, 0, 0.0
+        for k in range(steps):
+            if controls is not None:
+                u = controls(k) if callable(controls) else controls[k]
+                d1.ctrl[:] = dp.ctrl[:] = u
+                d2.ctrl[:] = np.asarray(u, dtype=float) * fc
+            mujoco.mj_step(m1, d1)
+            mujoco.mj_step(m2, d2)
+            mujoco.mj_step(mp, dp)
+            check_healthy(m1, d1, "system 1")
+            check_healthy(m2, d2, "system 2")
+            max_con = max(max_con, d1.ncon, d2.ncon)
+            max_efc = max(max_efc, d1.nefc, d2.nefc)
+            x1 = _nondim(d1, n1, ref1)
+            diff = np.abs(x1 - _nondim(d2, n2, ref2))
+            i = int(np.argmax(diff))
+            deviation[k] = diff[i]
+            growth[k] = float(np.max(np.abs(x1[1:] - _nondim(dp, n1, ref1)[1:]))) if np.isfinite(dp.qpos).all() else np.inf
+            excursion = max(excursion, float(np.max(np.abs(x1[1:] - start[1:]), initial=0.0)))
+            if diff[i] > max_dev:
+                max_dev, worst, worst_step = float(diff[i]), names[i], k + 1
+        return CheckResult(
+            steps, max_dev, initial, worst, worst_step, 0.0, ref1, factors, max_con, max_efc,
+            excursion=excursion, deviation=deviation, growth=growth,
+        )  # fmt: skip
 
 
 def random_controls(

@@ -47,7 +47,9 @@ def compensation_summary(result: RunResult) -> dict[str, Any]:
         total = np.abs(traj.u).max(axis=0)
         joints = []
         for j in range(len(fx)):
-            limit = side.plant.get(f"tau_max{j + 1}", float("inf")) if side.plant is not None else float(side.gains.get("tau_max", [np.inf] * (j + 1))[j])
+            limit = side.plant.get(f"tau_max{j + 1}", float("inf")) if side.plant is not None else float("inf")
+            if "tau_max" in side.gains:  # the law's own clip
+                limit = min(limit, float(side.gains["tau_max"][j]))
             joints.append(
                 {
                     "joint": j + 1,
