@@ -49,10 +49,10 @@ class _Dynamics:
 
     def inverse(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """MuJoCo's inverse dynamics, constraint forces (friction loss) included: the force that gives ``qdd``."""
-        d, n = self.data, self.n
-        d.qpos[:n], d.qvel[:n], d.qacc[:n] = q, qd, qdd
+        d = self.data
+        d.qpos[self.qi], d.qvel[self.di], d.qacc[self.di] = q, qd, qdd
         mujoco.mj_inverse(self.model, d)
-        return d.qfrc_inverse[:n].copy()
+        return d.qfrc_inverse[self.di].copy()
 
 
 class Compensated(Controller):

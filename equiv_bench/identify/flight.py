@@ -208,9 +208,10 @@ def compensation_check(exp: Experiment, ident: Identified) -> dict[str, Any]:
         e = exp.model_copy(update={"system2": ref, "controller": exp.controller.model_copy(update={"compensation": compensate}), "tolerances": None})
         r = run(e)
         out["compensated" if compensate else "uncompensated"] = {
+            "verdict": r.verdict.text,
             "equivalent": r.equivalent,
-            "max_error": {c: r.comparison.errors[c].max_abs for c in CHANNELS if c in r.comparison.errors},
-            "tolerance": e.tolerance,
+            "motion_equivalent": r.verdict.motion_equivalent,
+            "channels": {c: v.to_dict() for c, v in r.verdict.channels.items()},
         }
     out["delay_note"] = (
         f"the transport delay ({ident.delay:.3g} s) is hardware timing, which Eq. 25 does not compensate; "

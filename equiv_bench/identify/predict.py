@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.experiment.compare import References, nondimensionalize, resample
+from equiv_bench.experiment.compare import nondimensionalize, resample
 from equiv_bench.experiment.files import Experiment
 from equiv_bench.experiment.runner import Prepared, RunResult, evaluate, prepare, simulate_side
 from equiv_bench.experiment.simulate import Trajectory
@@ -108,12 +108,9 @@ class Prediction:
             "experiment": exp.name,
             "source": exp.source,
             "log": self.log.summary(),
-            "verdict": {
-                "equivalent": self.result.equivalent,
-                "decided_on": "the comparison of run (runner.evaluate): the measured prototype, nondimensional, against the flight arm's simulation",
-                "tolerance": exp.tolerance,
-                "errors": {c: {"max_abs": e.max_abs, "rms": e.rms, "per_joint": e.per_component_max} for c, e in self.result.comparison.errors.items()},
-            },
+            "verdict": self.result.verdict.to_dict()
+            | {"decided_on": "run's comparison and verdict (runner.evaluate): the measured prototype, nondimensional, against the flight arm's simulation"},
+            "errors": {c: e.to_dict() for c, e in self.result.comparison.errors.items()},
             "prediction": {
                 "flight_arm": self.prepared.sides["system1"].nominal.name,
                 "time_scale_flight_over_prototype": 1 / s.time,
@@ -136,7 +133,7 @@ def _flight_step_error(prepared: Prepared) -> dict[str, np.ndarray]:
     """Twice the change of the flight arm's simulation when its step (and hold) is halved, on its own grid."""
     side = prepared.sides["system1"]
     fine = replace(side, timestep=side.timestep / 2, sample_steps=side.sample_steps * 2, log_stride=side.log_stride * 2)
-    refs = References.of(side.nominal)
+    refs = side.refs
     coarse = nondimensionalize(simulate_side(prepared, side), refs)
     halved = nondimensionalize(simulate_side(prepared, fine), refs)
     h = _on_grid(halved, coarse["tau"])
@@ -158,6 +155,9 @@ def predict(
         raise InputError("<argument>", "--samples", samples, "at least 1 Monte Carlo sample")
     prepared = prepare(exp)
     proto, flight = prepared.sides["system2"], prepared.sides["system1"]
+    for label, side in prepared.sides.items():
+        if side.nominal is None:
+            raise InputError(exp.source, label, side.name, "a system file (predict bounds the rigid arm identified from a system file)")
     if log.n_joints != proto.nominal.n_joints:
         raise InputError(log.source, "<header>", f"{log.n_joints} joints", f"the {proto.nominal.n_joints} joints of {proto.nominal.name}")
     ident.check_design(proto.nominal, exp.source)
@@ -172,7 +172,7 @@ def predict(
 
     step = {c: v[keep] for c, v in _flight_step_error(prepared).items()}
     sens = sensitivities(prepared, ident, progress=progress)
-    refs = References.of(proto.nominal)
+    refs = proto.refs
     # Noise of the log, nondimensional: angles from the identification, the rest from the log itself.
     lt = log_trajectory(log)
     noise = {
@@ -219,7 +219,7 @@ def _monte_carlo(
     """``|mean| + 4 std`` over ``samples`` drawn prototypes of their logs' deviation from the flight arm."""
     rng = np.random.default_rng(seed)
     nominal = prepared.sides["system2"].nominal
-    refs = References.of(nominal)
+    refs = prepared.sides["system2"].refs
     free = ident.free
     lam, V = np.linalg.eigh(ident.covariance) if free else (np.zeros(0), np.zeros((0, 0)))
     L = V * np.sqrt(np.maximum(lam, 0.0))[None, :]  # covariance = L L^T

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from equiv_bench.experiment.compare import References, nondimensionalize
+from equiv_bench.experiment.compare import nondimensionalize
 from equiv_bench.experiment.runner import Prepared, make_controller, plant_model
 from equiv_bench.experiment.simulate import Trajectory, simulate
 from equiv_bench.identify.timing import Timed, Timing
@@ -67,4 +67,4 @@ def run_prototype(
         where=f"{prepared.experiment.source}: {label} as built ({plant.name})",
     )
     traj = replace(traj, u=traj.extra["command"])
-    return PrototypeRun(traj, timed, nondimensionalize(traj, References.of(side.nominal)))
+    return PrototypeRun(traj, timed, nondimensionalize(traj, side.refs))

@@ -65,7 +65,7 @@ class Timed(Controller):
         self.timing = timing
         self.h = h
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        super().__init__({}, inner.n_joints)
+        super().__init__({}, inner.n_joints, joints=inner.joints)
 
     def reset(self) -> None:
         if not hasattr(self, "inner"):
