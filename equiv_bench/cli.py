@@ -16,7 +16,7 @@ from equiv_bench.errors import EquivBenchError
 
 #: Modules under ``equiv_bench.commands``; each has ``register(subparsers)`` that adds its
 #: subcommands and sets ``func`` (``args -> int``) as the parser default.
-COMMAND_MODULES: tuple[str, ...] = ("similitude", "models", "run", "modes", "render", "tolerances", "scaling_cli")
+COMMAND_MODULES: tuple[str, ...] = ("similitude", "models", "run", "modes", "render", "tolerances", "scaling_cli", "identify")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -159,7 +159,7 @@ class Identification:
 
 
 # ------------------------------------------------------------------ solving
-def _solve(problem: Problem, x0: np.ndarray, free: np.ndarray, trace: dict[str, list[Any]]) -> tuple[np.ndarray, int]:
+def _solve(problem: Problem, x0: np.ndarray, free: np.ndarray, trace: dict[str, list[Any]], progress: Any = None) -> tuple[np.ndarray, int]:
     """Least squares over the ``free`` entries of the vector (the others fixed at ``x0``)."""
     scale = problem.scale_vector()[free]
     lo, hi = (b[free] for b in problem.bounds())
@@ -185,6 +185,8 @@ def _solve(problem: Problem, x0: np.ndarray, free: np.ndarray, trace: dict[str, 
     def record(logs: list[Any]) -> None:
         trace.setdefault("objective", []).append(float(logs[-1].objective))
         trace.setdefault("candidate", []).append(np.asarray(logs[-1].candidate).ravel()[: int(np.sum(free[: problem.P]))].copy())
+        if progress is not None:
+            progress(1)
 
     z0 = np.clip(x0[free], lo + 1e-12 * (hi - lo), hi - 1e-12 * (hi - lo))
     z, log = mujoco.minimize.least_squares(
@@ -266,8 +268,9 @@ def identify(
     timestep: float | None = None,
     window: float | None = None,
     threads: int | None = None,
+    progress: Any = None,
 ) -> Identification:
-    """Identify ``unknowns`` of ``design`` from ``logs`` (see the module docstring)."""
+    """Identify ``unknowns`` of ``design`` from ``logs`` (see the module docstring); ``progress(1)`` per iteration."""
     from equiv_bench.models import build_model
 
     start_time = time.perf_counter()
@@ -275,12 +278,12 @@ def identify(
     w = window or 2.0 / design.value("Omega")
     problem = Problem(design, logs, unknowns, timestep=h, window=w, threads=threads)
     try:
-        return _identify(problem, design, start_time)
+        return _identify(problem, design, start_time, progress)
     finally:
         problem.close()
 
 
-def _identify(problem: Problem, design: System, start_time: float) -> Identification:
+def _identify(problem: Problem, design: System, start_time: float, progress: Any) -> Identification:
     P = problem.P
     x = problem.start_vector()
     x_design = x.copy()
@@ -290,7 +293,7 @@ def _identify(problem: Problem, design: System, start_time: float) -> Identifica
     partners: dict[str, list[str]] = {}
     held = _structural(problem, x, free, partners)
     while True:
-        x, its = _solve(problem, x, free, trace)
+        x, its = _solve(problem, x, free, trace, progress)
         iterations += its
         fits += 1
         r = problem.residual(x)

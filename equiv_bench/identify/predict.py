@@ -18,10 +18,12 @@ prototype running the experiment (its controller, reference and duration; system
     log's second differences, a robust estimate);
   * Monte Carlo: ``N`` prototypes drawn from the identified distribution (Gaussian with the
     statistical covariance, plus the step error uniform within its width), each simulated with
-    the identified delay, the log's sensor rate and noise; ``|mean| + 4 std`` of their deviation
-    from the flight arm's simulation;
-  * either plus the flight simulation's own step error (twice the change when its step is
-    halved: Euler is first order).
+    the identified delay and its law reading sensors at the log's rate with the log's noise;
+    ``|mean| + 4 std`` of their deviation from the flight arm's simulation (the true motion,
+    and the commanded torque), plus ``5 sigma_noise`` for the angles and velocities (a log
+    measures them: quantisation is not random across draws of the same motion);
+  * either plus the prototype model's own step error, sensor timing included (twice the
+    change when its step is halved: Euler and the sample instants are first order).
 
   The stated bound is the larger of the two. The prediction is *within its bound* when
   ``|y_log - y_flight| <= bound`` at every instant of every channel.
@@ -39,15 +41,18 @@ from typing import Any
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.experiment.compare import nondimensionalize, resample
+from equiv_bench.experiment.compare import resample
 from equiv_bench.experiment.files import Experiment
 from equiv_bench.experiment.runner import Prepared, RunResult, evaluate, prepare, simulate_side
 from equiv_bench.experiment.simulate import Trajectory
+from equiv_bench.experiment.verdict import decide
 from equiv_bench.identify.flight import CHANNELS, Identified, pi_group_table, sensitivities
+from equiv_bench.identify.identify import Identification
 from equiv_bench.identify.logs import Log
 from equiv_bench.identify.prototype import run_prototype
 from equiv_bench.identify.timing import Sensor, Timing
 from equiv_bench.identify.unknowns import DELAY, as_built
+from equiv_bench.similitude.scaling import differing_groups
 
 NOISE_SIGMAS = 5.0
 MC_SIGMAS = 4.0
@@ -62,12 +67,19 @@ def noise_sigma(values: np.ndarray) -> np.ndarray:
     return np.median(np.abs(d2), axis=0) / (0.6745 * math.sqrt(6))
 
 
-def log_trajectory(log: Log) -> Trajectory:
-    """The log on its angle instants: ``q``; ``qd`` (logged, or the gradient of q); ``u`` the command held (ZOH)."""
-    t = log.q.t
-    qd = resample(log.qd.t, log.qd.values, t) if log.qd is not None else np.gradient(log.q.values, t, axis=0)
-    k = np.clip(np.searchsorted(log.tau.t, t, side="right") - 1, 0, len(log.tau.t) - 1)
-    return Trajectory(t=t, q=log.q.values, qd=qd, u=log.tau.values[k])
+def log_trajectory(log: Log, t: np.ndarray | None = None) -> Trajectory:
+    """The log at the instants ``t`` (default: its angle samples): ``q`` and ``qd`` (logged, or the
+    gradient of q) interpolated linearly, ``u`` the command held (zero-order hold: the latest
+    command stamped at or before each instant, as a simulation's logged torque acts over its step)."""
+    t = log.q.t if t is None else t
+    q = resample(log.q.t, log.q.values, t)
+    if log.qd is not None:
+        qd = resample(log.qd.t, log.qd.values, t)
+    else:
+        qd = resample(log.q.t, np.gradient(log.q.values, log.q.t, axis=0), t)
+    tol = 1e-6 * log.tau.period  # an instant equal to a command's stamp up to rounding is that instant
+    k = np.clip(np.searchsorted(log.tau.t, t + tol, side="right") - 1, 0, len(log.tau.t) - 1)
+    return Trajectory(t=t, q=q, qd=qd, u=log.tau.values[k])
 
 
 @dataclass
@@ -117,7 +129,7 @@ class Prediction:
                 "torque_scale_flight_over_prototype": 1 / s.torque,
                 "within_bound": all(self.within.values()),
                 "channels": channels,
-                "bound": "max(first order: |sum S_j dp_j| + sum |S_j| h_j + 5 sigma_noise, Monte Carlo: |mean| + 4 std) + flight step error",
+                "bound": "max(first order: |sum S_j dp_j| + sum |S_j| h_j + 5 sigma_noise, Monte Carlo: |mean| + 4 std (+ 5 sigma_noise for q, qd)) + the prototype model's step error",
                 "monte_carlo_samples": self.samples,
             },
             "pi_groups": self.pi_groups,
@@ -129,15 +141,18 @@ def _on_grid(nd: dict[str, np.ndarray], tau: np.ndarray) -> dict[str, np.ndarray
     return {c: resample(nd["tau"], nd[c], tau) for c in CHANNELS}
 
 
-def _flight_step_error(prepared: Prepared) -> dict[str, np.ndarray]:
-    """Twice the change of the flight arm's simulation when its step (and hold) is halved, on its own grid."""
-    side = prepared.sides["system1"]
-    fine = replace(side, timestep=side.timestep / 2, sample_steps=side.sample_steps * 2, log_stride=side.log_stride * 2)
-    refs = side.refs
-    coarse = nondimensionalize(simulate_side(prepared, side), refs)
-    halved = nondimensionalize(simulate_side(prepared, fine), refs)
-    h = _on_grid(halved, coarse["tau"])
-    return {c: 2 * np.abs(coarse[c] - h[c]) for c in CHANNELS}
+def _model_step_error(prepared: Prepared, ident: Identified, sensor_rate: float, tau: np.ndarray) -> dict[str, np.ndarray]:
+    """The prototype model's own step error, sensor timing included: twice the change when its step is halved.
+
+    The Monte Carlo and first-order estimates compare the prototype model with the flight arm at
+    the same nondimensional step, so their discretisation cancels; what remains is how far the
+    model at that step is from the continuous prototype, including where the sensor samples fall
+    (the law reads the latest reading: its age is resolved only to the step). Euler and the
+    sample instants are first order in the step."""
+    nominal = prepared.sides["system2"].nominal
+    timing = Timing(delay=ident.delay, q=Sensor(rate=sensor_rate))
+    coarse, fine = (_on_grid(run_prototype(prepared, as_built(nominal, ident.values), timing, substeps=k).nondimensional, tau) for k in (1, 2))
+    return {c: 2 * np.abs(coarse[c] - fine[c]) for c in CHANNELS}
 
 
 def predict(
@@ -162,7 +177,16 @@ def predict(
         raise InputError(log.source, "<header>", f"{log.n_joints} joints", f"the {proto.nominal.n_joints} joints of {proto.nominal.name}")
     ident.check_design(proto.nominal, exp.source)
     flight_traj = simulate_side(prepared, flight)
-    result = evaluate(prepared, {"system1": flight_traj, "system2": log_trajectory(log)})
+    # The log at the flight run's instants (mapped to the prototype's time), inside the log's span.
+    t2 = flight_traj.t * flight.Omega / proto.Omega
+    first, end = max(log.q.t[0], log.tau.t[0]), log.q.t[-1]
+    t2 = t2[(t2 >= first - 1e-12) & (t2 <= end + 1e-12)]
+    if len(t2) < 2:
+        raise InputError(log.source, "column t", f"{first:g} to {end:g} s", f"a log that covers the experiment ({proto.duration:g} s of {proto.name})")
+    result = evaluate(prepared, {"system1": flight_traj, "system2": log_trajectory(log, t2)})
+    # What differs is the built prototype, not the nominal pair: the verdict names the identified deviations.
+    differing = differing_groups(flight.nominal, ident.system, base=flight.nominal.base)
+    result = replace(result, differing=differing, verdict=decide(prepared, result.comparison, differing))
     comp = result.comparison
     tau = comp.tau
     nd_flight = result.nondimensional["system1"]
@@ -170,14 +194,14 @@ def predict(
     flight_on = {c: nd_flight[c][keep] for c in CHANNELS}
     error = {c: np.abs(comp.system2_on_grid[c] - flight_on[c]) for c in CHANNELS}
 
-    step = {c: v[keep] for c, v in _flight_step_error(prepared).items()}
+    step = _model_step_error(prepared, ident, 1.0 / log.q.period, tau)
     sens = sensitivities(prepared, ident, progress=progress)
     refs = proto.refs
     # Noise of the log, nondimensional: angles from the identification, the rest from the log itself.
-    lt = log_trajectory(log)
+    qd_log = log.qd.values if log.qd is not None else np.gradient(log.q.values, log.q.t, axis=0)
     noise = {
         "q": np.maximum(ident.residual_rms, noise_sigma(log.q.values)),
-        "qd": noise_sigma(lt.qd) / refs.Omega,
+        "qd": noise_sigma(qd_log) / refs.Omega,
         "torque": noise_sigma(log.tau.values) / refs.torque,
     }
     first = {}
@@ -238,9 +262,8 @@ def _monte_carlo(
             run = run_prototype(prepared, as_built(nominal, vals), timing, rng=rng)
         except Exception as exc:  # a draw outside physics (a bound) is a draw the arm cannot have
             raise InputError("<identification>", "covariance", str(exc), "intervals narrow enough that every draw is a physical arm") from None
-        lt = log_trajectory(run.controller.log("monte carlo"))
-        nd = nondimensionalize(lt, refs)
-        on = _on_grid(nd, tau)
+        # The motion: the draw's true states (its measurement error is bounded apart); the torque: its commands.
+        on = _on_grid(run.nondimensional, tau)
         for c in CHANNELS:
             devs[c].append(on[c] - flight_on[c])
         if progress is not None:
@@ -249,7 +272,25 @@ def _monte_carlo(
     for c in CHANNELS:
         a = np.stack(devs[c])
         out[c] = np.abs(a.mean(axis=0)) + MC_SIGMAS * (a.std(axis=0, ddof=1) if samples > 1 else 0.0)
+        if c != "torque":  # a logged command has no measurement error; a logged angle or velocity has
+            out[c] = out[c] + NOISE_SIGMAS * noise[c][None, :]
     return out
+
+
+def identified_of(ident: Identification) -> Identified:
+    """What an :class:`Identification` says, as :class:`Identified` (what load_identified reads back)."""
+    ok = ident.identified
+    return Identified(
+        design=ident.design,
+        values=ident.values(),
+        intervals={e.unknown.name: e.interval for e in ok},
+        statistical={e.unknown.name: e.statistical for e in ok},
+        step_error={e.unknown.name: e.step_error for e in ok},
+        covariance=ident.covariance,
+        free=list(ident.free),
+        scales={e.unknown.name: e.unknown.scale for e in ident.estimates},
+        residual_rms=ident.residual_rms,
+    )
 
 
 def load_identified(folder: str | Path) -> Identified:

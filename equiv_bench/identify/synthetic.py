@@ -132,6 +132,8 @@ def load_recipe(path: str | Path) -> Recipe:
 
 
 def _quantity(recipe: Recipe, key: str, value: object, dim: Dimension, what: str, positive: bool = False) -> float:
+    if not positive and isinstance(value, (int, float)) and not isinstance(value, bool) and value == 0:
+        return 0.0  # a bare 0 (no noise, no quantisation) has every dimension
     q = parse_quantity(value, file=recipe.source, key=key)
     if q.dimension != dim:
         raise InputError(recipe.source, key, value, f"{what} (dimension {dim}, not {q.dimension})")

@@ -8,7 +8,8 @@ step (``sample_steps = 1``). Each step it
    reading in between;
 2. runs the law on the latest readings when its own sample instant has come, and records the
    command with its time stamp (what a log's ``tau`` columns hold);
-3. applies the command delayed by the transport delay ``d``, averaged over the step:
+3. applies the command delayed by the transport delay ``d`` (before the first command: the
+   first, as if the law had held the arm at rest before the log began), averaged over the step:
    ``u_k = (1/h) int_{t_k}^{t_k + h} u_cmd(s - d) ds`` (exact for a held command, any ``d``;
    the identification model applies the logged command the same way, :mod:`~equiv_bench.identify.fit`).
 
@@ -102,15 +103,15 @@ class Timed(Controller):
                 self._next_sensor += period
 
     def _held_average(self, a: float, b: float) -> np.ndarray:
-        """Mean of the held command over ``[a, b]`` (zero before the first command)."""
+        """Mean of the held command over ``[a, b]``; before the first command, the first (the law
+        ran before the log began: the arm was held at rest where it starts)."""
         out = np.zeros(self.n_joints)
         k = bisect.bisect_right(self.cmd_t, a) - 1
         s = a
         while s < b:
             end = self.cmd_t[k + 1] if k + 1 < len(self.cmd_t) else np.inf
             e = min(b, end)
-            if k >= 0:
-                out += self.cmd_u[k] * (e - s)
+            out += self.cmd_u[max(k, 0)] * (e - s)
             s, k = e, k + 1
         return out / (b - a)
 

@@ -1,0 +1,234 @@
+"""``make-log``, ``identify`` and ``predict``: the prototype in the loop (:mod:`equiv_bench.identify`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from equiv_bench.errors import InputError
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("make-log", help="a realistic prototype log from a simulated as-built arm (a log recipe: docs/identify.md)")
+    p.add_argument("recipe", type=Path)
+    p.add_argument("-o", "--output", type=Path, help="the log CSV to write (default: <recipe name>.csv here); the truth goes beside it")
+    p.add_argument("--seed", type=int, help="random seed (default: the recipe's)")
+    p.add_argument("--force", action="store_true", help="replace an existing log")
+    p.set_defaults(func=cmd_make_log)
+
+    p = sub.add_parser("identify", help="the as-built parameters of a prototype from its logs (mujoco.sysid), with intervals")
+    p.add_argument("system", type=Path, help="the prototype's design (a rigid_arm system file)")
+    p.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="log CSVs (columns 't [s]', 'q1 [rad]', 'tau1 [N*m]', ...) or a run's system CSV")
+    p.add_argument("--free", metavar="LIST", help="comma-separated parameters to identify (default auto: every m_i, J_iyy, Ih_i, cv_i, fc_i, the payload if any, the delay)")
+    p.add_argument("--experiment", type=Path, help="an experiment whose system 1 is the flight arm: pi groups against it, ranked by effect, and the compensation check")
+    p.add_argument("--timestep", metavar="SECONDS", type=float, help="the identification model's step (default: the design model's)")
+    p.add_argument("--window", metavar="TAU", type=float, default=2.0, help="window length in nondimensional time (default 2: 2 / Omega seconds)")
+    p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=cmd_identify)
+
+    p = sub.add_parser("predict", help="the flight arm's motion predicted from a prototype log, with a bound, judged as run judges")
+    p.add_argument("experiment", type=Path, help="system 1: the flight arm; system 2: the prototype's design; the log is system 2 running it")
+    p.add_argument("log", type=Path)
+    p.add_argument("--identified", type=Path, required=True, metavar="FOLDER", help="an identify output folder (the deviations the bound comes from)")
+    p.add_argument("--samples", type=int, default=32, metavar="N", help="Monte Carlo prototypes (default 32)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=cmd_predict)
+
+
+# ------------------------------------------------------------------ output paths
+def results_root(path: Path) -> Path:
+    """The results root, created if missing; one InputError if it cannot hold results."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise InputError("<argument>", "--results", str(path), "a folder (a file of that name is in the way)") from None
+    except OSError as exc:
+        raise InputError("<argument>", "--results", str(path), f"a folder it can create ({exc.strerror})") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise InputError("<argument>", "--results", str(path), "a folder it may write in")
+    return path
+
+
+def _output_file(path: Path, force: bool, key: str = "--output") -> None:
+    if path.is_dir():
+        raise InputError("<argument>", key, str(path), "a file name, not a folder")
+    if not path.parent.is_dir():
+        raise InputError("<argument>", key, str(path), f"a file in an existing folder ({path.parent} does not exist)")
+    if not os.access(path.parent, os.W_OK | os.X_OK):
+        raise InputError("<argument>", key, str(path), f"a file in a folder it may write ({path.parent})")
+    if path.exists() and not force:
+        raise InputError("<argument>", key, str(path), "a new file (it exists; --force replaces it)")
+
+
+def _progress(total: int | None, desc: str, enabled: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not enabled, dynamic_ncols=True)
+
+
+# ------------------------------------------------------------------ make-log
+def cmd_make_log(args: argparse.Namespace) -> int:
+    from equiv_bench.identify.logs import write_log
+    from equiv_bench.identify.synthetic import load_recipe, make_log
+
+    recipe = load_recipe(args.recipe)
+    if args.seed is not None:
+        recipe = recipe.model_copy(update={"seed": args.seed})
+    out = args.output or Path(f"{args.recipe.stem}.csv")
+    truth_path = out.with_name(out.stem + ".truth.yaml")
+    _output_file(out, args.force)
+    _output_file(truth_path, args.force)
+    syn = make_log(recipe)
+    comments = (
+        f"generated by equiv-bench make-log from {args.recipe} (seed {recipe.seed}): {syn.info['motion']}",
+        f"the arm as built (the truth identification must find): {truth_path.name}",
+        f"transport delay {syn.delay:g} s; physics step {syn.info['physics_step_s']:.4g} s; controller period {syn.info['controller_period_s']:.4g} s",
+    )
+    # Both files whole, or neither: written under temporary names, then renamed.
+    tmp_log = Path(tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".partial")[1])
+    tmp_truth = Path(tempfile.mkstemp(dir=out.parent, prefix=f".{truth_path.name}.", suffix=".partial")[1])
+    try:
+        write_log(tmp_log, syn.log, comments)
+        syn.truth.write(tmp_truth)
+        os.replace(tmp_truth, truth_path)
+        os.replace(tmp_log, out)
+    finally:
+        for t in (tmp_log, tmp_truth):
+            t.unlink(missing_ok=True)
+    lg = syn.log
+    print(f"{out}: {lg.q.t[-1] - lg.q.t[0]:.3g} s; angles at {1 / lg.q.period:.4g} Hz, torques at {1 / lg.tau.period:.4g} Hz; {syn.info['motion']}")
+    print(f"  truth: {truth_path} ({', '.join(_differences(syn.design, syn.truth))}; delay {syn.delay:g} s)")
+    return 0
+
+
+def _differences(design: Any, truth: Any) -> list[str]:
+    out = []
+    for name, q in truth.parameters.items():
+        d = design.get(name, 0.0)
+        if q.value != d:
+            out.append(f"{name} {(q.value - d) / d:+.1%}" if d else f"{name} = {q.value:.4g} (design 0)")
+    return out
+
+
+# ------------------------------------------------------------------ identify
+def _fmt(x: float | None, spec: str = ".6g") -> str:
+    return "-" if x is None or not math.isfinite(x) else format(x, spec)
+
+
+def cmd_identify(args: argparse.Namespace) -> int:
+    from equiv_bench.experiment.files import load_experiment
+    from equiv_bench.identify.identify import identify
+    from equiv_bench.identify.logs import read_log
+    from equiv_bench.identify.output import write_identification
+    from equiv_bench.identify.unknowns import parse_free
+    from equiv_bench.similitude.system import load_system
+
+    if args.system.suffix.lower() == ".xml":
+        raise InputError(args.system, "<file>", str(args.system), "a rigid_arm system file (YAML); identifying an MJCF design is not supported yet")
+    design = load_system(args.system)
+    root = results_root(args.results)
+    if args.timestep is not None and not args.timestep > 0:
+        raise InputError("<argument>", "--timestep", args.timestep, "a positive step in seconds")
+    if not args.window > 0:
+        raise InputError("<argument>", "--window", args.window, "a positive window length in nondimensional time")
+    logs = [read_log(p, design.n_joints if design.kind == "rigid_arm" else None) for p in args.logs]
+    unknowns = parse_free(args.free, design, logs)
+    exp = load_experiment(args.experiment) if args.experiment else None
+    with _progress(None, "identify", not args.no_progress) as bar:
+        ident = identify(design, logs, unknowns, timestep=args.timestep, window=args.window / design.value("Omega"), progress=bar.update)
+    flight = _flight(exp, ident, not args.no_progress) if exp is not None else None
+    folder = write_identification(ident, root, flight)
+    if args.json:
+        print(json.dumps({"run_dir": str(folder), "seconds": ident.seconds, "parameters": [e.to_dict() for e in ident.estimates]} | ({"flight": flight} if flight else {}), default=str))
+        return 0
+    print(f"{design.name}: identified from {len(logs)} log{'s' if len(logs) > 1 else ''} in {ident.seconds:.1f} s "
+          f"({ident.iterations} iterations, {ident.problem.W} windows, RMS residual {', '.join(f'{x:.3g}' for x in ident.residual_rms)} rad)")  # fmt: skip
+    print(f"  {'parameter':<9} {'design':>12} {'identified':>13} {'+- (95%)':>10} {'change':>9}  unit")
+    for e in ident.estimates:
+        u = e.unknown
+        if e.identifiable:
+            change = (e.value - u.design) / u.design if u.design else None
+            print(f"  {u.name:<9} {_fmt(u.design):>12} {_fmt(e.value):>13} {_fmt(e.interval, '.2g'):>10} {_fmt(change * 100 if change is not None else None, '+.2f'):>8}%  {u.unit}")
+        else:
+            print(f"  {u.name:<9} {_fmt(u.design):>12} {'unidentifiable':>13} {'':>10} {'':>9}  {e.note}")
+    seen = ident.to_dict()["not_identifiable_from_planar_motion"]
+    if seen:
+        print(f"  not seen by planar motion (kept at design): {', '.join(seen)}")
+    if flight is not None:
+        print(f"  pi groups against {flight['flight_arm']}, ranked by effect on q_hat (first order, Sec. IV.A):")
+        for row in [r for r in flight["pi_groups"] if r.get("rank")][:8]:
+            rel = row["relative_deviation"]
+            dev = f"{rel:+.3%}" if rel is not None else f"{row['deviation']:+.3g} (flight 0)"
+            print(f"    {row['rank']:>2}. {row['group']:<10} {dev:>20} +- {_fmt(row['interval'], '.2g'):<8} effect {row['effect_q_hat_rad']:.3g} rad (+- {row['effect_interval_rad']:.2g})")
+        comp = flight["compensation"]
+        print(f"  compensation (Eq. 25) from the identified model: {comp['compensated']['verdict']}")
+        print(f"    without it: {comp['uncompensated']['verdict']}")
+    print(f"  written: {folder} (as_built.yaml, identification.json, report.html)")
+    return 0
+
+
+def _flight(exp: Any, ident: Any, progress: bool) -> dict[str, Any]:
+    from equiv_bench.experiment.runner import prepare
+    from equiv_bench.identify.flight import compensation_check, pi_group_table, sensitivities
+    from equiv_bench.identify.predict import identified_of
+
+    prepared = prepare(exp)
+    flight_side = prepared.sides["system1"]
+    if flight_side.nominal is None or prepared.sides["system2"].nominal is None:
+        raise InputError(exp.source, "system1", flight_side.name, "system files for both systems")
+    known = identified_of(ident)
+    known.check_design(prepared.sides["system2"].nominal, exp.source)
+    with _progress(2 * len(known.intervals), "sensitivity", progress) as bar:
+        sens = sensitivities(prepared, known, progress=bar.update)
+    return {
+        "experiment": exp.name,
+        "experiment_source": exp.source,
+        "flight_arm": flight_side.nominal.name,
+        "pi_groups": pi_group_table(flight_side.nominal, known, sens),
+        "sensitivity_runs": sens.runs,
+        "compensation": compensation_check(exp, known),
+    }
+
+
+# ------------------------------------------------------------------ predict
+def cmd_predict(args: argparse.Namespace) -> int:
+    from equiv_bench.experiment.files import load_experiment
+    from equiv_bench.identify.logs import read_log
+    from equiv_bench.identify.output import write_prediction
+    from equiv_bench.identify.predict import load_identified, predict
+
+    exp = load_experiment(args.experiment)
+    ident = load_identified(args.identified)
+    log = read_log(args.log, ident.design.n_joints)
+    root = results_root(args.results)
+    if args.samples < 1:
+        raise InputError("<argument>", "--samples", args.samples, "at least 1 Monte Carlo sample")
+    with _progress(2 * len(ident.intervals) + args.samples, "predict", not args.no_progress) as bar:
+        pred = predict(exp, log, ident, samples=args.samples, seed=args.seed, progress=bar.update)
+    folder = write_prediction(pred, root)
+    d = pred.to_dict()
+    if args.json:
+        print(json.dumps({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")}, default=str))
+        return 0
+    p = d["prediction"]
+    print(f"{exp.name}: the flight arm {p['flight_arm']} predicted from {args.log} (time x {p['time_scale_flight_over_prototype']:.6g}, torque x {p['torque_scale_flight_over_prototype']:.6g})")
+    print(f"  measured prototype vs the flight arm's simulation: {pred.result.verdict.text}")
+    for c, ch in p["channels"].items():
+        mark = "within" if ch["within_bound"] else "OUTSIDE"
+        print(f"  {c:<7} max |predicted - simulated| {ch['max_error']:.3e}  bound {ch['max_bound']:.3e} "
+              f"(first order {ch['max_first_order_bound']:.2e}, Monte Carlo {ch['max_monte_carlo_bound']:.2e}): {mark} the bound "
+              f"(max ratio {ch['max_error_over_bound']:.2f})")  # fmt: skip
+    print(f"  {pred.samples} Monte Carlo prototypes, {d['sensitivity_runs']} sensitivity runs, {pred.seconds:.1f} s")
+    print(f"  written: {folder} (prediction.json, prediction.csv, prediction.png)")
+    return 0

@@ -1,0 +1,269 @@
+"""Writing identify's and predict's folders: JSON data, the as-built system file, plots, mujoco.sysid's HTML report.
+
+Both use :func:`equiv_bench.output.report.staged_run_dir`: written under a hidden name and
+renamed into place only when complete. An identify folder is self-contained: it holds a copy of
+the design (``design.yaml``) beside the as-built system (``as_built.yaml``), so ``predict
+--identified FOLDER`` works from a copied folder. The HTML report loads plotly from
+``plotly.min.js`` beside it (no network).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from equiv_bench.identify.identify import Identification, optimize_result
+from equiv_bench.identify.predict import Prediction
+from equiv_bench.output.report import package_versions, staged_run_dir
+
+PLOTLY_FILE = "plotly.min.js"
+
+
+def _clean(v: Any) -> Any:
+    """JSON-ready: non-finite floats become None, numpy scalars and arrays plain Python."""
+    if isinstance(v, dict):
+        return {str(k): _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _clean(v.tolist())
+    if isinstance(v, np.generic):
+        return _clean(v.item())
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+# ------------------------------------------------------------------ identify
+def write_identification(ident: Identification, results_root: Path, flight: dict[str, Any] | None = None) -> Path:
+    """``results/<design>/identify-<run-id>/``: identification.json, design.yaml, as_built.yaml, fit.png, report.html."""
+    with staged_run_dir(results_root, ident.design.name, prefix="identify-") as (tmp, final):
+        data = ident.to_dict() | {"design": "design.yaml", "design_source": ident.design.source}
+        if flight is not None:
+            data["flight"] = flight
+        data["versions"] = package_versions() | {"mujoco.sysid": "with mujoco"}
+        data["files"] = {"report": "report.html", "as_built": "as_built.yaml", "design": "design.yaml", "fit_plot": "fit.png"}
+        ident.design.write(tmp / "design.yaml")
+        ident.as_built.write(tmp / "as_built.yaml")
+        (tmp / "identification.json").write_text(json.dumps(_clean(data), indent=2) + "\n")
+        write_fit_plot(ident, tmp / "fit.png")
+        write_sysid_report(ident, tmp, flight)
+    return final
+
+
+def _series(ident: Identification, log: int, which: str) -> tuple[np.ndarray, np.ndarray]:
+    """One log's windows stitched: sample times and ``which`` (measured, identified, design) angles."""
+    idx = [i for i, w in enumerate(ident.problem.windows) if w.log == log]
+    t = np.concatenate([ident.problem.windows[i].t for i in idx])
+    source = {"measured": [ident.problem.windows[i].q for i in idx], "identified": [ident.predicted[i] for i in idx], "design": [ident.predicted_design[i] for i in idx]}
+    return t, np.concatenate(source[which])
+
+
+def write_fit_plot(ident: Identification, path: Path) -> Path:
+    """Angles measured, with the identified and the design model, and the residual, for the first log."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = ident.design.n_joints
+    t, q = _series(ident, 0, "measured")
+    _, qi = _series(ident, 0, "identified")
+    _, qdz = _series(ident, 0, "design")
+    fig, axes = plt.subplots(2, n, figsize=(6 * n, 6.5), sharex=True, squeeze=False)
+    for j in range(n):
+        ax = axes[0, j]
+        ax.plot(t, q[:, j], ".", ms=1.5, color="k", label="measured")
+        ax.plot(t, qdz[:, j], lw=0.8, color="#c44e52", alpha=0.8, label="design model")
+        ax.plot(t, qi[:, j], lw=0.8, color="#4c72b0", label="identified model")
+        ax.set_ylabel(f"q{j + 1} (rad)")
+        ax.set_title(f"joint {j + 1}: each window from its own start, driven by the logged torque")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right")
+        r = axes[1, j]
+        r.plot(t, (q[:, j] - qi[:, j]) * 1e3, lw=0.5, color="#4c72b0")
+        r.set_ylabel(f"q{j + 1} measured - identified (mrad)")
+        r.set_xlabel("t (s)")
+        r.grid(alpha=0.3)
+    fig.suptitle(f"{ident.design.name}: identification from {Path(ident.logs[0].source).name} (RMS residual "
+                 + ", ".join(f"{x * 1e3:.3g} mrad" for x in ident.residual_rms) + ")")  # fmt: skip
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _parameter_dicts(ident: Identification) -> tuple[Any, Any, np.ndarray]:
+    """``(identified, initial)`` sysid ParameterDicts of the identified unknowns, and their intervals."""
+    from mujoco import sysid
+
+    opt, init = sysid.ParameterDict(), sysid.ParameterDict()
+    intervals = []
+    start = dict(zip(ident.problem.names, ident.problem.start_vector()[: ident.problem.P], strict=True))
+    for e in ident.identified:
+        u = e.unknown
+        label = f"{u.name} [{u.unit}]" if u.unit else u.name
+        p = sysid.Parameter(label, u.design, u.lower, u.upper)
+        p.value = np.atleast_1d(e.value)
+        opt.add(p)
+        q = sysid.Parameter(label, u.design, u.lower, u.upper)
+        q.value = np.atleast_1d(start[u.name])
+        init.add(q)
+        intervals.append(e.interval)
+    return opt, init, np.array(intervals)
+
+
+def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, Any] | None = None) -> Path:
+    """mujoco.sysid's HTML report of the fit (its own sections), with plotly from a file beside it."""
+    from mujoco import sysid
+    from mujoco.sysid.report.builder import ReportBuilder
+    from mujoco.sysid.report.sections.base import ReportSection
+    from mujoco.sysid.report.sections.covariance import Covariance
+    from mujoco.sysid.report.sections.optimization_trace import OptimizationTrace
+    from mujoco.sysid.report.sections.parameter_distribution import ParameterDistribution
+    from mujoco.sysid.report.sections.parameters import ParametersTable
+    from mujoco.sysid.report.sections.signals import SignalReport
+    from mujoco.sysid.report.utils import plotly_script_tag
+    from plotly import offline
+
+    class Notes(ReportSection):
+        """What equiv-bench adds: the unidentifiable flags, what planar motion cannot see, the fit."""
+
+        def __init__(self, items: list[dict[str, str]]) -> None:
+            super().__init__(collapsible=True, is_open=True)
+            self.items = items
+
+        @property
+        def title(self) -> str:
+            return "Identifiability and fit"
+
+        @property
+        def template_filename(self) -> str:
+            return "insights.html"
+
+        def get_context(self) -> dict[str, Any]:
+            return {"title": self.title, "insights": self.items}
+
+    data = ident.to_dict()
+    items = []
+    for e in ident.estimates:
+        if not e.identifiable:
+            items.append({"type": "warning", "title": f"{e.unknown.name} unidentifiable", "message": e.note})
+        elif e.note:
+            items.append({"type": "info", "title": e.unknown.name, "message": e.note})
+    for name, why in data["not_identifiable_from_planar_motion"].items():
+        items.append({"type": "info", "title": f"{name} not seen", "message": f"{why}; kept at its design value"})
+    fit = data["fit"]
+    items.append({
+        "type": "success", "title": "Fit",
+        "message": f"{fit['windows']} windows of {fit['window_s']:.3g} s, {fit['samples']} angle samples, RMS residual "
+        + ", ".join(f"{k} {v:.3g} rad" for k, v in fit["residual_rms_rad"].items())
+        + f"; {fit['iterations']} iterations in {fit['seconds']:.1f} s; intervals: {fit['confidence']:.0%}, statistical plus step error",
+    })  # fmt: skip
+    if flight is not None and "compensation" in flight:
+        c = flight["compensation"]
+        items.append({"type": "info", "title": "Compensation (Eq. 25) from the identified model", "message": c["compensated"]["verdict"]})
+    opt, init, intervals = _parameter_dicts(ident)
+    rb = ReportBuilder(f"Identification of {ident.design.name} as built")
+    rb.add_section(Notes(items))
+    rb.add_section(ParametersTable("Parameters (identified; nominal = design)", opt, init, anchor="parameters"))
+    rb.add_section(ParameterDistribution("Parameters within their bounds, with 95% intervals", opt, init, confidence_intervals=intervals, anchor="distribution"))
+    names = [e.unknown.name for e in ident.identified]
+    order = [ident.free.index(nm) for nm in names]
+    rb.add_section(Covariance("Covariance and correlation (statistical)", ident.covariance[np.ix_(order, order)], opt, anchor="covariance"))
+    mapping = {f"q{j + 1}": (sysid.SignalType.MjStateQPos, np.array([j])) for j in range(ident.design.n_joints)}
+    for k, lg in enumerate(ident.logs):
+        ts = {}
+        for which in ("measured", "design", "identified"):
+            t, q = _series(ident, k, which)
+            ts[which] = sysid.TimeSeries(t, q, mapping)
+        rb.add_section(SignalReport(f"Angles: {Path(lg.source).name}", None, ts_dict=ts, max_datapoints=3000))  # type: ignore[arg-type]
+    res = optimize_result(ident)
+    if res.extras.get("objective"):
+        rb.add_section(OptimizationTrace("Optimization trace (last fit)", res.extras["objective"], res.extras["candidate"], opt.get_bounds(), opt.get_non_frozen_parameter_names()))
+    html = rb.build().replace(plotly_script_tag(), f'<script src="{PLOTLY_FILE}"></script>')
+    (folder / PLOTLY_FILE).write_text(offline.get_plotlyjs())
+    path = folder / "report.html"
+    path.write_text(html, encoding="utf-8")
+    return path
+
+
+# ------------------------------------------------------------------ predict
+def write_prediction(pred: Prediction, results_root: Path) -> Path:
+    """``results/<experiment>/predict-<run-id>/``: prediction.json, prediction.csv (flight-arm units), prediction.png."""
+    exp = pred.prepared.experiment
+    with staged_run_dir(results_root, exp.name, prefix="predict-") as (tmp, final):
+        data = pred.to_dict() | {"versions": package_versions(), "files": {"csv": "prediction.csv", "plot": "prediction.png"}}
+        (tmp / "prediction.json").write_text(json.dumps(_clean(data), indent=2) + "\n")
+        write_prediction_csv(pred, tmp / "prediction.csv")
+        write_prediction_plot(pred, tmp / "prediction.png")
+    return final
+
+
+def write_prediction_csv(pred: Prediction, path: Path) -> Path:
+    """The flight arm's predicted motion in its own units, its bound, and its own simulation."""
+    comp = pred.result.comparison
+    refs = pred.prepared.sides["system1"].refs
+    nd1 = pred.result.nondimensional["system1"]
+    keep = np.isin(nd1["tau"], comp.tau)
+    scale = {"q": 1.0, "qd": refs.Omega, "torque": refs.torque}
+    unit = {"q": "rad", "qd": "rad/s", "torque": "N*m"}
+    name = {"q": "q", "qd": "qd", "torque": "tau"}
+    n = nd1["q"].shape[1]
+    cols: list[tuple[str, np.ndarray]] = [("t [s]", comp.tau / refs.Omega)]
+    for c in ("q", "qd", "torque"):
+        for j in range(n):
+            base = f"{name[c]}{j + 1}"
+            cols.append((f"{base} [{unit[c]}]", comp.system2_on_grid[c][:, j] * scale[c]))
+            cols.append((f"{base}_bound [{unit[c]}]", pred.bound[c][:, j] * scale[c]))
+            cols.append((f"{base}_simulated [{unit[c]}]", nd1[c][keep][:, j] * scale[c]))
+    with path.open("w", newline="") as f:
+        f.write(f"# the flight arm {pred.prepared.sides['system1'].nominal.name} predicted from {pred.log.source}; "
+                "x = predicted (the log mapped by the scale factors), x_bound = bound on |predicted - simulated|, x_simulated = its own simulation\n")  # fmt: skip
+        w = csv.writer(f)
+        w.writerow([c[0] for c in cols])
+        w.writerows(zip(*(c[1].tolist() for c in cols), strict=True))
+    return path
+
+
+def write_prediction_plot(pred: Prediction, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    comp = pred.result.comparison
+    nd1 = pred.result.nondimensional["system1"]
+    keep = np.isin(nd1["tau"], comp.tau)
+    n = nd1["q"].shape[1]
+    fig, axes = plt.subplots(2, n, figsize=(6 * n, 7), sharex=True, squeeze=False)
+    tau = comp.tau
+    for j in range(n):
+        ax = axes[0, j]
+        sim = nd1["q"][keep][:, j]
+        ax.fill_between(tau, sim - pred.bound["q"][:, j], sim + pred.bound["q"][:, j], color="#c44e52", alpha=0.2, label="flight simulation +- bound")
+        ax.plot(tau, sim, color="#c44e52", lw=1, label="flight arm, simulated")
+        ax.plot(tau, comp.system2_on_grid["q"][:, j], color="k", lw=0.8, label="predicted from the prototype log")
+        ax.set_ylabel(rf"$\hat q_{j + 1}$ (rad)")
+        ax.set_title(f"joint {j + 1}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        e = axes[1, j]
+        e.semilogy(tau, np.maximum(pred.error["q"][:, j], 1e-16), color="k", lw=0.8, label="|predicted - simulated|")
+        e.semilogy(tau, pred.bound["q"][:, j], color="#c44e52", lw=1.2, label="bound")
+        e.semilogy(tau, pred.first_order["q"][:, j], color="#4c72b0", lw=0.8, ls="--", label="first order (sensitivity x deviation)")
+        e.semilogy(tau, pred.monte_carlo["q"][:, j], color="#55a868", lw=0.8, ls=":", label=f"Monte Carlo ({pred.samples} prototypes)")
+        e.set_xlabel(r"nondimensional time $\tau = \Omega t$")
+        e.set_ylabel("angle error (rad)")
+        e.grid(alpha=0.3, which="both")
+        e.legend(fontsize=8)
+    fig.suptitle(f"{pred.prepared.experiment.name}: the flight arm predicted from {Path(pred.log.source).name}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
