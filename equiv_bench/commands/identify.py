@@ -173,6 +173,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
             print(f"    {row['rank']:>2}. {row['group']:<10} {dev:>20} +- {_fmt(row['interval'], '.2g'):<8} effect {row['effect_q_hat_rad']:.3g} rad (+- {row['effect_interval_rad']:.2g})")
         comp = flight["compensation"]
         print(f"  compensation (Eq. 25) from the identified model: {comp['compensated']['verdict']}")
+        if "compensated_every_step" in comp:
+            print(f"    applied every step (no hold): {comp['compensated_every_step']['verdict']}")
         print(f"    without it: {comp['uncompensated']['verdict']}")
     print(f"  written: {folder} (as_built.yaml, identification.json, report.html)")
     return 0

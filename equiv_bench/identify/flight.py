@@ -15,6 +15,8 @@ Given an experiment whose system 1 is the flight arm and system 2 the prototype'
 - **Compensation** (Eq. 25) configured from the identified model: the experiment run with the
   identified prototype as system 2's plant and ``compensation: true`` (the controller's design
   model stays the nominal one), and the same without compensation as the negative control.
+  With a zero-order hold the compensation computed at a sample instant is held over the period
+  while the state moves, so it is exact only when applied every step: that run is made too.
 """
 
 from __future__ import annotations
@@ -203,11 +205,15 @@ def compensation_check(exp: Experiment, ident: Identified) -> dict[str, Any]:
     values = ident.system.to_dict()["parameters"]
     changed = {k: v for k, v in values.items() if k not in ident.design.parameters or ident.system.value(k) != ident.design.value(k)}
     out: dict[str, Any] = {"plant": "the identified as-built prototype (system 2), its controller designed on the nominal system"}
-    for compensate in (True, False):
+    cases = [("compensated", True, exp.controller.period), ("uncompensated", False, exp.controller.period)]
+    if exp.controller.period is not None:  # Eq. 25 is exact only where it is applied: every step
+        cases.append(("compensated_every_step", True, None))
+    for key, compensate, period in cases:
         ref = exp.system2.model_copy(update={"set": dict(exp.system2.set) | changed, "errors": {}})
-        e = exp.model_copy(update={"system2": ref, "controller": exp.controller.model_copy(update={"compensation": compensate}), "tolerances": None})
+        controller = exp.controller.model_copy(update={"compensation": compensate, "period": period})
+        e = exp.model_copy(update={"system2": ref, "controller": controller, "tolerances": None})
         r = run(e)
-        out["compensated" if compensate else "uncompensated"] = {
+        out[key] = {
             "verdict": r.verdict.text,
             "equivalent": r.equivalent,
             "motion_equivalent": r.verdict.motion_equivalent,

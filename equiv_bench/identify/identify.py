@@ -310,13 +310,13 @@ def _identify(problem: Problem, design: System, start_time: float, progress: Any
             break
         name = names[worst]
         corr = _correlations(J, problem.scale_vector()[free], worst)[: len(names)]
-        partners = [names[k] for k in np.flatnonzero(np.abs(corr) > CONFOUNDED) if k != worst]
+        confounded = [names[k] for k in np.flatnonzero(np.abs(corr) > CONFOUNDED) if k != worst]
         width = f"{total[worst]:.3g}" if np.isfinite(total[worst]) else "unbounded"
         why = f"interval {width}, wider than the value {values[worst]:.3g}"
-        if partners:
-            why += f"; correlated with {', '.join(f'{p} ({corr[names.index(p)]:+.3f})' for p in partners)}"
+        if confounded:
+            why += f"; correlated with {', '.join(f'{p} ({corr[names.index(p)]:+.3f})' for p in confounded)}"
         held[name] = why
-        for p in partners:
+        for p in confounded:
             partners.setdefault(p, []).append(name)
         idx = problem.names.index(name)
         free[idx] = False

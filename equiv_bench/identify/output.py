@@ -82,7 +82,7 @@ def write_fit_plot(ident: Identification, path: Path) -> Path:
         ax.plot(t, qdz[:, j], lw=0.8, color="#c44e52", alpha=0.8, label="design model")
         ax.plot(t, qi[:, j], lw=0.8, color="#4c72b0", label="identified model")
         ax.set_ylabel(f"q{j + 1} (rad)")
-        ax.set_title(f"joint {j + 1}: each window from its own start, driven by the logged torque")
+        ax.set_title(f"joint {j + 1} (each window from its own start, driven by the logged torque)", fontsize=10)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
         r = axes[1, j]

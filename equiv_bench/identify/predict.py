@@ -86,6 +86,7 @@ def log_trajectory(log: Log, t: np.ndarray | None = None) -> Trajectory:
 class Prediction:
     prepared: Prepared
     log: Log
+    identified: Identified
     result: RunResult  #: the comparison and verdict, as ``run``'s
     bound: dict[str, np.ndarray]  #: channel -> (N, n) on the comparison's tau grid
     first_order: dict[str, np.ndarray]
@@ -155,6 +156,26 @@ def _model_step_error(prepared: Prepared, ident: Identified, sensor_rate: float,
     return {c: 2 * np.abs(coarse[c] - fine[c]) for c in CHANNELS}
 
 
+def measured_against_flight(prepared: Prepared, flight_traj: Trajectory, log: Log, ident: Identified) -> tuple[RunResult, dict[str, np.ndarray]]:
+    """``run``'s comparison and verdict of the log against the flight arm's run, and ``|y_log - y_flight|`` per channel.
+
+    The log is taken at the flight run's instants (mapped to the prototype's time) inside its span;
+    the verdict names the pi groups of the identified prototype that differ from the flight arm's."""
+    proto, flight = prepared.sides["system2"], prepared.sides["system1"]
+    t2 = flight_traj.t * flight.Omega / proto.Omega
+    first, end = max(log.q.t[0], log.tau.t[0]), log.q.t[-1]
+    t2 = t2[(t2 >= first - 1e-12) & (t2 <= end + 1e-12)]
+    if len(t2) < 2:
+        raise InputError(log.source, "column t", f"{first:g} to {end:g} s", f"a log that covers the experiment ({proto.duration:g} s of {proto.name})")
+    result = evaluate(prepared, {"system1": flight_traj, "system2": log_trajectory(log, t2)})
+    differing = differing_groups(flight.nominal, ident.system, base=flight.nominal.base)
+    result = replace(result, differing=differing, verdict=decide(prepared, result.comparison, differing))
+    comp = result.comparison
+    nd_flight = result.nondimensional["system1"]
+    keep = np.isin(nd_flight["tau"], comp.tau)
+    return result, {c: np.abs(comp.system2_on_grid[c] - nd_flight[c][keep]) for c in CHANNELS}
+
+
 def predict(
     exp: Experiment,
     log: Log,
@@ -177,22 +198,11 @@ def predict(
         raise InputError(log.source, "<header>", f"{log.n_joints} joints", f"the {proto.nominal.n_joints} joints of {proto.nominal.name}")
     ident.check_design(proto.nominal, exp.source)
     flight_traj = simulate_side(prepared, flight)
-    # The log at the flight run's instants (mapped to the prototype's time), inside the log's span.
-    t2 = flight_traj.t * flight.Omega / proto.Omega
-    first, end = max(log.q.t[0], log.tau.t[0]), log.q.t[-1]
-    t2 = t2[(t2 >= first - 1e-12) & (t2 <= end + 1e-12)]
-    if len(t2) < 2:
-        raise InputError(log.source, "column t", f"{first:g} to {end:g} s", f"a log that covers the experiment ({proto.duration:g} s of {proto.name})")
-    result = evaluate(prepared, {"system1": flight_traj, "system2": log_trajectory(log, t2)})
-    # What differs is the built prototype, not the nominal pair: the verdict names the identified deviations.
-    differing = differing_groups(flight.nominal, ident.system, base=flight.nominal.base)
-    result = replace(result, differing=differing, verdict=decide(prepared, result.comparison, differing))
-    comp = result.comparison
-    tau = comp.tau
+    result, error = measured_against_flight(prepared, flight_traj, log, ident)
+    tau = result.comparison.tau
     nd_flight = result.nondimensional["system1"]
     keep = np.isin(nd_flight["tau"], tau)
     flight_on = {c: nd_flight[c][keep] for c in CHANNELS}
-    error = {c: np.abs(comp.system2_on_grid[c] - flight_on[c]) for c in CHANNELS}
 
     step = _model_step_error(prepared, ident, 1.0 / log.q.period, tau)
     sens = sensitivities(prepared, ident, progress=progress)
@@ -216,6 +226,7 @@ def predict(
     return Prediction(
         prepared=prepared,
         log=log,
+        identified=ident,
         result=result,
         bound=bound,
         first_order=first,

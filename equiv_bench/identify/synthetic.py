@@ -192,7 +192,7 @@ def multisine(recipe: Recipe, design: System, rng: np.random.Generator) -> Multi
     freqs = np.stack([base * (1 + 0.07 * j) for j in range(n)])  # Hz (pint's Hz is 1/s); the joints detuned
     phases = rng.uniform(0, 2 * np.pi, (n, K))
     amps = np.repeat((np.abs(amplitude) / K)[:, None], K, axis=1)
-    return MultiSine(center, amps, freqs, phases, ramp=1.0 / lo)
+    return MultiSine(center, amps, freqs, phases, ramp=2.0 / hi)
 
 
 def _angles(recipe: Recipe, values: list[str | float], n: int, key: str) -> np.ndarray:

@@ -105,8 +105,10 @@ class Timed(Controller):
     def _held_average(self, a: float, b: float) -> np.ndarray:
         """Mean of the held command over ``[a, b]``; before the first command, the first (the law
         ran before the log began: the arm was held at rest where it starts)."""
-        out = np.zeros(self.n_joints)
         k = bisect.bisect_right(self.cmd_t, a) - 1
+        if k + 1 >= len(self.cmd_t) or self.cmd_t[k + 1] >= b:  # one command over the whole step (nearly always)
+            return self.cmd_u[max(k, 0)]
+        out = np.zeros(self.n_joints)
         s = a
         while s < b:
             end = self.cmd_t[k + 1] if k + 1 < len(self.cmd_t) else np.inf

@@ -1,0 +1,183 @@
+"""The prototype in the loop, end to end, on synthetic logs whose truth is known.
+
+A log of the Earth arm as built (m2 +7%, J2yy -5%, viscous and Coulomb friction the design
+lacks, encoder noise and quantisation, a 2 ms transport delay, angles at 500 Hz and torques at
+1 kHz) is identified from the design; the identified values must hold the truth within their
+intervals, and must differ from the design by far more than the intervals (the negative
+control: a fit that returned the design would fail). The identified model's compensation and
+the predicted Moon trajectory are checked by simulation, each with its negative control.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import EXPERIMENTS
+
+from equiv_bench.cli import main
+from equiv_bench.experiment.files import load_experiment
+from equiv_bench.identify.identify import identify
+from equiv_bench.identify.logs import write_log
+from equiv_bench.identify.predict import Prediction, load_identified, measured_against_flight, predict
+from equiv_bench.identify.synthetic import Sensors, SensorSpec, Synthetic, load_recipe, make_log
+from equiv_bench.identify.unknowns import parse_free
+from equiv_bench.similitude.system import load_system
+
+pytestmark = pytest.mark.slow
+
+RECIPES = EXPERIMENTS / "prototype_logs"
+EARTH = EXPERIMENTS / "systems" / "rigid_arm_earth.yaml"
+PROTOTYPE_PD = EXPERIMENTS / "rigid_arm_prototype_pd.yaml"
+TRUE_DELAY = 0.002
+#: The shipped 20 s excitation, shortened to keep the suite quick (docs/identify.md has the 20 s figures).
+DURATION = "8 s"
+
+
+def _cli(argv: list[str]) -> tuple[int, str]:
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        rc = main(argv)
+    return rc, out.getvalue()
+
+
+@pytest.fixture(scope="module")
+def excitation(tmp_path_factory: pytest.TempPathFactory) -> tuple[Synthetic, Path]:
+    recipe = load_recipe(RECIPES / "rigid_arm_earth_excitation.yaml").model_copy(update={"duration": DURATION})
+    syn = make_log(recipe)
+    path = write_log(tmp_path_factory.mktemp("logs") / "excitation.csv", syn.log, ("test",))
+    return syn, path
+
+
+@pytest.fixture(scope="module")
+def identified(excitation: tuple[Synthetic, Path], tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    """``identify EARTH LOG --experiment rigid_arm_prototype_pd.yaml`` through the command line."""
+    _, log = excitation
+    results = tmp_path_factory.mktemp("results")
+    rc, out = _cli(["identify", str(EARTH), str(log), "--experiment", str(PROTOTYPE_PD), "--results", str(results), "--json", "--no-progress"])
+    assert rc == 0
+    folder = Path(json.loads(out)["run_dir"])
+    return folder, json.loads((folder / "identification.json").read_text())
+
+
+def _truth(syn: Synthetic, name: str) -> float:
+    return TRUE_DELAY if name == "delay" else syn.truth.get(name, 0.0)
+
+
+def test_identified_parameters_hold_the_truth_within_their_intervals(excitation: tuple[Synthetic, Path], identified: tuple[Path, dict]) -> None:
+    syn, _ = excitation
+    rows = {r["parameter"]: r for r in identified[1]["parameters"]}
+    found = {name: r for name, r in rows.items() if r["identifiable"]}
+    assert {"m1", "m2", "J2yy", "Ih2", "cv1", "cv2", "fc1", "fc2", "delay"} <= set(found)
+    for name, r in found.items():
+        assert abs(r["identified"] - _truth(syn, name)) <= r["interval"], (name, r, _truth(syn, name))
+        assert r["interval"] < abs(r["identified"]), name
+    # Negative control: each deviation the design lacks is found, far outside its interval.
+    for name in ("m2", "J2yy", "cv1", "cv2", "fc1", "fc2", "delay"):
+        r = found[name]
+        assert abs(r["identified"] - r["design"]) > 10 * r["interval"], (name, r)
+    assert found["m2"]["relative_change"] == pytest.approx(0.07, abs=found["m2"]["relative_interval"] * 1.07 + 1e-12)
+
+
+def test_what_the_motion_cannot_separate_is_flagged_not_reported(identified: tuple[Path, dict]) -> None:
+    """J1yy and Ih1 both add only to the inertia about joint 1: one is held, the other carries the sum."""
+    data = identified[1]
+    rows = {r["parameter"]: r for r in data["parameters"]}
+    held = [n for n in ("J1yy", "Ih1") if not rows[n]["identifiable"]]
+    assert len(held) == 1
+    assert rows[held[0]]["identified"] is None and "unidentifiable" in rows[held[0]]["note"]
+    kept = ({"J1yy", "Ih1"} - set(held)).pop()
+    assert held[0] in rows[kept]["note"]
+    for name in ("J1xx", "J1zz", "J2xx", "J2zz", "M1", "r1"):
+        assert name in data["not_identifiable_from_planar_motion"] and name not in rows
+
+
+def test_the_as_built_system_file(identified: tuple[Path, dict]) -> None:
+    folder, data = identified
+    built, design = load_system(folder / "as_built.yaml"), load_system(folder / "design.yaml")
+    rows = {r["parameter"]: r for r in data["parameters"]}
+    assert built.value("m2") == rows["m2"]["identified"]
+    assert built.value("fc1") == rows["fc1"]["identified"] and not design.has("fc1")
+    # Physically consistent: J2zz moved by exactly what J2yy did (the mass moved along the link).
+    assert built.value("J2zz") - design.value("J2zz") == pytest.approx(built.value("J2yy") - design.value("J2yy"), rel=1e-12)
+    assert built.value("J1xx") == design.value("J1xx")
+    html = (folder / "report.html").read_text()
+    assert '<script src="plotly.min.js"></script>' in html and "cdn.plot.ly" not in html
+    assert (folder / "plotly.min.js").stat().st_size > 1e6 and (folder / "fit.png").exists()
+    assert data["fit"]["seconds"] > 0 and data["fit"]["residual_rms_rad"]["q1"] < 2e-4
+
+
+def test_pi_groups_against_the_flight_arm_ranked_by_effect(identified: tuple[Path, dict]) -> None:
+    flight = identified[1]["flight"]
+    rows = {r["group"]: r for r in flight["pi_groups"]}
+    ranked = [r for r in flight["pi_groups"] if r["rank"]]
+    assert ranked[0]["group"] == "Pi_m2", [r["group"] for r in ranked[:3]]
+    assert [r["effect_q_hat_rad"] for r in ranked] == sorted((r["effect_q_hat_rad"] for r in ranked), reverse=True)
+    assert abs(rows["Pi_m2"]["relative_deviation"] - 0.07) * abs(rows["Pi_m2"]["flight"]) <= rows["Pi_m2"]["interval"] + 1e-9
+    assert rows["Pi_fc1"]["flight"] == 0 and rows["Pi_fc1"]["as_built"] > 0  # friction the flight arm lacks
+    assert "Pi_delay" in rows and rows["Pi_delay"]["effect_q_hat_rad"] > 0
+
+
+def test_compensation_from_the_identified_model(identified: tuple[Path, dict]) -> None:
+    """Eq. 25 from the identified model makes the identified prototype move as the flight arm; without it, it does not."""
+    comp = identified[1]["flight"]["compensation"]
+    exact, held, none = comp["compensated_every_step"], comp["compensated"], comp["uncompensated"]
+    assert exact["channels"]["q"]["relative"] < 1e-8 and exact["channels"]["qd"]["relative"] < 1e-8
+    assert not none["motion_equivalent"] and none["channels"]["q"]["relative"] > 1e-3
+    assert held["channels"]["q"]["relative"] < 0.1 * none["channels"]["q"]["relative"]
+    # The actuators deliver the compensation effort: the torques differ, and the verdict says so.
+    assert not exact["equivalent"] and "compensation effort" in exact["verdict"]
+
+
+@pytest.fixture(scope="module")
+def prediction(identified: tuple[Path, dict], tmp_path_factory: pytest.TempPathFactory) -> tuple[Prediction, Synthetic]:
+    recipe = load_recipe(RECIPES / "rigid_arm_earth_pd_run.yaml")
+    syn = make_log(recipe)
+    pred = predict(load_experiment(PROTOTYPE_PD), syn.log, load_identified(identified[0]), samples=12, seed=0)
+    return pred, syn
+
+
+def test_predicted_moon_trajectory_within_its_bound(prediction: tuple[Prediction, Synthetic], tmp_path: Path) -> None:
+    from equiv_bench.identify.output import write_prediction
+
+    pred, _ = prediction
+    assert all(pred.within.values()), {c: float((pred.error[c] / pred.bound[c]).max()) for c in pred.bound}
+    assert not pred.result.equivalent, "the built prototype is not an exact copy: the verdict must say so"
+    assert "Pi_m2" in pred.result.verdict.text
+    assert pred.error["q"].max() > 1e-3, "the deviation is real, not noise"
+    folder = write_prediction(pred, tmp_path)
+    data = json.loads((folder / "prediction.json").read_text())
+    assert data["prediction"]["within_bound"] is True and (folder / "prediction.png").exists()
+    header = next(line for line in (folder / "prediction.csv").read_text().splitlines() if not line.startswith("#"))
+    assert header.startswith("t [s],q1 [rad],q1_bound [rad],q1_simulated [rad]")
+
+
+def test_a_different_prototype_falls_outside_the_bound(prediction: tuple[Prediction, Synthetic]) -> None:
+    """Negative control: the log of an arm built otherwise (m2 +14%) against the bound of the identified one."""
+    pred, _ = prediction
+    recipe = load_recipe(RECIPES / "rigid_arm_earth_pd_run.yaml")
+    other = recipe.model_copy(update={"as_built": recipe.as_built.model_copy(update={"errors": {"m2": 0.14, "J2yy": -0.05, "J2zz": -0.05}})})
+    syn = make_log(other)
+    _, error = measured_against_flight(pred.prepared, pred.result.trajectories["system1"], syn.log, pred.identified)
+    assert np.any(error["q"] > pred.bound["q"])
+
+
+def test_a_noisy_log_flags_friction_unidentifiable(excitation: tuple[Synthetic, Path], identified: tuple[Path, dict]) -> None:
+    """With 10 mrad of encoder noise a short log cannot tell the joint-2 friction from 0: flagged, held at the design's 0, no number."""
+    recipe = load_recipe(RECIPES / "rigid_arm_earth_excitation.yaml")
+    noisy = recipe.model_copy(update={"duration": "2 s", "sensors": Sensors(q=SensorSpec(rate="500 Hz", noise="1e-2 rad"), qd=SensorSpec(noise="2e-3 rad/s"))})
+    syn = make_log(noisy)
+    result = identify(syn.design, [syn.log], parse_free("m2,cv2,fc2", syn.design, [syn.log]))
+    flagged = [e for e in result.estimates if not e.identifiable]
+    assert flagged and {e.unknown.name for e in flagged} <= {"cv2", "fc2"}
+    for e in flagged:
+        row = e.to_dict()
+        assert row["identified"] is None and row["held_at"] == 0.0
+        assert result.as_built.get(e.unknown.name, 0.0) == 0.0
+        assert "wider than the value" in e.note
+    good = {r["parameter"]: r for r in identified[1]["parameters"]}
+    assert all(good[e.unknown.name]["identifiable"] for e in flagged), "the well-excited, low-noise log identifies them"
