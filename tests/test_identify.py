@@ -181,3 +181,18 @@ def test_a_noisy_log_flags_friction_unidentifiable(excitation: tuple[Synthetic, 
         assert "wider than the value" in e.note
     good = {r["parameter"]: r for r in identified[1]["parameters"]}
     assert all(good[e.unknown.name]["identifiable"] for e in flagged), "the well-excited, low-noise log identifies them"
+
+
+def test_a_payload_is_identified_and_its_inertia_flagged_with_the_link_s() -> None:
+    """A 0.3 kg payload at the tip the design lacks: its mass is found; its inertia and link 2's J_yy
+    act only together (both add to the inertia about joint 2 alone), so one is held and the other carries the sum."""
+    recipe = load_recipe(RECIPES / "rigid_arm_earth_excitation.yaml")
+    built = recipe.as_built.model_copy(update={"errors": {"m2": 0.07}, "set": {"mp": "0.3 kg", "Jp": "0.002 kg*m^2"}})
+    syn = make_log(recipe.model_copy(update={"duration": "2 s", "as_built": built}))
+    result = identify(syn.design, [syn.log], parse_free("m2,mp,J2yy,Jp,delay", syn.design, [syn.log]))
+    est = {e.unknown.name: e for e in result.estimates}
+    for name in ("m2", "mp", "delay"):
+        assert est[name].identifiable and abs(est[name].value - _truth(syn, name)) <= est[name].interval, name
+    assert not est["Jp"].identifiable and "J2yy" in est["Jp"].note and "Jp" in est["J2yy"].note
+    together = est["J2yy"].value + est["Jp"].value
+    assert abs(together - (syn.truth.value("J2yy") + syn.truth.value("Jp"))) <= est["J2yy"].interval
