@@ -128,3 +128,26 @@ def test_output_path_problems_are_one_line(case: str, tmp_path: Path, capsys: py
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and text in err, err
     assert log.read_text() == before, "an earlier file is never overwritten without --force"
+
+
+@pytest.mark.parametrize(
+    ("change", "key"),
+    [({"delay": "2 m"}, "delay"), ({"seed": "one"}, "seed"), ({"sensor": {}}, "sensor"), ({"duration": None}, "duration")],
+)
+def test_bad_recipe_is_one_line(change: dict, key: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import yaml
+
+    src = EXPERIMENTS / "prototype_logs" / "rigid_arm_earth_excitation.yaml"
+    data = yaml.safe_load(src.read_text())
+    data["system"] = str(EARTH)
+    for k, v in change.items():
+        if v is None:
+            del data[k]
+        else:
+            data[k] = v
+    recipe = tmp_path / "recipe.yaml"
+    recipe.write_text(yaml.safe_dump(data))
+    assert main(["make-log", str(recipe), "-o", str(tmp_path / "log.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"{recipe}: {key}" in err, err
+    assert not (tmp_path / "log.csv").exists()

@@ -154,7 +154,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         return 0
     print(f"{design.name}: identified from {len(logs)} log{'s' if len(logs) > 1 else ''} in {ident.seconds:.1f} s "
           f"({ident.iterations} iterations, {ident.problem.W} windows, RMS residual {', '.join(f'{x:.3g}' for x in ident.residual_rms)} rad)")  # fmt: skip
-    print(f"  {'parameter':<9} {'design':>12} {'identified':>13} {'+- (95%)':>10} {'change':>9}  unit")
+    print(f"  {'parameter':<9} {'design':>12} {'identified':>13} {'+-':>10} {'change':>9}  unit")
     for e in ident.estimates:
         u = e.unknown
         if e.identifiable:
@@ -162,15 +162,19 @@ def cmd_identify(args: argparse.Namespace) -> int:
             print(f"  {u.name:<9} {_fmt(u.design):>12} {_fmt(e.value):>13} {_fmt(e.interval, '.2g'):>10} {_fmt(change * 100 if change is not None else None, '+.2f'):>8}%  {u.unit}")
         else:
             print(f"  {u.name:<9} {_fmt(u.design):>12} {'unidentifiable':>13} {'':>10} {'':>9}  {e.note}")
+    print("  (+-: every identified parameter within its interval together with 95%, plus the model's step error)")
     seen = ident.to_dict()["not_identifiable_from_planar_motion"]
     if seen:
         print(f"  not seen by planar motion (kept at design): {', '.join(seen)}")
     if flight is not None:
         print(f"  pi groups against {flight['flight_arm']}, ranked by effect on q_hat (first order, Sec. IV.A):")
         for row in [r for r in flight["pi_groups"] if r.get("rank")][:8]:
-            rel = row["relative_deviation"]
-            dev = f"{rel:+.3%}" if rel is not None else f"{row['deviation']:+.3g} (flight 0)"
-            print(f"    {row['rank']:>2}. {row['group']:<10} {dev:>20} +- {_fmt(row['interval'], '.2g'):<8} effect {row['effect_q_hat_rad']:.3g} rad (+- {row['effect_interval_rad']:.2g})")
+            rel, flight_value = row["relative_deviation"], row["flight"]
+            if rel is not None and flight_value:
+                dev = f"{rel:+.3%} +- {row['interval'] / abs(flight_value):.2g}"
+            else:
+                dev = f"{row['deviation']:+.4g} +- {_fmt(row['interval'], '.2g')} (flight 0)"
+            print(f"    {row['rank']:>2}. {row['group']:<10} {dev:>30}   effect on q_hat {row['effect_q_hat_rad']:.3g} rad (+- {row['effect_interval_rad']:.2g})")
         comp = flight["compensation"]
         print(f"  compensation (Eq. 25) from the identified model: {comp['compensated']['verdict']}")
         if "compensated_every_step" in comp:

@@ -9,4 +9,5 @@
 - :mod:`~equiv_bench.identify.synthetic`: realistic logs from a simulated as-built arm (``make-log``).
 - :mod:`~equiv_bench.identify.flight`: the as-built pi groups against the flight arm's, ranked; compensation check.
 - :mod:`~equiv_bench.identify.predict`: the flight arm's motion predicted from a prototype log, with its bound.
+- :mod:`~equiv_bench.identify.output`: the folders identify and predict write (JSON, system files, plots, sysid's HTML report).
 """

@@ -33,6 +33,7 @@ from equiv_bench.errors import InputError
 from equiv_bench.experiment.compare import resample
 from equiv_bench.experiment.files import Experiment
 from equiv_bench.experiment.runner import Prepared, run
+from equiv_bench.identify.identify import each_alpha
 from equiv_bench.identify.prototype import run_prototype
 from equiv_bench.identify.timing import Timing
 from equiv_bench.identify.unknowns import DELAY, as_built
@@ -50,7 +51,7 @@ class Identified:
 
     design: System
     values: dict[str, float]  #: every estimated unknown (identified or held), the delay included
-    intervals: dict[str, float]  #: total 95% half-widths of the identified ones
+    intervals: dict[str, float]  #: total half-widths of the identified ones (95% together, plus step error)
     statistical: dict[str, float]
     step_error: dict[str, float]
     covariance: np.ndarray  #: statistical, in ``free`` order
@@ -142,7 +143,7 @@ def pi_group_table(flight: System, ident: Identified, sens: Sensitivity | None) 
     g_flight = {g.name: g for g in pi_groups(flight, base)}
     g_proto = {g.name: g for g in pi_groups(proto, base)}
     grad = _pi_gradients(ident, base)
-    z = float(scipy.stats.norm.ppf(0.975))
+    z = float(scipy.stats.norm.ppf(1 - each_alpha(len(ident.free)) / 2))  # the parameters' own level
     cov = ident.covariance
     rows = []
     for name in dict.fromkeys([*g_flight, *g_proto]):

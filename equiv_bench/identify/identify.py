@@ -4,9 +4,12 @@
    solved by ``mujoco.minimize.least_squares`` (the solver ``mujoco.sysid.optimize`` uses; called
    directly because ``sysid.optimize``'s mujoco backend keeps every iteration's Jacobian, tens of
    MB here) from the design values, scaled by the unknowns' magnitudes, within physical bounds.
-2. Confidence intervals: ``mujoco.sysid.calculate_intervals`` at the optimum (95%, Student t,
-   noise variance from the residual), on the column-scaled Jacobian. Window starts are unknowns
-   too, so each interval already allows for them.
+2. Confidence intervals: ``mujoco.sysid.calculate_intervals`` at the optimum (Student t, noise
+   variance from the residual), on the column-scaled Jacobian, each at the level that makes all
+   of them hold together with 95% (Šidák: ``1 - 0.95^(1/P)`` for P parameters; "every
+   identified parameter is within its interval" is one claim about all of them), widened by the long-run
+   variance of the residual (quantisation makes it correlated: :func:`correlation_inflation`).
+   Window starts are unknowns too, so each interval already allows for them.
 3. The model's own step error: the fit is repeated, to first order (one Gauss-Newton step from
    the optimum), with the step halved; Euler's error is first order in ``h``, so the step
    error of the identified values is about twice that shift, and it is added to each interval.
@@ -38,9 +41,11 @@ from equiv_bench.identify.logs import Log
 from equiv_bench.identify.unknowns import DELAY, NOT_SEEN, Unknown, as_built, relative_change
 from equiv_bench.similitude.system import System
 
-#: Confidence level of the intervals.
+#: The intervals hold *together* with probability 1 - ALPHA (each at the Šidák level, :func:`each_alpha`).
 ALPHA = 0.05
 MAX_ITERATIONS = 60
+#: Residual lags (samples) in the long-run variance of :func:`correlation_inflation`.
+MAX_LAG = 50
 #: Correlation above which a held parameter is said to be confounded with another.
 CONFOUNDED = 0.9
 #: Correlation (at the start, from the design) above which two parameters are the same to the motion.
@@ -53,14 +58,14 @@ class Estimate:
 
     unknown: Unknown
     value: float  #: SI (the design value when unidentifiable)
-    statistical: float  #: 95% half-width from the noise
+    statistical: float  #: half-width from the noise (the intervals of all parameters hold together with 95%)
     step_error: float  #: the identification model's step error (twice the shift when h is halved)
     identifiable: bool
     note: str = ""
 
     @property
     def interval(self) -> float:
-        """The stated 95% half-width: statistical plus step error."""
+        """The stated half-width: statistical plus step error."""
         return self.statistical + self.step_error
 
     def to_dict(self) -> dict[str, Any]:
@@ -101,6 +106,7 @@ class Identification:
     covariance: np.ndarray  #: statistical covariance of the free unknowns (SI), in :attr:`free` order
     free: list[str]  #: the unknowns free in the final fit
     residual_rms: np.ndarray  #: (n,) per joint, rad
+    inflation: float  #: the long-run variance factor of correlated residuals (:func:`correlation_inflation`)
     iterations: int
     fits: int
     seconds: float
@@ -144,16 +150,18 @@ class Identification:
             ],
             "fit": {
                 "method": "output error, multiple shooting: windows replayed open loop from the logged torque in MuJoCo (mujoco.rollout), "
-                "least squares by mujoco.minimize, 95% intervals by mujoco.sysid.calculate_intervals plus the step error",
+                "least squares by mujoco.minimize, intervals by mujoco.sysid.calculate_intervals (95% together) plus the step error",
                 "windows": self.problem.W,
                 "window_s": self.problem.nstep * self.problem.h,
                 "timestep_s": self.problem.h,
                 "samples": int(sum(w.q.size for w in self.problem.windows)),
                 "residual_rms_rad": {f"q{j + 1}": float(self.residual_rms[j]) for j in range(n)},
+                "residual_correlation_inflation": self.inflation,
                 "iterations": self.iterations,
                 "fits": self.fits,
                 "seconds": self.seconds,
                 "confidence": 1 - ALPHA,
+                "confidence_meaning": "simultaneous: every identified parameter within its interval together (Sidak), plus the step error",
             },
         }
 
@@ -202,12 +210,43 @@ def _solve(problem: Problem, x0: np.ndarray, free: np.ndarray, trace: dict[str, 
     return expand(np.asarray(z).ravel()), len(log)
 
 
-def _intervals(problem: Problem, x: np.ndarray, free: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(statistical half-widths, covariance, Jacobian)`` of the free entries, from ``sysid.calculate_intervals``."""
+def each_alpha(count: int, alpha: float = ALPHA) -> float:
+    """Šidák: the level of each of ``count`` intervals so that all hold together with ``1 - alpha``."""
+    return 1.0 - (1.0 - alpha) ** (1.0 / max(count, 1))
+
+
+def correlation_inflation(problem: Problem, r: np.ndarray, lags: int = MAX_LAG) -> float:
+    """``1 + 2 sum_k (1 - k/(L+1)) rho_k``: how much correlated residuals widen the variance (Bartlett weights).
+
+    ``sysid.calculate_intervals`` takes the residuals as independent; an encoder's quantisation
+    error is not (it stays put while a joint barely moves), so the variance is multiplied by
+    this long-run factor (the effective sample count is N over it; largest over the joints),
+    estimated from the residual's autocorrelation inside the windows. At least 1."""
+    n = problem.n
+    sizes = [w.q.shape[0] for w in problem.windows]
+    chunks = np.split(r.reshape(-1, n), np.cumsum(sizes)[:-1])
+    var = np.mean(r.reshape(-1, n) ** 2, axis=0)
+    worst = 1.0
+    for j in range(n):
+        total = 1.0
+        for k in range(1, lags + 1):
+            pairs = [(c[:-k, j], c[k:, j]) for c in chunks if len(c) > k]
+            if not pairs or var[j] == 0:
+                break
+            rho = sum(float(a @ b) for a, b in pairs) / sum(len(a) for a, _ in pairs) / var[j]
+            total += 2 * (1 - k / (lags + 1)) * rho
+        worst = max(worst, total)
+    return worst
+
+
+def _intervals(problem: Problem, x: np.ndarray, free: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """``(statistical half-widths, covariance, Jacobian, inflation)`` of the free entries: ``sysid.calculate_intervals``,
+    widened for correlated residuals (:func:`correlation_inflation`)."""
     J = problem.jacobian(x, r)[:, free]
     D = problem.scale_vector()[free]
-    cov_z, half_z = sysid.calculate_intervals([r], J * D[None, :], alpha=ALPHA)
-    return half_z * D, cov_z * np.outer(D, D), J
+    cov_z, half_z = sysid.calculate_intervals([r], J * D[None, :], alpha=each_alpha(int(np.sum(free[: problem.P]))))
+    f = correlation_inflation(problem, r)
+    return half_z * D * np.sqrt(f), cov_z * np.outer(D, D) * f, J, f
 
 
 def _structural(problem: Problem, x: np.ndarray, free: np.ndarray, partners: dict[str, list[str]]) -> dict[str, str]:
@@ -297,7 +336,7 @@ def _identify(problem: Problem, design: System, start_time: float, progress: Any
         iterations += its
         fits += 1
         r = problem.residual(x)
-        stat, cov, J = _intervals(problem, x, free, r)
+        stat, cov, J, inflation = _intervals(problem, x, free, r)
         step = _step_error(problem, x, free, J)
         names = [n for n, f in zip(problem.names, free[:P], strict=True) if f]
         total = (stat + step)[: len(names)]
@@ -351,6 +390,7 @@ def _identify(problem: Problem, design: System, start_time: float, progress: Any
         covariance=cov[:n_free, :n_free],
         free=free_names,
         residual_rms=np.sqrt(np.mean(res**2, axis=0)),
+        inflation=inflation,
         iterations=iterations,
         fits=fits,
         seconds=time.perf_counter() - start_time,

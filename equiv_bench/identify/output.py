@@ -172,7 +172,7 @@ def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, An
     rb = ReportBuilder(f"Identification of {ident.design.name} as built")
     rb.add_section(Notes(items))
     rb.add_section(ParametersTable("Parameters (identified; nominal = design)", opt, init, anchor="parameters"))
-    rb.add_section(ParameterDistribution("Parameters within their bounds, with 95% intervals", opt, init, confidence_intervals=intervals, anchor="distribution"))
+    rb.add_section(ParameterDistribution("Parameters within their bounds, with their intervals (95% together)", opt, init, confidence_intervals=intervals, anchor="distribution"))
     names = [e.unknown.name for e in ident.identified]
     order = [ident.free.index(nm) for nm in names]
     rb.add_section(Covariance("Covariance and correlation (statistical)", ident.covariance[np.ix_(order, order)], opt, anchor="covariance"))

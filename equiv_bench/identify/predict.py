@@ -223,6 +223,10 @@ def predict(
     mc = {c: mc[c] + step[c] for c in CHANNELS}
     bound = {c: np.maximum(first[c], mc[c]) for c in CHANNELS}
     table = pi_group_table(flight.nominal, ident, sens)
+    # The verdict's causes: the groups that differ from the flight arm's by more than their interval.
+    significant = {r["group"].removeprefix("Pi_") for r in table if r["interval"] is not None and abs(r["deviation"]) > r["interval"]}
+    differing = [m for m in result.differing if m.name in significant]
+    result = replace(result, differing=differing, verdict=decide(prepared, result.comparison, differing))
     return Prediction(
         prepared=prepared,
         log=log,

@@ -258,7 +258,10 @@ def make_log(recipe: Recipe) -> Synthetic:
         exc = motion.excitation
         assert exc is not None
         cls = load_controller_class(exc.controller.kind, file=recipe.source, key="motion.excitation.controller.kind")
-        gains = parse_gains(cls, _GainsView(exc.controller, recipe.source), design.n_joints)  # type: ignore[arg-type]
+        try:
+            gains = parse_gains(cls, _GainsView(exc.controller, recipe.source), design.n_joints)  # type: ignore[arg-type]
+        except InputError as err:  # its keys are an experiment's: name them as the recipe writes them
+            raise InputError(err.file, f"motion.excitation.{err.key}", err.value, err.expected) from None
         model = build_model(truth)
         h = model.opt.timestep / recipe.substeps
         model.opt.timestep = h
