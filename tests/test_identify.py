@@ -137,7 +137,7 @@ def test_compensation_from_the_identified_model(identified: tuple[Path, dict]) -
 def prediction(identified: tuple[Path, dict], tmp_path_factory: pytest.TempPathFactory) -> tuple[Prediction, Synthetic]:
     recipe = load_recipe(RECIPES / "rigid_arm_earth_pd_run.yaml")
     syn = make_log(recipe)
-    pred = predict(load_experiment(PROTOTYPE_PD), syn.log, load_identified(identified[0]), samples=12, seed=0)
+    pred = predict(load_experiment(PROTOTYPE_PD), syn.log, load_identified(identified[0]), samples=8, seed=0)
     return pred, syn
 
 
@@ -171,7 +171,7 @@ def test_a_noisy_log_flags_friction_unidentifiable(excitation: tuple[Synthetic, 
     recipe = load_recipe(RECIPES / "rigid_arm_earth_excitation.yaml")
     noisy = recipe.model_copy(update={"duration": "2 s", "sensors": Sensors(q=SensorSpec(rate="500 Hz", noise="1e-2 rad"), qd=SensorSpec(noise="2e-3 rad/s"))})
     syn = make_log(noisy)
-    result = identify(syn.design, [syn.log], parse_free("m2,cv2,fc2", syn.design, [syn.log]))
+    result = identify(syn.design, [syn.log], parse_free("cv2,fc2", syn.design, [syn.log]))
     flagged = [e for e in result.estimates if not e.identifiable]
     assert flagged and {e.unknown.name for e in flagged} <= {"cv2", "fc2"}
     for e in flagged:

@@ -151,3 +151,20 @@ def test_bad_recipe_is_one_line(change: dict, key: str, tmp_path: Path, capsys: 
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and f"{recipe}: {key}" in err, err
     assert not (tmp_path / "log.csv").exists()
+
+
+def test_commands_refuse_what_they_cannot_use(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """An MJCF design, a folder that is not identify's output, an unknown --free name: one line each, exit 2."""
+    from conftest import MODELS
+
+    log = _write(tmp_path, GOOD)
+    cases = [
+        (["identify", str(MODELS / "rigid_arm_earth.xml"), str(log)], "MJCF design is not supported"),
+        (["predict", str(EXPERIMENTS / "rigid_arm_prototype_pd.yaml"), str(log), "--identified", str(tmp_path)], "identification.json"),
+        (["identify", str(EARTH), str(log), "--free", "m2,J1xx"], "planar motion reveals"),
+        (["identify", str(EARTH), str(log), "--free", "m9"], "one of m1"),
+    ]
+    for argv, text in cases:
+        assert main([*argv, "--results", str(tmp_path / "r")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and text in err, (argv, err)

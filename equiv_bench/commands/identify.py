@@ -158,8 +158,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
     for e in ident.estimates:
         u = e.unknown
         if e.identifiable:
-            change = (e.value - u.design) / u.design if u.design else None
-            print(f"  {u.name:<9} {_fmt(u.design):>12} {_fmt(e.value):>13} {_fmt(e.interval, '.2g'):>10} {_fmt(change * 100 if change is not None else None, '+.2f'):>8}%  {u.unit}")
+            change = f"{(e.value - u.design) / u.design:+.2%}" if u.design else "(new)"
+            print(f"  {u.name:<9} {_fmt(u.design):>12} {_fmt(e.value):>13} {_fmt(e.interval, '.2g'):>10} {change:>9}  {u.unit}")
         else:
             print(f"  {u.name:<9} {_fmt(u.design):>12} {'unidentifiable':>13} {'':>10} {'':>9}  {e.note}")
     print("  (+-: every identified parameter within its interval together with 95%, plus the model's step error)")
