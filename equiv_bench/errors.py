@@ -16,6 +16,12 @@ class EquivBenchError(Exception):
     exit_code = 2
 
 
+def _cut(text: str, limit: int) -> str:
+    """``text`` shortened to ``limit`` characters (an error line stays readable whatever the input)."""
+    text = " ".join(str(text).split()) if "\n" in str(text) else str(text)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 class InputError(EquivBenchError, ValueError):
     """A value in an input file (or argument) is not what was expected.
 
@@ -36,7 +42,7 @@ class InputError(EquivBenchError, ValueError):
         self.key = key
         self.value = value
         self.expected = expected
-        super().__init__(f"{self.file}: {key}: got {value!r}; expected {expected}")
+        super().__init__(f"{_cut(self.file, 160)}: {_cut(key, 120)}: got {_cut(repr(value), 1000)}; expected {_cut(expected, 400)}")
 
 
 class SimulationError(EquivBenchError, RuntimeError):

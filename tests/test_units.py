@@ -127,7 +127,7 @@ def test_dimension_parse_rejects_unknown_names(text):
 def test_format_si_reparses_exactly(value, dimension):
     """format_si writes SI base units and repr digits, so parsing it back gives the same float bit for bit (==)."""
     text = format_si(value, dimension)
-    q = parse_quantity(text)
+    q = parse_quantity(text, bounded=False)  # every float, beyond the bounds of physical input
     assert q.value == value
     assert q.dimension == dimension
 
@@ -140,7 +140,7 @@ def test_format_si_reparses_exactly(value, dimension):
 def test_format_si_reparses_exactly_random(value, exps):
     """Random SI values and integer dimensions re-parse exactly (==): SI base units convert with factor 1."""
     d = Dimension(tuple(Fraction(e) for e in exps))
-    q = parse_quantity(format_si(value, d))
+    q = parse_quantity(format_si(value, d), bounded=False)
     assert q.value == value
     assert q.dimension == d
 

@@ -7,6 +7,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from equiv_bench.errors import InputError, OutputExistsError
+from equiv_bench.files import check_output_file, write_text
 from equiv_bench.models import build_xml
 from equiv_bench.similitude.system import load_system
 
@@ -26,14 +27,20 @@ def cmd_build(args: argparse.Namespace) -> int:
         if system.kind != "flexible_link" or args.segments < 1:
             raise InputError("<argument>", "--segments", args.segments, "a whole number >= 1, for a flexible_link system")
         system = replace(system, options=system.options | {"segments": args.segments})
+    if args.output is not None:
+        check_output_file(args.output, force=True, what="model")  # before the work; overwriting is decided below
     xml = build_xml(system)
     if args.output is None:
         print(xml, end="")
         return 0
     out: Path = args.output
-    if out.exists() and out.read_text() != xml and not args.force:
-        raise OutputExistsError(f"{out} exists and differs from the model of {args.system}; pass --force to overwrite it")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(xml)
+    if out.is_file() and not args.force:
+        try:
+            same = out.read_text() == xml
+        except (OSError, UnicodeDecodeError):
+            same = False
+        if not same:
+            raise OutputExistsError(f"{out} exists and differs from the model of {args.system}; pass --force to overwrite it")
+    write_text(out, xml)
     print(f"wrote {out}")
     return 0

@@ -10,6 +10,7 @@ from equiv_bench.commands.render import add_video_options, video_options
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.experiment.runner import RunResult, run
 from equiv_bench.experiment.verdict import CHANNEL_LABELS
+from equiv_bench.files import check_output_dir
 from equiv_bench.output.report import write_run
 from equiv_bench.output.video import RenderUnavailableError, describe, render_result, select_backend
 
@@ -40,11 +41,12 @@ def summary(result: RunResult, folder: Path) -> list[str]:
 
 def cmd_run(args: argparse.Namespace) -> int:
     exp = load_experiment(args.experiment)
+    check_output_dir(args.results / exp.name)  # an unusable results folder fails before the simulation
     options = video_options(args) if args.video or exp.output.video else None
     if options is not None:
         options.check()
         select_backend()  # no OpenGL: fail before simulating
-    result = run(exp)
+    result = run(exp, progress=True)
     folder = write_run(result, args.results)
     video = None
     if options is not None:

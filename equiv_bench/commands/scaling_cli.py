@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import InputError
+from equiv_bench.files import check_output_file, staged_files
 from equiv_bench.mjcf import (
     SCALE_FIELDS,
     CheckResult,
@@ -33,10 +34,10 @@ from equiv_bench.mjcf import (
     parse_numeric_dimensions,
     random_controls,
     resolve_factors,
-    scale_file,
     spec_actuator_units,
 )
 from equiv_bench.mjcf.check import EPS, PROBE
+from equiv_bench.mjcf.transform import scaled_text
 from equiv_bench.output.tables import format_table, print_json
 from equiv_bench.similitude.scaling import NAMED_DIMENSIONS
 
@@ -149,15 +150,22 @@ def factor_table(report: ScaleReport) -> dict[str, object]:
 def cmd_scale(args: argparse.Namespace) -> int:
     choices = _factor_args(args)
     numeric = parse_numeric_dimensions(args.numeric)
+    json_path = Path(args.json) if args.json not in (None, "-") else None
+    check_output_file(args.output, force=args.force, what="scaled model")  # both outputs checked before the work
+    if json_path is not None:
+        check_output_file(json_path, force=True, what="JSON of the scale factors")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        report = scale_file(args.model, args.output, force=args.force, name=args.name, numeric_dimensions=numeric, **choices)  # type: ignore[arg-type]
+        xml, report = scaled_text(args.model, args.output, name=args.name, numeric_dimensions=numeric, **choices)  # type: ignore[arg-type]
     data = factor_table(report) | {"input": str(args.model), "output": str(args.output)}
+    outputs = [args.output] + ([json_path] if json_path is not None else [])
+    with staged_files(*outputs) as temps:  # the model and its JSON appear together, or neither
+        temps[0].write_text(xml)
+        if json_path is not None:
+            temps[1].write_text(json.dumps(data, indent=2) + "\n")
     if args.json == "-":
         print_json(data)
         return 0
-    if args.json:
-        Path(args.json).write_text(json.dumps(data, indent=2) + "\n")
     f = report.factors
     rows = [(k, f.factor(d), 1 / f.factor(d), str(d)) for k, d in NAMED_DIMENSIONS.items()]
     rows += [(f"control {n}", c, 1 / c, str(d)) for n, d, c in report.controls]

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from equiv_bench.errors import InputError, OutputExistsError
+from equiv_bench.errors import InputError
+from equiv_bench.files import check_output_file
 from equiv_bench.output.tables import format_table, print_json
 from equiv_bench.similitude.design import Design, load_design
 from equiv_bench.similitude.pi_groups import pi_groups, system_base
@@ -106,8 +107,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         target = Path(args.write) if args.write else design.output
         if target is None:
             raise InputError(args.design, "output", None, "an output path in the design file, or --write PATH")
-        if target.exists() and not args.force:
-            raise OutputExistsError(f"{target} exists; pass --force to overwrite it")
+        check_output_file(target, force=args.force, what="system file")
     if args.json:
         print_json(data)
     else:

@@ -32,13 +32,13 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from equiv_bench.errors import InputError
-from equiv_bench.similitude.system import read_yaml
+from equiv_bench.similitude.yamlfile import read_yaml
 
 SystemLabel = Literal["system1", "system2"]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class ScaleChoice(_Strict):
@@ -208,6 +208,9 @@ class Simulation(_Strict):
     sample instants only (what a digital controller reads), ``true`` between them too (every
     sample instant is still a row); ``auto`` (default) does the first when the sample instants
     alone give at least 1000 rows (or ``log_samples``, if fewer), else the second."""
+    max_steps: int = Field(default=20_000_000, ge=1)
+    """Budget of physics steps of one run (both systems): a longer run is refused before it starts,
+    with its estimate (a duration of 1e9 s would otherwise run for days)."""
     loop: Literal["auto", "python"] = "auto"
     """``auto``: a plain PD law applied every step runs as MuJoCo actuators (the closed loop in
     MuJoCo's C loop, equal to the Python loop to rounding); ``python``: every law in Python."""

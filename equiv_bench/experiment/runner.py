@@ -17,7 +17,9 @@ Stages, in order (data flows one way):
 from __future__ import annotations
 
 import math
+import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import mujoco
@@ -293,6 +295,17 @@ def prepare(exp: Experiment) -> Prepared:
         duration = tau_end / Omega
         steps[label] = round(duration / h)
         sides[label] = replace(side, gains=gains[label], duration=duration, timestep=h, sample_steps=sample_steps)
+    total = sum(steps.values())
+    if total > exp.simulation.max_steps:
+        each = ", ".join(f"{label} {n:.3g}" for label, n in steps.items())
+        raise InputError(
+            exp.source,
+            "duration",
+            exp.duration.model_dump(exclude_none=True),
+            f"a run within the budget of simulation.max_steps = {exp.simulation.max_steps:.3g} physics steps; this one needs "
+            f"{total:.3g} ({each}; {_human_time(total * SECONDS_PER_STEP)} at {SECONDS_PER_STEP * 1e6:g} us a step): shorten the "
+            "duration, or raise simulation.max_steps if you mean it",
+        )
     # The same logging instants on both systems when their steps scale (then the holds agree
     # too; holds that differ, from an unscaled step in seconds, get the plain stride).
     holds = {s.sample_steps for s in sides.values()}
@@ -366,7 +379,9 @@ def native_pd_reason(prepared: Prepared, side: SideSetup, model: mujoco.MjModel 
     return actuator_reason(model if model is not None else plant_model(side), side.joints)
 
 
-def simulate_side(prepared: Prepared, side: SideSetup, *, loop: str | None = None) -> Trajectory:
+def simulate_side(
+    prepared: Prepared, side: SideSetup, *, loop: str | None = None, progress: Callable[[int], object] | None = None
+) -> Trajectory:
     """Compile the side's own MJCF and run it closed loop.
 
     ``loop``: ``None`` decides by :func:`native_pd_reason`; ``"python"`` forces the law into Python.
@@ -398,6 +413,7 @@ def simulate_side(prepared: Prepared, side: SideSetup, *, loop: str | None = Non
         constant_after=constant_after,
         loop="native_pd" if native else "python",
         joints=side.joints,
+        progress=progress,
     )
 
 
@@ -412,12 +428,33 @@ def evaluate(prepared: Prepared, trajectories: dict[str, Trajectory], wall: dict
     return RunResult(prepared, trajectories, nd, comparison, verdict, differing, wall or {})
 
 
-def run(exp: Experiment) -> RunResult:
-    """Prepare, simulate both systems, evaluate."""
+#: A rough cost of one physics step with its control law (docs/benchmarks.md: 3-8 us on these models).
+SECONDS_PER_STEP = 5e-6
+
+
+def _human_time(seconds: float) -> str:
+    for unit, size in (("years", 3.15e7), ("days", 86400.0), ("hours", 3600.0), ("minutes", 60.0)):
+        if seconds >= size:
+            return f"about {seconds / size:.3g} {unit}"
+    return f"about {seconds:.2g} s"
+
+
+#: Runs of more physics steps than this show a progress bar (on the command line).
+PROGRESS_STEPS = 2_000_000
+
+
+def run(exp: Experiment, *, progress: bool = False) -> RunResult:
+    """Prepare, simulate both systems, evaluate. ``progress``: a bar on stderr for runs of more than
+    :data:`PROGRESS_STEPS` physics steps."""
     prepared = prepare(exp)
+    steps = {label: round(s.duration / s.timestep) for label, s in prepared.sides.items()}
     trajectories, wall = {}, {}
-    for label in LABELS:
-        start = time.perf_counter()
-        trajectories[label] = simulate_side(prepared, prepared.sides[label])
-        wall[label] = time.perf_counter() - start
+    from tqdm import tqdm
+
+    with tqdm(total=sum(steps.values()), desc=exp.name, unit="step", unit_scale=True, file=sys.stderr,
+              disable=not progress or sum(steps.values()) <= PROGRESS_STEPS, mininterval=1.0) as bar:  # fmt: skip
+        for label in LABELS:
+            start = time.perf_counter()
+            trajectories[label] = simulate_side(prepared, prepared.sides[label], progress=bar.update)
+            wall[label] = time.perf_counter() - start
     return evaluate(prepared, trajectories, wall)

@@ -21,6 +21,7 @@ import numpy as np
 
 from equiv_bench.control.base import Controller, Target
 from equiv_bench.control.joints import JointMap
+from equiv_bench.errors import SimulationError
 from equiv_bench.models.timestep import check_healthy, disable_autoreset, stepped_with, warnings_mark
 
 #: Physics steps between divergence checks inside the loop, made at logged rows (a diverged run stops early).
@@ -60,6 +61,28 @@ def _rigid_tip_local(model: mujoco.MjModel) -> tuple[int, int, np.ndarray] | Non
     return site, hub, local
 
 
+def check_output(label: str, u: object, n: int, t: float, where: str) -> None:
+    """A controller's output must be ``n`` finite numbers: one line naming the controller otherwise."""
+    try:
+        arr = np.asarray(u, dtype=float)
+    except (TypeError, ValueError):
+        raise SimulationError(f"{where}: controller {label} returned {str(u)[:80]!r} at t = {t:.6g} s; expected {n} numbers") from None
+    if arr.shape != (n,):
+        raise SimulationError(f"{where}: controller {label} returned {arr.size} values (shape {arr.shape}) at t = {t:.6g} s; expected {n}, one per joint")
+    if not np.isfinite(arr).all():
+        raise SimulationError(f"{where}: controller {label} returned {np.array2string(arr, precision=4)} at t = {t:.6g} s; expected finite values")
+
+
+def check_controls(label: str, model: mujoco.MjModel, data: mujoco.MjData, where: str) -> None:
+    """MuJoCo replaces a non-finite control by zero and only counts a warning: make it an error naming the controller."""
+    bad = data.warning[mujoco.mjtWarning.mjWARN_BADCTRL]
+    if bad.number > 0:
+        raise SimulationError(
+            f"{where}: controller {label} returned a non-finite control (actuator {bad.lastinfo}) by t = {data.time:.6g} s; "
+            "MuJoCo would have applied zero instead"
+        )
+
+
 def simulate(
     model: mujoco.MjModel,
     controller: Controller,
@@ -73,11 +96,16 @@ def simulate(
     constant_after: float | None = None,
     loop: str = "python",
     joints: JointMap | None = None,
+    progress: Callable[[int], object] | None = None,
 ) -> Trajectory:
     """Run ``duration`` seconds from rest at ``q0``; ``reference(t)`` gives the target.
 
     ``constant_after``: the controller's output is the same at every sample from this time (s)
     on, so it is called once at or past it and then held. ``loop`` is recorded in the result.
+    ``progress`` is called with the number of steps done since its last call, every few
+    thousand steps. The controller's output is checked (one finite value per joint) at its first
+    call, and through MuJoCo's bad-control warning at every divergence check: a law that returns
+    NaN would otherwise be replaced by zero torque, silently.
     ``joints``: the controlled joints and their actuators (default: the controller's). The
     logged torque is the generalised actuator force on each controlled joint
     (``qfrc_actuator``: the motor's force times its gear, summed over the joint's actuators).
@@ -118,15 +146,23 @@ def simulate(
     # Control every sample_steps steps and log every log_stride steps, as a plain per-step loop
     # would; the steps in between run in MuJoCo's C loop (mj_step with nstep is exactly nstep
     # calls of mj_step), so a zero-order hold or a sparse log costs no Python per step.
-    j = k = next_sample = next_log = 0
+    j = k = next_sample = next_log = reported = 0
     next_check = _CHECK_EVERY_STEPS
+    label = type(controller).__name__
     while True:
         if k == next_sample:  # the final state too when it is a sample instant (always without a hold)
             t = d.time
-            if views:
-                ctrl_view[:] = controller(t, q_view, qd_view, reference(t), dt)
-            else:
-                d.ctrl[ci] = controller(t, d.qpos[qi], d.qvel[di], reference(t), dt)
+            try:
+                if k == 0:  # the first output is checked whole: shape and values
+                    u = controller(t, d.qpos[qi], d.qvel[di], reference(t), dt)
+                    check_output(label, u, n, t, where)
+                    d.ctrl[ci] = u
+                elif views:
+                    ctrl_view[:] = controller(t, q_view, qd_view, reference(t), dt)
+                else:
+                    d.ctrl[ci] = controller(t, d.qpos[qi], d.qvel[di], reference(t), dt)
+            except ValueError as exc:  # an output that does not fit the controls
+                raise SimulationError(f"{where}: controller {label} returned an output that does not fit its {n} controls at t = {t:.6g} s ({exc})") from None
             next_sample += sample_steps
             if constant_after is not None and t >= constant_after:
                 next_sample = n_steps + 1  # held from here to the end
@@ -151,9 +187,13 @@ def simulate(
             j += 1
             if k == n_steps:
                 break
-            if k >= next_check:
+            if k >= next_check:  # a diverged plant first: its NaN state makes any law's output NaN
                 check_healthy(model, d, where, mark)
+                check_controls(label, model, d, where)
                 next_check = k + _CHECK_EVERY_STEPS
+                if progress is not None:
+                    progress(k - reported)
+                    reported = k
             next_log += log_stride
             k += 1
         else:
@@ -166,6 +206,9 @@ def simulate(
                 step(model, d, stop - k)
             k = stop
     check_healthy(model, d, where, mark)
+    check_controls(label, model, d, where)
+    if progress is not None:
+        progress(n_steps - reported)
     deflection = None
     if hub_R_log is not None and tip_log is not None and hub_x_log is not None:
         # Tip minus the rigid tip, in the hub frame: R^T (tip - hub) - local, row by row. The

@@ -17,7 +17,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from equiv_bench.errors import InputError, OutputExistsError
+from equiv_bench.errors import InputError
+from equiv_bench.files import check_output_file, write_text
 from equiv_bench.mjcf.dimensions import (
     DENSITY,
     SAME_RTOL,
@@ -449,7 +450,7 @@ def scaled_xml(spec: mujoco.MjSpec) -> str:
     return spec.to_xml()
 
 
-def scale_file(
+def scaled_text(
     source: str | Path,
     output: str | Path,
     *,
@@ -457,14 +458,12 @@ def scale_file(
     mass: float | None = None,
     time: float | None = None,
     gravity: float | None = None,
-    force: bool = False,
     name: str | None = None,
     numeric_dimensions: Mapping[str, Dimension] | None = None,
-) -> ScaleReport:
-    """``equiv-bench scale``: read ``source``, transform it by three choices, write ``output``."""
+) -> tuple[str, ScaleReport]:
+    """The MJCF text of ``source`` transformed by three choices, and the report; ``output`` is where
+    it will be written (relative asset directories are made relative to it)."""
     src, out = Path(source), Path(output)
-    if out.exists() and not force:
-        raise OutputExistsError(f"{out} exists; pass --force to overwrite it")
     spec = load_spec(src)
     factors = resolve_factors(length=length, mass=mass, time=time, gravity=gravity, model_gravity=model_gravity(spec))
     model = _compile_quiet(spec.copy(), src)
@@ -484,8 +483,27 @@ def scale_file(
         raise InputError(f"{src} (scaled)", "model", " ".join(str(exc).split()), "a scaled model MuJoCo compiles") from None
     for attr, (absolute, relative) in dirs.items():
         xml = xml.replace(f'{attr}="{absolute}"', f'{attr}="{relative}"')
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(xml)
+    return xml, report
+
+
+def scale_file(
+    source: str | Path,
+    output: str | Path,
+    *,
+    length: float | None = None,
+    mass: float | None = None,
+    time: float | None = None,
+    gravity: float | None = None,
+    force: bool = False,
+    name: str | None = None,
+    numeric_dimensions: Mapping[str, Dimension] | None = None,
+) -> ScaleReport:
+    """``equiv-bench scale``: read ``source``, transform it by three choices, write ``output`` (whole or not at all)."""
+    check_output_file(output, force=force, what="scaled model")
+    xml, report = scaled_text(
+        source, output, length=length, mass=mass, time=time, gravity=gravity, name=name, numeric_dimensions=numeric_dimensions
+    )
+    write_text(output, xml)
     return report
 
 

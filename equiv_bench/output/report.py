@@ -10,18 +10,15 @@ from __future__ import annotations
 import csv
 import json
 import platform
-import shutil
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from equiv_bench.errors import OutputExistsError
 from equiv_bench.experiment.runner import LABELS, RunResult, native_pd_reason
+from equiv_bench.files import new_run_dir, staged_run_dir  # noqa: F401 (where run folders come from)
 from equiv_bench.similitude.pi_groups import pi_groups
 from equiv_bench.similitude.units import format_si
 
@@ -133,37 +130,6 @@ def report_dict(result: RunResult) -> dict[str, Any]:
         "versions": package_versions(),
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
-
-
-def new_run_dir(results_root: Path, experiment: str, prefix: str = "") -> tuple[Path, Path]:
-    """``(temporary dir, final dir)`` for a new run; the final name is never reused.
-
-    ``prefix`` starts the run id (``sensitivity-``, ``sweep-``)."""
-    parent = results_root / experiment
-    parent.mkdir(parents=True, exist_ok=True)
-    stamp = prefix + time.strftime("%Y%m%d-%H%M%S")
-    for i in range(1000):
-        run_id = stamp if i == 0 else f"{stamp}-{i}"
-        final = parent / run_id
-        tmp = parent / f".{run_id}.partial"
-        if final.exists() or tmp.exists():
-            continue
-        tmp.mkdir()
-        return tmp, final
-    raise OutputExistsError(f"no free run id under {parent}")
-
-
-@contextmanager
-def staged_run_dir(results_root: Path, experiment: str, prefix: str = "") -> Iterator[tuple[Path, Path]]:
-    """Yield ``(temporary dir, final dir)``; the temporary one becomes the final one only when
-    the block completes, and is removed on any error, so no half-written result is left."""
-    tmp, final = new_run_dir(results_root, experiment, prefix)
-    try:
-        yield tmp, final
-        tmp.rename(final)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
 
 
 def write_trajectories(result: RunResult, folder: Path) -> list[Path]:

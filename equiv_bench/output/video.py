@@ -22,8 +22,10 @@ import copy
 import importlib
 import math
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from functools import cache
@@ -34,6 +36,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import EquivBenchError, InputError, OutputExistsError
+from equiv_bench.files import output_error
 
 LABELS = ("system1", "system2")
 VIDEO_NAME = "video.mp4"
@@ -416,12 +419,15 @@ def _old_outputs(folder: Path, force: bool) -> list[Path]:
 
 
 def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = VideoOptions(), force: bool = False) -> RenderResult:
-    """Render ``video.mp4`` and ``keyframe_*.png`` of two tracks into ``folder``."""
+    """Render ``video.mp4`` and ``keyframe_*.png`` of two tracks into ``folder``.
+
+    Everything is rendered into a hidden staging folder inside ``folder`` first; the existing
+    video and key frames (with ``force``) are replaced only once the new ones are complete, so a
+    failed render (no OpenGL, a full disk, Ctrl-C) leaves what was there untouched.
+    """
     options.check()
     old = _old_outputs(folder, force)
     backend, gl_class = select_backend()
-    for p in old:
-        p.unlink()
     import imageio_ffmpeg
     import mediapy
     from tqdm import tqdm
@@ -432,16 +438,19 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
     taus = tau_grid(tracks, n)
     poses = [tr.at(taus) for tr in tracks]
     key_idx = sorted({int(i) for i in np.linspace(0, n - 1, options.keyframes).round()}) if options.keyframes else []
-    keyframes: list[Path] = []
-    partial = folder / f".{VIDEO_NAME}.partial.mp4"
+    staged: list[Path] = []
     start = time.perf_counter()
     render_seconds = 0.0
     views: list[_View] = []
     try:
+        stage = Path(tempfile.mkdtemp(prefix=".render-", suffix=".partial", dir=folder))
+    except OSError as exc:
+        raise output_error(folder, exc, "write the video there") from None
+    try:
         for tr in tracks:
             views.append(_View(tr.model, options, gl_class))
         with (
-            mediapy.VideoWriter(partial, shape=layout.shape, fps=options.fps, codec="h264", qp=options.qp) as writer,
+            mediapy.VideoWriter(stage / VIDEO_NAME, shape=layout.shape, fps=options.fps, codec="h264", qp=options.qp) as writer,
             tqdm(total=n, desc=f"render {folder.name}", unit="frame", file=sys.stderr, disable=not options.progress) as bar,
         ):
             for k, tau in enumerate(taus):
@@ -452,19 +461,23 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
                 frame = compose(images, captions, layout)
                 writer.add_image(frame)
                 if k in key_idx:
-                    path = folder / KEYFRAME_PATTERN.format(len(keyframes))
+                    path = stage / KEYFRAME_PATTERN.format(len(staged))
                     mediapy.write_image(path, frame)
-                    keyframes.append(path)
+                    staged.append(path)
                 bar.update()
-        partial.rename(folder / VIDEO_NAME)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        for p in keyframes:
-            p.unlink(missing_ok=True)
-        raise
+        # Complete: replace the old outputs by the new ones.
+        for p in old:
+            p.unlink()
+        keyframes = [folder / p.name for p in staged]
+        for p, final in zip(staged, keyframes, strict=True):
+            p.replace(final)
+        (stage / VIDEO_NAME).replace(folder / VIDEO_NAME)
+    except OSError as exc:
+        raise output_error(folder, exc, "write the video") from None
     finally:
         for view in views:
             view.close()
+        shutil.rmtree(stage, ignore_errors=True)
     return RenderResult(folder / VIDEO_NAME, keyframes, n, options.fps, layout, backend, taus, render_seconds, time.perf_counter() - start)
 
 

@@ -30,8 +30,9 @@ from pathlib import Path
 from equiv_bench.errors import InputError
 from equiv_bench.similitude.pi_groups import matrix_rank, pi_groups, solve_exact, system_base
 from equiv_bench.similitude.scaling import ScaleFactors
-from equiv_bench.similitude.system import ControllerGains, System, check_keys, load_system, read_yaml, system_from_dict
+from equiv_bench.similitude.system import ControllerGains, System, check_keys, load_system, system_from_dict
 from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
+from equiv_bench.similitude.yamlfile import file_kind, read_yaml
 
 DESIGN_KEYS = ("system", "name", "fix", "add", "base", "output", "description")
 
@@ -133,6 +134,9 @@ def load_design(path: str | Path) -> Design:
     """Load a design file, load its system 1, and design system 2."""
     p = Path(path)
     data = read_yaml(p)
+    kind = file_kind(data)
+    if kind in ("system", "experiment"):
+        raise InputError(p, "<file>", str(p), f"a design file (system, name, fix); this is a {kind} file")
     check_keys(data, DESIGN_KEYS, p)
     for key in ("system", "name", "fix"):
         if key not in data:

@@ -39,6 +39,7 @@ from equiv_bench.similitude.parameters import (
     find_spec,
 )
 from equiv_bench.similitude.units import Dimension, Quantity, format_si, parse_quantity
+from equiv_bench.similitude.yamlfile import file_kind, read_yaml
 
 SYSTEM_KEYS = ("kind", "name", "description", "parameters", "controller", "base", "options")
 CONTROLLER_KEYS = ("kind", "gains")
@@ -126,29 +127,13 @@ class System:
         return out
 
     def write(self, path: str | Path) -> None:
-        """Write as a system file (YAML)."""
-        Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
+        """Write as a system file (YAML), whole or not at all (:func:`equiv_bench.files.write_text`)."""
+        from equiv_bench.files import write_text
+
+        write_text(path, yaml.safe_dump(self.to_dict(), sort_keys=False))
 
 
 # --------------------------------------------------------------------- loading
-def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping, turning a missing file or a YAML syntax error into an InputError."""
-    p = Path(path)
-    try:
-        data = yaml.safe_load(p.read_text())
-    except FileNotFoundError:
-        raise InputError(p, "<file>", str(p), "an existing YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:  # a directory, no permission, not UTF-8 text
-        raise InputError(p, "<file>", str(p), f"a readable UTF-8 YAML file ({type(exc).__name__})") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else "<file>"
-        raise InputError(p, where, getattr(exc, "problem", str(exc)), "valid YAML") from None
-    if not isinstance(data, dict):
-        raise InputError(p, "<top level>", type(data).__name__, "a mapping of keys to values")
-    return data
-
-
 def check_keys(data: Mapping[str, Any], allowed: tuple[str, ...], file: str | Path, prefix: str = "") -> None:
     """Unknown keys are errors that name the key and list the allowed ones."""
     for key in data:
@@ -158,7 +143,12 @@ def check_keys(data: Mapping[str, Any], allowed: tuple[str, ...], file: str | Pa
 
 def load_system(path: str | Path) -> System:
     """Load and validate a system file."""
-    return system_from_dict(read_yaml(path), source=str(path))
+    data = read_yaml(path)
+    kind = file_kind(data)
+    if kind in ("design", "experiment"):
+        use = "its system 2 is written by 'equiv-bench design --write'" if kind == "design" else "run it with 'equiv-bench run'"
+        raise InputError(path, "<file>", str(path), f"a system file (kind, name, parameters); this is a {kind} file ({use})")
+    return system_from_dict(data, source=str(path))
 
 
 def system_from_dict(data: Mapping[str, Any], source: str = "<memory>") -> System:

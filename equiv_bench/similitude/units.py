@@ -121,14 +121,50 @@ def _dimension_of(q: pint.Quantity, file: str | Path | None, key: str, text: obj
 _TOKEN = re.compile(r"\d+\.?\d*(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?|[A-Za-z_][A-Za-z_0-9]*|\*\*|\S")
 
 
+#: Longest quantity text accepted (a value with a unit is short; longer text is a mistake).
+MAX_TEXT = 200
+#: Largest exponent written after ``^`` or ``**`` (``m^2``, ``s^-3``): pint would evaluate any power.
+MAX_EXPONENT = 12
+#: Magnitudes of a quantity in SI, outside which it is refused (beyond any physical arm, and
+#: small enough that products of a few parameters stay finite in double precision).
+MAX_MAGNITUDE, MIN_MAGNITUDE = 1e30, 1e-30
+
+
+def _check_exponents(tokens: list[str], text: str, file: str | Path | None, key: str) -> None:
+    """Each ``^`` or ``**`` is followed by one small number (``m^2``, ``s**-1``, ``m^(1/2)``), never by another power."""
+    for i, t in enumerate(tokens):
+        if t not in ("^", "**"):
+            continue
+        rest = tokens[i + 1 :]
+        if rest[:1] in (["-"], ["+"]):
+            rest = rest[1:]
+        inner = rest[1:]
+        if inner[:1] in (["-"], ["+"]):
+            inner = inner[1:]
+        if rest[:1] == ["("] and len(inner) >= 4 and inner[1] == "/" and inner[3] == ")":
+            exponent, after = [inner[0], inner[2]], inner[4:]
+        else:
+            exponent, after = rest[:1], rest[1:]
+        try:
+            values = [float(e) for e in exponent]
+        except ValueError:
+            values = []
+        if not values or any(abs(v) > MAX_EXPONENT for v in values) or after[:1] in (["^"], ["**"]):
+            raise InputError(file, key, text, f"a unit whose powers are single numbers of at most {MAX_EXPONENT}, e.g. 'm/s^2' or 'kg*m^2'")
+
+
 def _check_written_form(text: str, file: str | Path | None, key: str) -> None:
-    """Reject what pint would silently multiply: ``'60 kg 3'`` (180 kg), ``'60 kg, 3'``, a bare ``'kg'``.
+    """Reject what pint would silently multiply: ``'60 kg 3'`` (180 kg), ``'60 kg, 3'``, a bare ``'kg'``;
+    and what it would take forever to evaluate (``'9**9**9 kg'``, a text of thousands of characters).
 
     A number may start the text or follow an operator or an opening parenthesis (or be the
     ``1`` of a reciprocal unit such as ``1/s``); a unit
     expression must come with a number (``pi`` counts as one).
     """
+    if len(text) > MAX_TEXT:
+        raise InputError(file, key, text, f"a number with a unit, at most {MAX_TEXT} characters")
     tokens = _TOKEN.findall(text)
+    _check_exponents(tokens, text, file, key)
     if not any(t[0].isdigit() or t[0] == "." or t == "pi" for t in tokens):
         raise InputError(file, key, text, "a number with a unit, e.g. '60 kg' (no number was given)")
     previous = None
@@ -142,10 +178,13 @@ def _check_written_form(text: str, file: str | Path | None, key: str) -> None:
         previous = t
 
 
-def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "value") -> Quantity:
+def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "value", bounded: bool = True) -> Quantity:
     """Parse ``"0.72 kg*cm^2"`` (or a bare number, which is dimensionless) into SI.
 
-    Raises :class:`InputError` naming ``file`` and ``key`` when the text is not a quantity.
+    Raises :class:`InputError` naming ``file`` and ``key`` when the text is not a quantity, or
+    (``bounded``, the default for every input) when its SI magnitude is outside
+    ``[MIN_MAGNITUDE, MAX_MAGNITUDE]`` (and not 0): no arm has such a value, and products of a few
+    parameters would overflow.
     """
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise InputError(file, key, text, "a number with a unit, e.g. '60 kg' or '1.64 m/s^2'")
@@ -160,6 +199,8 @@ def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "
         raise InputError(file, key, text, f"a number with a unit pint understands ({str(exc) or type(exc).__name__})") from None
     if not math.isfinite(magnitude):
         raise InputError(file, key, text, "a finite number")
+    if bounded and magnitude != 0 and not MIN_MAGNITUDE <= abs(magnitude) <= MAX_MAGNITUDE:
+        raise InputError(file, key, text, f"a value between {MIN_MAGNITUDE:g} and {MAX_MAGNITUDE:g} in SI units (or 0), got {magnitude:.3g}")
     return Quantity(magnitude, _dimension_of(q, file, key, text), str(text))
 
 

@@ -1,0 +1,182 @@
+"""Writing files so that nothing is lost and nothing is half-true.
+
+Every output is written to a temporary name beside its destination and renamed into place only
+when complete (:func:`atomic_path`, :func:`write_text`); a folder of results is built the same
+way (:func:`equiv_bench.output.report.staged_run_dir`). An existing file is replaced only by a
+complete new one. Any :class:`OSError` (a missing or read-only directory, a destination that is
+a directory, a full disk) becomes one :class:`OutputError` naming the path and the reason, and
+what was half-written is removed. :func:`check_output_file` and :func:`check_output_dir` test a
+destination before the work starts, so a run does not simulate for minutes and then fail to write.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import shutil
+import tempfile
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from equiv_bench.errors import EquivBenchError
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+#: Permissions of a new file (what ``open`` would give it): temporary files start private.
+FILE_MODE = 0o666 & ~_umask()
+
+
+class OutputError(EquivBenchError, OSError):
+    """An output path cannot be written (one line: the path and why)."""
+
+
+def reason(exc: OSError) -> str:
+    """The operating system's words for an error, e.g. 'Permission denied'."""
+    if exc.errno == errno.ENOSPC:
+        return "no space left on the device"
+    return exc.strerror or type(exc).__name__
+
+
+def output_error(path: str | Path, exc: OSError, what: str = "write") -> OutputError:
+    where = exc.filename if isinstance(exc.filename, str) and exc.filename else str(path)
+    return OutputError(f"{where}: cannot {what} ({reason(exc)})")
+
+
+def check_output_dir(folder: str | Path, what: str = "results folder") -> Path:
+    """Check that ``folder`` can take new files: it is a writable folder, or can be created in one.
+
+    Nothing is created: the nearest existing ancestor must be a folder that accepts a file (tried
+    with a probe file, removed at once), and nothing on the way may be a file.
+    """
+    folder = Path(folder)
+    existing = folder
+    while not existing.exists():
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if not existing.is_dir():
+        culprit = "it" if existing == folder else str(existing)
+        raise OutputError(f"{folder}: cannot use as the {what} ({culprit} is a file, not a folder)")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".equiv-bench-probe-", dir=existing)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        where = folder if existing == folder else f"{folder} (in {existing})"
+        raise OutputError(f"{where}: cannot write the {what} there ({reason(exc)})") from None
+    return folder
+
+
+def check_output_file(path: str | Path, *, force: bool = False, what: str = "output file") -> Path:
+    """Check before the work that ``path`` can be written: not a folder, its folder writable, not there unless ``force``."""
+    from equiv_bench.errors import OutputExistsError
+
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{path}: cannot write the {what} (it is a folder)")
+    if path.exists() and not force:
+        raise OutputExistsError(f"{path} exists; pass --force to overwrite it")
+    check_output_dir(path.parent, f"folder of the {what}")
+    return path
+
+
+def _temp_beside(path: Path) -> Path:
+    """An empty temporary file in ``path``'s folder (created if missing), keeping its suffix."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".partial{path.suffix}", dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise output_error(path, exc) from None
+    return Path(name)
+
+
+@contextmanager
+def staged_files(*paths: str | Path) -> Iterator[list[Path]]:
+    """Temporary paths beside each of ``paths``; when the block succeeds every one replaces its
+    destination, and not before all are complete (a failure in the second leaves neither, and the
+    first one's old file untouched). On any error the temporary files are removed.
+
+    The temporary names keep the suffix (``.png``, ``.npz``), so writers that choose a format by
+    it (matplotlib, numpy) write the right one.
+    """
+    targets = [Path(p) for p in paths]
+    temps: list[Path] = []
+    try:
+        for path in targets:
+            temps.append(_temp_beside(path))
+        yield temps
+        for tmp in temps:
+            os.chmod(tmp, FILE_MODE)
+        for path, tmp in zip(targets, temps, strict=True):
+            os.replace(tmp, path)
+    except OSError as exc:
+        culprit = next((p for p, t in zip(targets, temps, strict=False) if t.exists()), targets[0])
+        raise output_error(culprit, exc) from None
+    finally:
+        for tmp in temps:
+            tmp.unlink(missing_ok=True)
+
+
+@contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success it replaces ``path``, on any error it is removed."""
+    with staged_files(path) as (tmp,):
+        yield tmp
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (complete or not at all)."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
+
+
+def new_run_dir(results_root: Path, experiment: str, prefix: str = "") -> tuple[Path, Path]:
+    """``(temporary dir, final dir)`` for a new run under ``results_root/experiment``; the final
+    name is never reused (an earlier result is never overwritten). ``prefix`` starts the run id
+    (``sensitivity-``, ``sweep-``)."""
+    from equiv_bench.errors import OutputExistsError
+
+    parent = check_output_dir(Path(results_root) / experiment)
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise output_error(parent, exc, "create the results folder") from None
+    stamp = prefix + time.strftime("%Y%m%d-%H%M%S")
+    for i in range(1000):
+        run_id = stamp if i == 0 else f"{stamp}-{i}"
+        final = parent / run_id
+        tmp = parent / f".{run_id}.partial"
+        if final.exists() or tmp.exists():
+            continue
+        try:
+            tmp.mkdir()
+        except OSError as exc:
+            raise output_error(tmp, exc, "create the run folder") from None
+        return tmp, final
+    raise OutputExistsError(f"no free run id under {parent}")
+
+
+@contextmanager
+def staged_run_dir(results_root: Path, experiment: str, prefix: str = "") -> Iterator[tuple[Path, Path]]:
+    """Yield ``(temporary dir, final dir)``; the temporary one becomes the final one only when the
+    block completes, and is removed on any error or signal, so no half-written result is left.
+    An :class:`OSError` inside (a full disk) becomes an :class:`OutputError` naming the folder."""
+    tmp, final = new_run_dir(results_root, experiment, prefix)
+    try:
+        yield tmp, final
+        tmp.rename(final)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise output_error(final, exc, "write the run folder") from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
