@@ -49,28 +49,32 @@ def output_error(path: str | Path, exc: OSError, what: str = "write") -> OutputE
     return OutputError(f"{where}: cannot {what} ({reason(exc)})")
 
 
-def check_output_dir(folder: str | Path, what: str = "results folder") -> Path:
-    """Check that ``folder`` can take new files: it is a writable folder, or can be created in one.
+def _folder_problem(folder: Path) -> str | None:
+    """Why ``folder`` cannot take a new file (``None`` if it can), creating nothing.
 
-    Nothing is created: the nearest existing ancestor must be a folder that accepts a file (tried
-    with a probe file, removed at once), and nothing on the way may be a file.
+    The nearest existing ancestor must be a folder that accepts a file (tried with a probe file,
+    removed at once), and nothing on the way may be a file.
     """
-    folder = Path(folder)
     existing = folder
-    while not existing.exists():
-        if existing.parent == existing:
-            break
+    while not existing.exists() and existing.parent != existing:
         existing = existing.parent
     if not existing.is_dir():
-        culprit = "it" if existing == folder else str(existing)
-        raise OutputError(f"{folder}: cannot use as the {what} ({culprit} is a file, not a folder)")
+        return f"{existing} is a file, not a folder"
     try:
         fd, probe = tempfile.mkstemp(prefix=".equiv-bench-probe-", dir=existing)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        where = folder if existing == folder else f"{folder} (in {existing})"
-        raise OutputError(f"{where}: cannot write the {what} there ({reason(exc)})") from None
+        return f"{existing} is not writable: {reason(exc)}"
+    return None
+
+
+def check_output_dir(folder: str | Path, what: str = "results folder") -> Path:
+    """Check that ``folder`` can take new files (it is a writable folder, or can be created in one)."""
+    folder = Path(folder)
+    problem = _folder_problem(folder)
+    if problem is not None:
+        raise OutputError(f"{folder}: cannot use as the {what} ({problem})")
     return folder
 
 
@@ -83,7 +87,9 @@ def check_output_file(path: str | Path, *, force: bool = False, what: str = "out
         raise OutputError(f"{path}: cannot write the {what} (it is a folder)")
     if path.exists() and not force:
         raise OutputExistsError(f"{path} exists; pass --force to overwrite it")
-    check_output_dir(path.parent, f"folder of the {what}")
+    problem = _folder_problem(path.parent)
+    if problem is not None:
+        raise OutputError(f"{path}: cannot write the {what} ({problem})")
     return path
 
 

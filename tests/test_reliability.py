@@ -1,0 +1,222 @@
+"""Nothing lost, nothing half-true (issue 13): every output path, overwrite, garbage result,
+ambiguity, hang and overflow ends in one line and exit 2, leaving what was there before intact.
+
+Read-only destinations are real: ``/sys`` refuses new files even to root (the CI user). A full
+disk is simulated by making the rename of a finished file fail with ENOSPC.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import EXPERIMENTS, ROOT
+
+from equiv_bench.cli import main
+
+READ_ONLY = Path("/sys/equiv-bench-test")  # a folder no process may create files in
+MOON = EXPERIMENTS / "systems" / "rigid_arm_moon.yaml"
+DESIGN = EXPERIMENTS / "designs" / "rigid_arm_earth.yaml"
+
+
+def one_line(capsys: pytest.CaptureFixture[str], *argv: object) -> str:
+    """Run the CLI in-process: exit 2, exactly one line on stderr, no traceback."""
+    rc = main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert err.count("\n") == 1 and err.startswith("equiv-bench: error: ") and "Traceback" not in err, err
+    return err
+
+
+def leftovers(folder: Path) -> list[Path]:
+    return [p for p in folder.rglob("*") if ".partial" in p.name or p.name.startswith(".equiv-bench-probe")]
+
+
+def short_experiment(tmp_path: Path, name: str = "short", **changes: object) -> Path:
+    """The VI.A sliding-mode experiment, 0.2 s of the Earth arm, absolute paths."""
+    data = yaml.safe_load((EXPERIMENTS / "rigid_arm_sliding_mode.yaml").read_text())
+    data |= {"name": name, "system1": str(MOON), "system2": {"design": str(DESIGN)}, "duration": {"system2": "0.2 s"}} | changes
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+# ------------------------------------------------------------------ output paths
+@pytest.mark.parametrize("target", ["onto_folder", "read_only", "parent_is_file"])
+def test_design_write_to_a_bad_path_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], target: str) -> None:
+    (tmp_path / "afile").write_text("x")
+    path = {"onto_folder": tmp_path, "read_only": READ_ONLY / "earth.yaml", "parent_is_file": tmp_path / "afile" / "earth.yaml"}[target]
+    err = one_line(capsys, "design", DESIGN, "--write", path, "--force")
+    assert str(path if target != "parent_is_file" else tmp_path / "afile") in err
+    assert leftovers(tmp_path) == []
+
+
+def test_design_write_into_a_missing_folder_creates_it(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "new" / "deeper" / "earth.yaml"
+    assert main(["design", str(DESIGN), "--write", str(out)]) == 0
+    assert yaml.safe_load(out.read_text())["name"] == "earth_arm"
+
+
+@pytest.mark.parametrize("results", ["a_file", "read_only"])
+def test_run_results_unusable_fails_before_simulating(tmp_path: Path, capsys: pytest.CaptureFixture[str], results: str) -> None:
+    (tmp_path / "a_file").write_text("x")
+    root = tmp_path / "a_file" if results == "a_file" else READ_ONLY
+    long_run = short_experiment(tmp_path, duration={"system2": "5 s"})
+    start = time.process_time()
+    err = one_line(capsys, "run", long_run, "--results", root)
+    assert time.process_time() - start < 1.0, "the results folder is checked before the simulation"
+    assert "results folder" in err and str(root) in err
+
+
+def test_run_on_a_full_disk_leaves_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """ENOSPC while the run folder is written: one line naming the folder, no half-written folder."""
+    exp = short_experiment(tmp_path)
+
+    def full(self: Path, *args: object, **kwargs: object) -> int:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self))
+
+    monkeypatch.setattr(Path, "write_text", full)
+    err = one_line(capsys, "run", exp, "--results", tmp_path / "results")
+    assert "no space left" in err
+    assert not list((tmp_path / "results").rglob("report.json")) and leftovers(tmp_path) == []
+
+
+@pytest.mark.parametrize("where", ["parent_is_file", "read_only"])
+def test_scale_output_to_a_bad_path_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], where: str) -> None:
+    (tmp_path / "afile").write_text("x")
+    out = tmp_path / "afile" / "o.xml" if where == "parent_is_file" else READ_ONLY / "o.xml"
+    one_line(capsys, "scale", ROOT / "models" / "arm6.xml", "-o", out, "--length", 2, "--mass", 8, "--time", 3)
+    assert leftovers(tmp_path) == []
+
+
+def test_scale_json_unwritable_leaves_no_model_behind(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The model and its JSON appear together or not at all."""
+    out = tmp_path / "o.xml"
+    one_line(capsys, "scale", ROOT / "models" / "arm6.xml", "-o", out, "--length", 2, "--mass", 8, "--time", 3, "--json", READ_ONLY / "f.json")
+    assert not out.exists() and leftovers(tmp_path) == []
+    # a missing folder for the JSON is created, and both are written
+    assert main(["scale", str(ROOT / "models" / "arm6.xml"), "-o", str(out), "--length", "2", "--mass", "8", "--time", "3",
+                 "--json", str(tmp_path / "new" / "f.json")]) == 0  # fmt: skip
+    assert out.is_file() and (tmp_path / "new" / "f.json").is_file()
+
+
+# ------------------------------------------------------------------ overwrites that destroy
+@pytest.mark.render
+def test_failed_render_force_leaves_the_old_video(tmp_path: Path) -> None:
+    """render --force with an OpenGL platform that cannot start: one line, the old video and key frames untouched."""
+    env = os.environ | {"MUJOCO_GL": "egl"}
+    run = [sys.executable, "-m", "equiv_bench.cli", "run", str(short_experiment(tmp_path)), "--results", str(tmp_path / "r"), "--video",
+           "--seconds", "0.2", "--fps", "10", "--keyframes", "2"]  # fmt: skip
+    assert subprocess.run(run, env=env, capture_output=True, text=True).returncode == 0
+    (folder,) = (tmp_path / "r" / "short").iterdir()
+    before = {p.name: p.read_bytes() for p in folder.iterdir() if p.suffix in (".mp4", ".png") and p.name.startswith(("video", "keyframe"))}
+    assert "video.mp4" in before
+    env_bad = {k: v for k, v in os.environ.items() if k != "DISPLAY"} | {"MUJOCO_GL": "glx"}
+    proc = subprocess.run([sys.executable, "-m", "equiv_bench.cli", "render", str(folder), "--force"], env=env_bad, capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+    after = {p.name: p.read_bytes() for p in folder.iterdir() if p.name in before}
+    assert after == before and leftovers(folder) == []
+
+
+# ------------------------------------------------------------------ results from garbage
+LAWS = """
+    import numpy as np
+    from equiv_bench.control.pd import PD
+
+
+    class NaNLaw(PD):
+        def torque(self, t, q, qd, target, dt):
+            return np.full(self.n_joints, np.nan)
+
+
+    class LateNaN(PD):
+        def torque(self, t, q, qd, target, dt):
+            return super().torque(t, q, qd, target, dt) * (np.nan if t > 0.05 else 1.0)
+
+
+    class Seven(PD):
+        def torque(self, t, q, qd, target, dt):
+            return np.zeros(7)
+"""
+
+
+@pytest.mark.parametrize(("law", "words"), [("NaNLaw", "finite"), ("LateNaN", "non-finite control"), ("Seven", "7 values")])
+def test_a_controller_returning_garbage_is_one_line_and_no_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, law: str, words: str
+) -> None:
+    (tmp_path / "bad_laws.py").write_text(textwrap.dedent(LAWS))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    controller = {"kind": f"bad_laws:{law}", "designed_on": "system2", "gains": {"Kp": "400 N*m/rad", "Kd": "60 N*m*s/rad"}}
+    err = one_line(capsys, "run", short_experiment(tmp_path, controller=controller), "--results", tmp_path / "r")
+    assert law in err and words in err and " t = " in err
+    assert not (tmp_path / "r").exists()
+
+
+# ------------------------------------------------------------------ silent ambiguity
+def test_duplicate_keys_name_both_lines(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    text = MOON.read_text().replace("  m1: 60 kg\n", "  m1: 60 kg\n  m1: 6 kg\n")
+    assert text.count("m1:") == 2
+    (tmp_path / "dup.yaml").write_text(text)
+    err = one_line(capsys, "pi-groups", tmp_path / "dup.yaml")
+    line2 = text.splitlines().index("  m1: 6 kg") + 1
+    assert f"line {line2}" in err and f"line {line2 - 1}" in err and "'m1'" in err
+    exp = short_experiment(tmp_path)
+    exp.write_text(exp.read_text() + "tolerance: 1.0e-3\n")
+    assert "'tolerance'" in one_line(capsys, "run", exp, "--results", tmp_path / "r")
+
+
+def test_a_design_given_as_a_system_file_says_so(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    data = yaml.safe_load(DESIGN.read_text()) | {"system": str(DESIGN)}
+    (tmp_path / "d.yaml").write_text(yaml.safe_dump(data))
+    assert "this is a design file" in one_line(capsys, "design", tmp_path / "d.yaml")
+
+
+# ------------------------------------------------------------------ inputs that hang
+def bomb(levels: int, width: int = 9) -> str:
+    lines = ["a0: &a0 [" + ", ".join(["lol"] * width) + "]"]
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * width) + "]" for i in range(1, levels)]
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("levels", [5, 9])
+def test_alias_bombs_are_refused_quickly(tmp_path: Path, capsys: pytest.CaptureFixture[str], levels: int) -> None:
+    (tmp_path / "bomb.yaml").write_text(bomb(levels))
+    start = time.monotonic()
+    err = one_line(capsys, "pi-groups", tmp_path / "bomb.yaml")
+    assert time.monotonic() - start < 5 and len(err) < 1600
+
+
+def test_a_power_tower_unit_is_refused_quickly(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "s.yaml").write_text(MOON.read_text().replace("m1: 60 kg", "m1: 9**9**9 kg"))
+    start = time.monotonic()
+    assert "powers" in one_line(capsys, "pi-groups", tmp_path / "s.yaml")
+    assert time.monotonic() - start < 5
+
+
+def test_a_run_above_the_step_budget_is_refused_with_its_estimate(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    err = one_line(capsys, "run", short_experiment(tmp_path, duration={"system2": "1e9 s"}), "--results", tmp_path / "r")
+    assert "simulation.max_steps" in err and "needs 9.28e+12" in err and "years" in err
+
+
+# ------------------------------------------------------------------ values that overflow
+@pytest.mark.parametrize(("key", "value", "words"), [("l1", "1e300 m", "between 1e-30"), ("J1yy", "1e300 kg*m^2", "between 1e-30"),
+                                                     ("m2", "1e-29 kg", "MuJoCo can compile")])  # fmt: skip
+def test_values_that_overflow_are_one_error_naming_the_parameter(tmp_path: Path, capsys: pytest.CaptureFixture[str], key: str, value: str, words: str) -> None:
+    data = yaml.safe_load(MOON.read_text())
+    data["parameters"][key] = value
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(data))
+    err = one_line(capsys, "build", tmp_path / "s.yaml", "-o", tmp_path / "m.xml")
+    assert key in err and words in err and not (tmp_path / "m.xml").exists()
+
+
+def test_an_infinite_duration_is_one_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    exp = short_experiment(tmp_path)
+    exp.write_text(exp.read_text().replace("system2: 0.2 s", "tau: .inf"))
+    assert "finite" in one_line(capsys, "run", exp, "--results", tmp_path / "r")
