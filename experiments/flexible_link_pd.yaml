@@ -16,3 +16,4 @@ duration: {system1: 6 s}
 simulation: {timestep: model}
 tolerance: 1e-7
 expect_equivalent: true
+paper_figures: {tip_deflection: "Fig. 5", tip_position: "Fig. 6", torques: "Fig. 7"}   # the plots that reproduce the paper's figures (named in their captions)

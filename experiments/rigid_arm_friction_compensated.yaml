@@ -21,3 +21,4 @@ reference:
 duration: {system2: 5 s}
 tolerance: 1e-6
 expect_equivalent: motion   # the motion agrees; the actuators deliver the compensation effort
+paper_figures: {angles: "Fig. 9", compensation: "Fig. 10"}   # the plots that reproduce the paper's figures (named in their captions)

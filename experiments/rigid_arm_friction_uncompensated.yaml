@@ -21,3 +21,4 @@ reference:
 duration: {system2: 5 s}
 tolerance: 1e-6
 expect_equivalent: false
+paper_figures: {angles: "Fig. 8"}   # the plots that reproduce the paper's figures (named in their captions)

@@ -16,3 +16,4 @@ duration: {system2: 5 s}
 simulation: {timestep: model}
 tolerance: 1e-9
 expect_equivalent: true
+paper_figures: {angles: "Fig. 3", torques_dimensional: "Fig. 4"}   # the plots that reproduce the paper's figures (named in their captions)

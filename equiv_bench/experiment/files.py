@@ -266,6 +266,12 @@ class Experiment(_Strict):
     output: Output = Output()
     tolerances: Tolerances | None = None
     """Manufacturing tolerances for ``equiv-bench sweep``."""
+    paper_figures: dict[Literal["angles", "torques", "torques_dimensional", "error", "compensation", "tip_deflection", "tip_position"], str] = Field(
+        default_factory=dict
+    )
+    """Plots of this run that reproduce a paper's figures, by plot name (``angles``, ``torques``,
+    ``torques_dimensional``, ``error``, ``compensation``, ``tip_deflection``, ``tip_position``):
+    the figure is named in the plot's caption in the report (never in its title)."""
     # Set by the loader, not the file:
     source: str = Field(default="<memory>", exclude=True)
 

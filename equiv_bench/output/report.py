@@ -102,6 +102,8 @@ def report_dict(result: RunResult) -> dict[str, Any]:
                 "nominal": s.nominal.name if s.nominal is not None else s.model.name.removesuffix("_as_built"),  # type: ignore[union-attr]
                 "as_built_differs_from_nominal": s.as_built_differs,
                 "parameters": s.plant.to_dict()["parameters"] if s.plant is not None else None,
+                "parameters_as_written": {k: q.text for k, q in s.plant.parameters.items()} if s.plant is not None else None,
+                "gravity": s.gravity,
                 "model_errors": s.model.errors if s.model is not None else None,
                 "joints": list(s.joints.names),
                 "actuation": s.model.actuation if s.model is not None else "motors",
@@ -129,6 +131,7 @@ def report_dict(result: RunResult) -> dict[str, Any]:
         "settings": exp.model_dump(mode="json"),
         "versions": package_versions(),
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "created_unix": time.time(),
     }
 
 
@@ -171,7 +174,7 @@ def write_run(result: RunResult, results_root: Path) -> Path:
     """Write the whole run folder; returns its final path."""
     exp = result.prepared.experiment
     with staged_run_dir(results_root, exp.name) as (tmp, final):
-        (tmp / "report.json").write_text(json.dumps(report_dict(result), indent=2) + "\n")
+        report = report_dict(result)
         for label, side in result.prepared.sides.items():
             (tmp / f"{label}.xml").write_text(side.xml)
         if exp.output.trajectories:
@@ -179,5 +182,12 @@ def write_run(result: RunResult, results_root: Path) -> Path:
         if exp.output.plots:
             from equiv_bench.output.plots import write_plots
 
-            write_plots(result, tmp)
+            report["plots"] = [
+                {"file": p.path.name, "caption": p.caption, "paper_figure": p.paper_figure} for p in write_plots(result, tmp)
+            ]
+        (tmp / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+        from equiv_bench.output.html import write_index, write_run_page
+
+        write_run_page(tmp)
+    write_index(results_root)
     return final

@@ -482,15 +482,24 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
 
 
 def render_run(folder: Path, options: VideoOptions = VideoOptions(), force: bool = False) -> RenderResult:
-    """Render a run folder's ``video.mp4`` and key frames from its own models and trajectories."""
+    """Render a run folder's ``video.mp4`` and key frames from its own models and trajectories;
+    the folder's report.html then shows them."""
     folder = Path(folder)
     tracks = load_tracks(folder)
-    return render_tracks(tracks, folder, options, force)
+    return _with_page(render_tracks(tracks, folder, options, force), folder)
 
 
 def render_result(result: Any, folder: Path, options: VideoOptions = VideoOptions(), force: bool = False) -> RenderResult:
     """Render a freshly written run (``equiv-bench run --video``) from the in-memory result."""
-    return render_tracks(tracks_from_result(result), Path(folder), options, force)
+    return _with_page(render_tracks(tracks_from_result(result), Path(folder), options, force), Path(folder))
+
+
+def _with_page(res: RenderResult, folder: Path) -> RenderResult:
+    if (folder / "report.json").is_file():
+        from equiv_bench.output.html import write_run_page
+
+        write_run_page(folder)
+    return res
 
 
 def describe(res: RenderResult) -> list[str]:

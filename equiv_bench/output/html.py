@@ -1,0 +1,230 @@
+"""Self-contained HTML pages that people read: one per run, and ``results/index.html``.
+
+A page opens from disk with no network: the CSS is inline and the plots are embedded (PNG as
+``data:`` URIs); the video, when there is one, is linked beside the page by a relative path, so a
+copied run folder still works on another machine. Templates are jinja2 files in
+``equiv_bench/output/templates`` (autoescaped). The page holds the verdict banner, every channel
+against its tolerance, the plots (with the paper's figure numbers in their captions where the
+experiment declares them), the experiment's settings, both systems' parameters as written, the
+pi groups side by side with those that differ highlighted (or, for MJCF arms, the model fields
+that break the scale), the scale factors and the files of the run.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+from collections.abc import Mapping
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import jinja2
+
+from equiv_bench.files import write_text
+
+#: The page of a run folder.
+PAGE = "report.html"
+#: The listing of every result under a results root.
+INDEX = "index.html"
+
+
+@cache
+def environment() -> jinja2.Environment:
+    """The templates, autoescaped (a name or a value from a file cannot inject markup)."""
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(Path(__file__).with_name("templates")),
+        autoescape=jinja2.select_autoescape(("html",)),
+        undefined=jinja2.StrictUndefined,
+    )
+
+
+def data_uri(path: Path, mime: str = "image/png") -> str:
+    """A file as a ``data:`` URI, so the page needs nothing beside it."""
+    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def human_size(n: int) -> str:
+    for unit in ("B", "kB", "MB", "GB"):
+        if n < 1000 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000  # type: ignore[assignment]
+    return f"{n} B"
+
+
+def banner(equivalent: bool, motion: bool) -> dict[str, str]:
+    if equivalent:
+        return {"head": "EQUIVALENT", "css": "ok"}
+    if motion:
+        return {"head": "NOT EQUIVALENT (the motion agrees)", "css": "warn"}
+    return {"head": "NOT EQUIVALENT", "css": "bad"}
+
+
+def _compact(value: Any) -> Any:
+    """A settings mapping without its unset (None) entries, for reading."""
+    if isinstance(value, dict):
+        return {k: _compact(v) for k, v in value.items() if v is not None}
+    return value
+
+
+def _settings(report: Mapping[str, Any]) -> list[tuple[str, str]]:
+    s = _compact(report["settings"])
+    ctrl = report["controller"]
+    rows = [
+        ("controller", f"{ctrl['kind']}, designed on {ctrl['designed_on']}" + (", with compensation (Eq. 25)" if ctrl["compensation"] else "")),
+        ("reference", json.dumps(s["reference"])),
+        ("duration", json.dumps(s["duration"])),
+        ("tolerance", ", ".join(f"{k} {v:g}" for k, v in report["tolerance"].items())),
+    ]
+    for label in ("system1", "system2"):
+        side = report["systems"][label]
+        gains = ", ".join(f"{k} = {', '.join(f'{x:.6g}' for x in v)} {side['gain_units'][k]}" for k, v in side["gains"].items())
+        rows.append((f"{label}: gains", gains or "none"))
+        rows.append((f"{label}: step, hold, steps", f"{side['timestep_s']:.6g} s, {side['sample_steps']} step(s), {side['steps']} steps ({side['loop']}, {side['integrator']})"))
+    return rows
+
+
+def _parameters(report: Mapping[str, Any]) -> list[dict[str, str]]:
+    s1, s2 = report["systems"]["system1"], report["systems"]["system2"]
+    if s1.get("parameters_as_written") is not None:
+        p1, p2 = s1["parameters_as_written"], s2["parameters_as_written"]
+        return [{"name": n, "system1": p1.get(n, "-"), "system2": p2.get(n, "-")} for n in dict.fromkeys([*p1, *p2])]
+    rows = [{"name": "controlled joints", "system1": ", ".join(s1["joints"]), "system2": ", ".join(s2["joints"])}]
+    rows.append({"name": "actuation", "system1": s1["actuation"], "system2": s2["actuation"]})
+    rows.append({"name": "as-built errors", "system1": json.dumps(s1["model_errors"]), "system2": json.dumps(s2["model_errors"])})
+    rows.append({"name": "gravity", "system1": f"{s1['gravity']:.6g} m/s^2", "system2": f"{s2['gravity']:.6g} m/s^2"})
+    return rows
+
+
+def _pi_groups(report: Mapping[str, Any]) -> list[dict[str, Any]]:
+    if not report.get("pi_groups"):
+        return []
+    differing = {d["group"]: d["relative_difference"] for d in report["differing_groups"]}
+    g2 = {g["name"]: g for g in report["pi_groups"]["system2"]}
+    rows = []
+    for g in report["pi_groups"]["system1"]:
+        other = g2.get(g["name"], {"value": float("nan")})
+        rel = differing.get(g["name"])
+        rows.append(
+            {
+                "name": g["name"],
+                "form": g["form"],
+                "value1": g["value"],
+                "value2": other["value"],
+                "differs": rel is not None,
+                "difference": f"{rel:+.3%}" if rel is not None else "",
+            }
+        )
+    return rows
+
+
+def run_page(report: Mapping[str, Any], folder: Path) -> str:
+    """The HTML of a run folder's page, from its ``report.json`` data and the files beside it."""
+    verdict = report["verdict"]
+    judged = list(verdict["channels"].values())
+    labels = {"tip": "tip position", "command": "controller command"}
+    other = [
+        {"quantity": labels.get(c, c), "max_abs": e["max_abs"], "scale": e["scale"], "relative": e["relative"]}
+        for c, e in report["errors"].items()
+        if c not in verdict["channels"]
+    ]
+    plots = [
+        {"src": data_uri(folder / p["file"]), "caption": p["caption"][0].upper() + p["caption"][1:], "paper_figure": p.get("paper_figure")}
+        for p in report.get("plots", [])
+        if (folder / p["file"]).is_file()
+    ]
+    video = folder / "video.mp4"
+    sc = report["scale_factors"]
+    files = sorted((p.name, human_size(p.stat().st_size)) for p in folder.iterdir() if p.is_file() and not p.name.startswith("."))
+    settings = report["settings"]
+    return environment().get_template("run.html").render(
+        exp={"name": report["experiment"], "description": settings.get("description", "")},
+        source=Path(report["source"]).name,
+        verdict=verdict,
+        banner=banner(verdict["equivalent"], verdict["motion_equivalent"]),
+        expectation=report["expectation_met"],
+        expected=report["expect_equivalent"],
+        channels=judged,
+        other_channels=other,
+        plots=plots,
+        video=video.name if video.exists() else None,
+        keyframes=[{"src": data_uri(k)} for k in sorted(folder.glob("keyframe_*.png"))],
+        settings=_settings(report),
+        names={label: report["systems"][label]["name"] for label in ("system1", "system2")},
+        parameters=_parameters(report),
+        pi_groups=_pi_groups(report),
+        fields=[
+            {"label": f"{m['element']} {m['field'].split('_', 1)[1]}[{m['index']}]", **m} | {"relative": m["relative_difference"]}
+            for m in report.get("differing_model_fields", [])
+        ],
+        scales=[(k, sc["system2_over_system1"][k], sc["system1_over_system2"][k]) for k in sc["system2_over_system1"]],
+        files=files,
+        version=report["versions"].get("equiv-bench", ""),
+        created=report["created"],
+    )
+
+
+def write_run_page(folder: Path) -> Path:
+    """(Re)write ``folder/report.html`` from the folder's ``report.json`` and files (after a render, too)."""
+    report = json.loads((folder / "report.json").read_text())
+    return write_text(folder / PAGE, run_page(report, folder))
+
+
+# ------------------------------------------------------------------ the index
+def _index_row(folder: Path, root: Path) -> dict[str, str] | None:
+    """One row of the index from a result folder's JSON (a run's report, a sweep's or sensitivity's summary)."""
+    for name, kind in (("report.json", "run"), ("summary.json", None)):
+        path = folder / name
+        if not path.is_file():
+            continue
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, ValueError):
+            return None
+        if kind == "run":
+            verdict = data.get("verdict", {})
+            equivalent = bool(data.get("equivalent"))
+            motion = bool(verdict.get("motion_equivalent"))
+            figures = ", ".join(f"{c} {v['relative']:.1e}" for c, v in verdict.get("channels", {}).items())
+            text = banner(equivalent, motion)
+            return {
+                "created": str(data.get("created", ""))[:19].replace("T", " "),
+                "order": float(data.get("created_unix", 0.0)),
+                "experiment": str(data.get("experiment", folder.parent.name)),
+                "kind": "run",
+                "verdict": text["head"],
+                "css": text["css"],
+                "figures": figures,
+                "href": (folder / PAGE).relative_to(root).as_posix() if (folder / PAGE).exists() else (folder / name).relative_to(root).as_posix(),
+                "run_id": folder.name,
+            }
+        kind = str(data.get("kind", folder.name.split("-", 1)[0]))
+        page = folder / PAGE
+        return {
+            "created": str(data.get("created", ""))[:19].replace("T", " "),
+            "order": float(data.get("created_unix", 0.0)),
+            "experiment": str(data.get("experiment", folder.parent.name)),
+            "kind": kind,
+            "verdict": str(data.get("headline", "")),
+            "css": "",
+            "figures": str(data.get("figures", "")),
+            "href": (page if page.exists() else path).relative_to(root).as_posix(),
+            "run_id": folder.name,
+        }
+    return None
+
+
+def write_index(root: Path) -> Path:
+    """``root/index.html``: every result folder under ``root`` (``root/<experiment>/<run-id>``), newest first."""
+    root = Path(root)
+    rows = []
+    for folder in root.glob("*/*"):
+        if folder.is_dir() and not folder.name.startswith("."):
+            row = _index_row(folder, root)
+            if row is not None:
+                rows.append(row)
+    rows.sort(key=lambda r: (r["order"], r["created"], r["run_id"]), reverse=True)
+    from equiv_bench import __version__
+
+    html = environment().get_template("index.html").render(rows=rows, version=__version__, created=None)
+    return write_text(root / INDEX, html)
