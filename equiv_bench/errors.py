@@ -45,3 +45,7 @@ class SimulationError(EquivBenchError, RuntimeError):
 
 class OutputExistsError(EquivBenchError, FileExistsError):
     """Refusing to overwrite an earlier result."""
+
+
+class OutputError(EquivBenchError, OSError):
+    """A destination that cannot be written: a missing parent folder, no permission, a full disk."""
