@@ -1,4 +1,9 @@
-"""The ``equiv-bench`` command line: one subcommand per module in :mod:`equiv_bench.commands`.
+"""The ``equiv-bench`` command line: one table of subcommands, each imported only when it runs.
+
+``equiv-bench --help`` and the parser of one subcommand import nothing but this module, the
+errors and that subcommand's module (a subcommand that needs no MuJoCo, such as ``pi-groups``,
+never imports it). Adding a subcommand is one entry in :data:`COMMANDS` and a module under
+:mod:`equiv_bench.commands` with ``register(subparsers)``.
 
 Every :class:`~equiv_bench.errors.EquivBenchError` is printed as one line on stderr and
 exits with status 2; nothing else is caught, so a bug still shows its traceback.
@@ -11,12 +16,38 @@ import importlib
 import os
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 
+from equiv_bench import __version__
 from equiv_bench.errors import EquivBenchError
 
-#: Modules under ``equiv_bench.commands``; each has ``register(subparsers)`` that adds its
-#: subcommands and sets ``func`` (``args -> int``) as the parser default.
-COMMAND_MODULES: tuple[str, ...] = ("similitude", "models", "run", "modes", "render", "tolerances", "scaling_cli")
+
+@dataclass(frozen=True)
+class Command:
+    """One subcommand: the module under ``equiv_bench.commands`` that registers it, its one-line
+    help (shown by ``equiv-bench --help`` without importing the module) and whether it needs MuJoCo."""
+
+    module: str
+    help: str
+    mujoco: bool = True
+
+
+#: Every subcommand, in the order ``--help`` lists them. Each module has ``register(subparsers)``,
+#: which adds its subcommands (with the same help) and sets ``func`` (``args -> int``).
+COMMANDS: dict[str, Command] = {
+    "pi-groups": Command("similitude", "print the pi groups of a system file", mujoco=False),
+    "design": Command("similitude", "design the equivalent system from a design file", mujoco=False),
+    "audit": Command("similitude", "check two systems' published controller gains against the scaling law (Eq. 27)", mujoco=False),
+    "build": Command("models", "write the MJCF model of a system file"),
+    "run": Command("run", "run an experiment: both systems in MuJoCo, nondimensional comparison, verdict"),
+    "modes": Command("modes", "natural frequencies of a model at rest (and the analytic hub-beam values of a flexible link)"),
+    "render": Command("render", "render a run folder's systems side by side, in step in tau, to video.mp4 and key frames"),
+    "sensitivity": Command("tolerances", "sensitivity of the nondimensional trajectory to every pi group, ranked, with allowed tolerances"),
+    "sweep": Command("tolerances", "Monte Carlo sweep of the experiment's manufacturing tolerances: deviation distribution and yield"),
+    "scale": Command("scaling_cli", "write the dynamically equivalent model of an MJCF file (any three of --length/--mass/--time/--gravity)"),
+    "check-scaled": Command("scaling_cli", "simulate a model and its scaled version and report the max nondimensional deviation"),
+    "examples": Command("examples", "write the shipped systems, designs, experiments and models into a folder", mujoco=False),
+}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -27,12 +58,24 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; only ``command``'s module (if it names one) is imported and registers its
+    full parser, the other subcommands are listed by name and help."""
     parser = _Parser(prog="equiv-bench", description="Dynamic equivalence (similitude) of controlled manipulators.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for name in COMMAND_MODULES:
-        importlib.import_module(f"equiv_bench.commands.{name}").register(sub)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+    if command in COMMANDS:
+        importlib.import_module(f"equiv_bench.commands.{COMMANDS[command].module}").register(sub)
+    for name, cmd in COMMANDS.items():
+        if name not in sub.choices:
+            sub.add_parser(name, help=cmd.help, add_help=False)
     return parser
+
+
+def _command_in(argv: Sequence[str]) -> str | None:
+    """The subcommand named in ``argv``: its first word that is not an option (the top-level
+    options, ``--help`` and ``--version``, take no value)."""
+    return next((a for a in argv if not a.startswith("-")), None)
 
 
 def _import_mujoco() -> str | None:
@@ -49,14 +92,18 @@ def _import_mujoco() -> str | None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    problem = _import_mujoco()
-    if problem is not None:
-        print(f"equiv-bench: error: {problem}", file=sys.stderr)
-        return 2
-    from equiv_bench.models.timestep import capture_mujoco_warnings
+    argv = list(sys.argv[1:] if argv is None else argv)
+    name = _command_in(argv)
+    command = COMMANDS.get(name or "")
+    if command is not None and command.mujoco:
+        problem = _import_mujoco()
+        if problem is not None:
+            print(f"equiv-bench: error: {problem}", file=sys.stderr)
+            return 2
+        from equiv_bench.models.timestep import capture_mujoco_warnings
 
-    capture_mujoco_warnings()  # a diverged run is one error line, with MuJoCo's own words in it
-    args = build_parser().parse_args(argv)
+        capture_mujoco_warnings()  # a diverged run is one error line, with MuJoCo's own words in it
+    args = build_parser(name).parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except EquivBenchError as exc:

@@ -115,15 +115,27 @@ def test_run_on_a_system_or_design_file_says_so(capsys: pytest.CaptureFixture[st
 
 @pytest.mark.parametrize("gl", ["foo", "osmesa"])
 def test_unusable_mujoco_gl_is_one_line(gl: str) -> None:
-    """`import mujoco` fails on a bad MUJOCO_GL; the CLI says so in one line, exit 2 (osmesa: only where it is missing)."""
+    """`import mujoco` fails on a bad MUJOCO_GL; a command that needs MuJoCo says so in one line, exit 2 (osmesa: only where it is missing)."""
     import os
     import subprocess
     import sys
 
     proc = subprocess.run(
-        [sys.executable, "-m", "equiv_bench.cli", "--help"], env=os.environ | {"MUJOCO_GL": gl}, capture_output=True, text=True
+        [sys.executable, "-m", "equiv_bench.cli", "run", "--help"], env=os.environ | {"MUJOCO_GL": gl}, capture_output=True, text=True
     )
     if gl == "osmesa" and proc.returncode == 0:
         pytest.skip("osmesa is installed here: nothing to report")
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr.count("\n") == 1 and "MUJOCO_GL" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("args", [["--help"], ["pi-groups", str(EXPERIMENTS / "systems" / "rigid_arm_moon.yaml")]])
+def test_commands_without_mujoco_ignore_mujoco_gl(args: list[str]) -> None:
+    """`--help` and `pi-groups` never import MuJoCo, so a bad MUJOCO_GL does not stop them (the negative control is the test above)."""
+    import os
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "equiv_bench.cli", *args], env=os.environ | {"MUJOCO_GL": "foo"}, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout and not proc.stderr
