@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-import scipy.linalg
 
 #: Relative size of the position perturbation used to difference the passive forces.
 _FD_EPS = 1e-6
@@ -42,10 +41,18 @@ def stiffness_and_mass(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 def natural_frequencies(model: mujoco.MjModel) -> np.ndarray:
-    """All natural frequencies in rad/s, ascending (rigid-body modes are 0)."""
+    """All natural frequencies in rad/s, ascending (rigid-body modes are 0).
+
+    A model with no stiffness at all (``K = 0``: a rigid arm) has only rigid-body modes; that
+    case is answered without the eigensolver (and without importing scipy, 0.2 s of a short run).
+    """
     if model.nv == 0:
         return np.zeros(0)
     K, M = stiffness_and_mass(model)
+    if not K.any():
+        return np.zeros(model.nv)
+    import scipy.linalg
+
     lam = scipy.linalg.eigh(K, M, eigvals_only=True)
     scale = max(float(np.max(np.abs(lam))), 1e-300)
     lam[np.abs(lam) < 1e-9 * scale] = 0.0

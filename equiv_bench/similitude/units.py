@@ -10,14 +10,26 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
 from pathlib import Path
 
-import pint
-
 from equiv_bench.errors import InputError
+
+# ``pint.compat`` imports dask whenever it is installed (0.07-0.13 s of CPU, a tenth of a short
+# command), only to let a Quantity wrap a dask array, which equiv_bench never does. dask is hidden
+# while pint is imported (``importlib.util.find_spec('dask')`` is then None), so pint's dask
+# support is off in this process; dask itself imports normally afterwards (``sweep --executor dask``).
+_HIDE_DASK = "dask" not in sys.modules
+if _HIDE_DASK:
+    sys.modules["dask"] = None  # type: ignore[assignment]
+try:
+    import pint
+finally:
+    if _HIDE_DASK:
+        del sys.modules["dask"]
 
 #: The fundamental dimensions, in the order of :attr:`Dimension.exponents`.
 BASE_DIMENSIONS: tuple[str, ...] = ("M", "L", "T", "A", "Theta")
@@ -32,8 +44,18 @@ _PINT_NAMES: dict[str, str] = {
 
 @cache
 def unit_registry() -> pint.UnitRegistry:
-    """The one pint registry of the package (pint quantities of two registries never mix)."""
-    return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+    """The one pint registry of the package (pint quantities of two registries never mix).
+
+    pint keeps its parsed unit definitions in the user's cache folder (``cache_folder=":auto:"``,
+    e.g. ``~/.cache/pint``): building the registry from it takes about 0.05 s of CPU instead of
+    0.2-0.3 s, the largest part of a short command such as ``pi-groups``. The cache is keyed by
+    the definitions' content. A cache that cannot be used (a read-only home, a file being written
+    by another process) is not an error: the registry is then built from the definitions.
+    """
+    try:
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True, cache_folder=":auto:")
+    except Exception:  # OSError, a truncated pickle (EOFError, UnpicklingError), ...
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
 
 
 @dataclass(frozen=True)
