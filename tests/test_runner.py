@@ -90,11 +90,27 @@ def test_run_folder_contents_and_no_overwrite(results: dict[str, RunResult], tmp
     assert {g["name"] for g in report["pi_groups"]["system1"]} >= {"Pi_g", "Pi_M2"}
     assert "mujoco" in report["versions"]
     assert report["systems"]["system2"]["gain_units"] == {"lambda": "s^-1", "K": "s^-2", "Delta": "s^-1"}
-    for f in ("trajectories.npz", "system1.csv", "system2.csv", "angles.png", "torques.png", "error.png", "system1.xml"):
+    for f in ("trajectories.npz", "angles.png", "torques.png", "torques_dimensional.png", "error.png", "system1.xml", "system2.xml"):
         assert (first / f).is_file(), f
+    assert not list(first.glob("*.csv")), "CSV files are opt-in (output.csv or run --csv)"
+    on_disk = {p.name: p.stat().st_size for p in first.iterdir() if p.name != "report.json"}
+    assert {k: v for k, v in report["written"].items() if k != "report.json"} == on_disk  # the report lists what was written
     npz = np.load(first / "trajectories.npz")
     np.testing.assert_array_equal(npz["system1/q"], r.trajectories["system1"].q)
     assert not list(tmp_path.rglob("*.partial"))
+
+
+def test_csv_files_are_opt_in(results: dict[str, RunResult], tmp_path: Path) -> None:
+    """`write_run(csv=True)` (run --csv, or output.csv) adds one CSV per system whose angle column is the run's q."""
+    r = results["rigid_arm_negative_control"]
+    folder = write_run(r, tmp_path, csv=True)
+    assert sorted(p.name for p in folder.glob("*.csv")) == ["system1.csv", "system2.csv"]
+    with (folder / "system2.csv").open() as f:
+        header = f.readline().strip().split(",")
+        first_row = [float(x) for x in f.readline().split(",")]
+    assert header[:3] == ["t_s", "tau", "q_hat_1"]
+    assert first_row[2] == r.trajectories["system2"].q[0, 0]
+    assert set(json.loads((folder / "report.json").read_text())["written"]) >= {"system1.csv", "system2.csv"}
 
 
 def test_cli_run_prints_paths_and_checks_expectation(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

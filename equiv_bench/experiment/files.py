@@ -17,7 +17,7 @@ write::
     duration: {system2: 5 s}                        # or {system1: ...} or {tau: ...}
     simulation: {timestep: model}                   # or {tau: 1e-3} or {seconds: 1e-4}
     tolerance: 1e-6                                 # max nondimensional joint-angle error
-    output: {plots: true, trajectories: true}
+    output: {plots: true, trajectories: true, csv: false}
 
 Paths are relative to the experiment file. Durations and periods with units are in the
 named system's own seconds; ``tau`` is nondimensional time ``Omega t``.
@@ -178,8 +178,14 @@ class Simulation(_Strict):
 
 
 class Output(_Strict):
+    """What a run writes besides ``report.json`` and both systems' MJCF."""
+
     plots: bool = True
+    """PNG overlays of the nondimensional signals."""
     trajectories: bool = True
+    """``trajectories.npz``: every logged signal of both systems, full resolution."""
+    csv: bool = False
+    """One CSV per system as well (nondimensional channels and torques; large: opt in, or ``run --csv``)."""
     video: bool = False
 
 

@@ -12,6 +12,7 @@ import json
 import platform
 import shutil
 import time
+import zipfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import asdict
@@ -156,8 +157,22 @@ def staged_run_dir(results_root: Path, experiment: str, prefix: str = "") -> Ite
         raise
 
 
-def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
-    """``trajectories.npz`` (both systems, dimensional and nondimensional) and one CSV per system."""
+#: zlib level of ``trajectories.npz``: level 1 writes in half the time of numpy's default (6) for
+#: about 1% more bytes (float64 signals compress little at any level).
+NPZ_COMPRESSLEVEL = 1
+
+
+def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> Path:
+    """``np.savez_compressed`` at :data:`NPZ_COMPRESSLEVEL` (the same format; ``np.load`` reads it)."""
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=NPZ_COMPRESSLEVEL) as zf:
+        for name, value in arrays.items():
+            with zf.open(f"{name}.npy", "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, np.asanyarray(value), allow_pickle=False)
+    return path
+
+
+def write_trajectories(result: RunResult, folder: Path) -> Path:
+    """``trajectories.npz``: both systems, dimensional and nondimensional, every logged row."""
     arrays: dict[str, np.ndarray] = {}
     for label in LABELS:
         traj = result.trajectories[label]
@@ -169,9 +184,12 @@ def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
             arrays[f"{label}/hat_{name}"] = value
         for name, value in traj.extra.items():
             arrays[f"{label}/{name}"] = value
-    npz = folder / "trajectories.npz"
-    np.savez_compressed(npz, **arrays)
-    paths = [npz]
+    return save_npz(folder / "trajectories.npz", arrays)
+
+
+def write_csv(result: RunResult, folder: Path) -> list[Path]:
+    """One CSV per system: time, tau, the nondimensional channels and the torques in N m."""
+    paths = []
     for label in LABELS:
         nd = result.nondimensional[label]
         traj = result.trajectories[label]
@@ -191,17 +209,28 @@ def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
     return paths
 
 
-def write_run(result: RunResult, results_root: Path) -> Path:
-    """Write the whole run folder; returns its final path."""
+def written_files(folder: Path) -> dict[str, int]:
+    """``name -> bytes`` of every file in a run folder (``report.json`` lists what the run wrote)."""
+    return {p.name: p.stat().st_size for p in sorted(folder.iterdir()) if p.is_file()}
+
+
+def write_run(result: RunResult, results_root: Path, *, csv: bool | None = None) -> Path:
+    """Write the whole run folder; returns its final path.
+
+    ``csv``: also one CSV per system (default: the experiment's ``output.csv``). ``report.json``
+    is written last and lists every file of the folder with its size (``written``)."""
     exp = result.prepared.experiment
     with staged_run_dir(results_root, exp.name) as (tmp, final):
-        (tmp / "report.json").write_text(json.dumps(report_dict(result), indent=2) + "\n")
         for label, side in result.prepared.sides.items():
             (tmp / f"{label}.xml").write_text(side.xml)
         if exp.output.trajectories:
             write_trajectories(result, tmp)
+        if exp.output.csv if csv is None else csv:
+            write_csv(result, tmp)
         if exp.output.plots:
             from equiv_bench.output.plots import write_plots
 
             write_plots(result, tmp)
+        report = report_dict(result) | {"written": written_files(tmp)}
+        (tmp / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     return final
