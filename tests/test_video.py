@@ -53,7 +53,7 @@ from equiv_bench.output.report import write_run
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 OPTIONS = video.VideoOptions(fps=10, seconds=1, width=320, height=240, keyframes=3, progress=False)
 LAYOUT = video.Layout.of(OPTIONS)
-VIDEO_ARGS = ["--fps", "10", "--video-seconds", "1", "--width", "320", "--height", "240", "--keyframes", "3"]
+VIDEO_ARGS = ["--fps", "10", "--seconds", "1", "--width", "320", "--height", "240", "--keyframes", "3"]
 CLEARLY_DIFFERENT = 40  #: grey levels: well above h264 noise on matching edges
 
 

@@ -10,7 +10,7 @@ from equiv_bench.output.video import VideoOptions, describe, render_run
 _DEFAULTS = VideoOptions()
 
 
-def add_video_options(p: argparse.ArgumentParser, seconds_flag: str = "--seconds") -> None:
+def add_video_options(p: argparse.ArgumentParser) -> None:
     """The options of the video, shared by ``render`` and ``run --video``."""
     p.add_argument("--fps", type=float, default=_DEFAULTS.fps, help=f"frame rate (default {_DEFAULTS.fps:g})")
     p.add_argument("--width", type=int, default=_DEFAULTS.width, help=f"width of each half in pixels (default {_DEFAULTS.width})")
@@ -21,7 +21,7 @@ def add_video_options(p: argparse.ArgumentParser, seconds_flag: str = "--seconds
         help=f"height of each half's view, caption band excluded (default {_DEFAULTS.height})",
     )
     p.add_argument(
-        seconds_flag,
+        "--seconds",
         dest="video_seconds",
         type=float,
         default=_DEFAULTS.seconds,
@@ -34,6 +34,7 @@ def add_video_options(p: argparse.ArgumentParser, seconds_flag: str = "--seconds
         default=_DEFAULTS.min_radius,
         help=f"draw links at least this thick, as a fraction of the camera distance (default {_DEFAULTS.min_radius:g}; 0: as modelled)",
     )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
 def video_options(args: argparse.Namespace) -> VideoOptions:
@@ -44,6 +45,7 @@ def video_options(args: argparse.Namespace) -> VideoOptions:
         seconds=args.video_seconds,
         keyframes=args.keyframes,
         min_radius=args.min_radius,
+        progress=not args.no_progress,
     )
 
 

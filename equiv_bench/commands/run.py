@@ -10,7 +10,6 @@ from equiv_bench.commands.render import add_video_options, video_options
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.experiment.runner import RunResult, run
 from equiv_bench.output.report import write_run
-from equiv_bench.output.video import RenderUnavailableError, describe, render_result, select_backend
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,8 +18,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--check", action="store_true", help="exit 1 unless the verdict matches the file's expect_equivalent")
     p.add_argument("--json", action="store_true", help="print the report summary as JSON")
+    p.add_argument("--csv", action="store_true", help="also write one CSV per system (as output.csv: true)")
     p.add_argument("--video", action="store_true", help="also render video.mp4 and key frames into the run folder (as output.video: true)")
-    add_video_options(p, seconds_flag="--video-seconds")
+    add_video_options(p)
     p.set_defaults(func=cmd_run)
 
 
@@ -37,20 +37,33 @@ def summary(result: RunResult, folder: Path) -> list[str]:
         lines.append("  pi groups that differ (system 2 vs 1): " + ", ".join(f"Pi_{m.name} ({m.relative:+.2%})" for m in result.differing))
     elif not result.equivalent:
         lines.append("  no pi group differs: the difference comes from the simulation settings (an unscaled step or sample period?)")
-    lines += [f"  report: {folder / 'report.json'}", f"  plots:  {folder}/*.png"]
+    lines += [f"  report: {folder / 'report.json'}", f"  written: {written_summary(folder)}"]
     return lines
+
+
+def written_summary(folder: Path) -> str:
+    """What the run folder holds, e.g. ``report.json, trajectories.npz, 4 PNG plots, 2 MJCF models (1.2 MB)``."""
+    files = [p for p in sorted(folder.iterdir()) if p.is_file()]
+    kinds = {".png": "PNG plots", ".xml": "MJCF models", ".csv": "CSV files"}
+    names = [p.name for p in files if p.suffix not in kinds]
+    names += [f"{n} {kinds[s]}" for s in kinds if (n := sum(p.suffix == s for p in files))]
+    return f"{', '.join(names)} ({sum(p.stat().st_size for p in files) / 1e6:.2g} MB)"
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     exp = load_experiment(args.experiment)
     options = video_options(args) if args.video or exp.output.video else None
     if options is not None:
+        from equiv_bench.output.video import select_backend
+
         options.check()
         select_backend()  # no OpenGL: fail before simulating
     result = run(exp)
-    folder = write_run(result, args.results)
+    folder = write_run(result, args.results, csv=args.csv or None)
     video = None
     if options is not None:
+        from equiv_bench.output.video import RenderUnavailableError, describe, render_result
+
         try:
             video = render_result(result, folder, options)
         except Exception as exc:  # the run itself is complete and kept

@@ -24,6 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("design", help="design the equivalent system from a design file")
     p.add_argument("design", type=Path)
     p.add_argument("--write", nargs="?", const="", metavar="PATH", help="write system 2 as a system file (default: the design's output)")
+    p.add_argument("-o", "--output", type=Path, metavar="PATH", help="write system 2 as a system file at PATH (as --write PATH)")
     p.add_argument("--force", action="store_true", help="overwrite an existing system file")
     p.add_argument(
         "--factor",
@@ -99,6 +100,10 @@ def design_dict(design: Design, extra: dict[str, str]) -> dict:
 
 
 def cmd_design(args: argparse.Namespace) -> int:
+    if args.output is not None:
+        if args.write:
+            raise InputError("<argument>", "--output", str(args.output), "either --output PATH or --write PATH, not both")
+        args.write = str(args.output)
     design = load_design(args.design)
     data = design_dict(design, dict.fromkeys(args.factor))
     target = None
