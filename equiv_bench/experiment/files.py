@@ -5,7 +5,7 @@ reference, the duration, the step and sample settings, the equivalence tolerance
 write::
 
     name: rigid_arm_sliding_mode
-    system1: systems/rigid_arm_moon.yaml            # a system file, or {design: ..., errors: ..., set: ...}
+    system1: systems/rigid_arm_moon.yaml            # a system file, or {design: ...} or {system: {...}}, with errors: and set:
     system2: {design: designs/rigid_arm_earth.yaml} # system 2 of a design file
     controller:
       kind: sliding_mode                            # pd, pid, sliding_mode or "module:Class"
@@ -19,8 +19,10 @@ write::
     tolerance: 1e-6                                 # max nondimensional joint-angle error
     output: {plots: true, trajectories: true, csv: false}
 
-Paths are relative to the experiment file. Durations and periods with units are in the
-named system's own seconds; ``tau`` is nondimensional time ``Omega t``.
+Paths are relative to the experiment file (an experiment built in memory with
+:func:`experiment_from_dict` has ``base_dir``, default the current folder). Durations and
+periods with units are in the named system's own seconds; ``tau`` is nondimensional time
+``Omega t``.
 """
 
 from __future__ import annotations
@@ -48,6 +50,8 @@ class SystemRef(_Strict):
     """A system file (YAML)."""
     design: str | None = None
     """A design file: the system is its designed system 2."""
+    system: dict[str, Any] | None = None
+    """A system given inline: the mapping a system file holds (kind, name, parameters with units, ...)."""
     errors: dict[str, float] = Field(default_factory=dict)
     """As-built relative errors: parameter -> e, the built value is ``(1 + e)`` times nominal."""
     set: dict[str, str] = Field(default_factory=dict)
@@ -57,8 +61,8 @@ class SystemRef(_Strict):
 
     @model_validator(mode="after")
     def _one_source(self) -> SystemRef:
-        if (self.file is None) == (self.design is None):
-            raise ValueError("exactly one of 'file' or 'design'")
+        if sum(x is not None for x in (self.file, self.design, self.system)) != 1:
+            raise ValueError("exactly one of 'file', 'design' or 'system'")
         if self.side is not None and self.design is None:
             raise ValueError("'side' only with 'design' (which system of the design file)")
         return self
@@ -190,6 +194,9 @@ class Output(_Strict):
 
 
 class Experiment(_Strict):
+    """An experiment: two systems, a controller designed on one of them, a reference, a duration,
+    simulation settings, the equivalence tolerance and what to write (the keys of an experiment file)."""
+
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
     system1: SystemRef
@@ -207,6 +214,13 @@ class Experiment(_Strict):
     """Manufacturing tolerances for ``equiv-bench sweep``."""
     # Set by the loader, not the file:
     source: str = Field(default="<memory>", exclude=True)
+    base_dir: str | None = Field(default=None, exclude=True)
+    """The folder relative paths are resolved against; ``None``: the folder of ``source``."""
+
+    @property
+    def folder(self) -> Path:
+        """The folder relative paths (system and design files, a controller module) are resolved against."""
+        return Path(self.base_dir) if self.base_dir is not None else Path(self.source).parent
 
 
 def _as_ref(value: Any) -> Any:
@@ -227,7 +241,7 @@ def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str] | N
         current = candidates[0] if candidates else None
     if current is None:
         return None
-    return [k for k in current.model_fields if k != "source"]
+    return [k for k in current.model_fields if k not in ("source", "base_dir")]
 
 
 def _plain(msg: str) -> str:
@@ -243,7 +257,18 @@ def _plain(msg: str) -> str:
 def load_experiment(path: str | Path) -> Experiment:
     """Load and validate an experiment file into an :class:`Experiment`."""
     p = Path(path)
-    data = read_yaml(p)
+    return experiment_from_dict(read_yaml(p), source=p)
+
+
+def experiment_from_dict(data: dict[str, Any], *, source: str | Path = "<memory>", base_dir: str | Path | None = None) -> Experiment:
+    """Validate an experiment mapping (what an experiment file holds) into an :class:`Experiment`.
+
+    ``source`` names it in error messages; relative paths in it are resolved against
+    ``base_dir``, by default the folder of ``source`` (the current folder for ``<memory>``).
+    Errors are :class:`InputError` naming the key, as for a file.
+    """
+    p = Path(source)
+    data = dict(data)
     for key in ("system1", "system2"):
         if key in data:
             data[key] = _as_ref(data[key])
@@ -270,4 +295,4 @@ def load_experiment(path: str | Path) -> Experiment:
             value = yaml.safe_dump(value, default_flow_style=True, width=10**6).strip()
             value = value if len(value) <= 120 else value[:117] + "..."
         raise InputError(p, key, value, _plain(err["msg"])) from None
-    return exp.model_copy(update={"source": str(p)})
+    return exp.model_copy(update={"source": str(source), "base_dir": None if base_dir is None else str(base_dir)})

@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -84,15 +83,13 @@ class RunResult:
 
 
 # ------------------------------------------------------------------ prepare
-def _exp_dir(exp: Experiment) -> Path:
-    return Path(exp.source).parent
-
-
 def load_side(ref: SystemRef, exp: Experiment, label: str) -> tuple[System, System]:
-    """``(nominal, as built)`` for one system reference of an experiment."""
-    base = _exp_dir(exp)
+    """``(nominal, as built)`` for one system reference of an experiment (a file, a design, or inline)."""
+    base = exp.folder
     if ref.file:
         nominal = load_system(base / ref.file)
+    elif ref.system is not None:
+        nominal = system_from_dict(ref.system, source=f"{exp.source} ({label}.system)")
     else:
         design = load_design(base / str(ref.design))
         nominal = design.system1 if ref.side == "system1" else design.system2
@@ -204,7 +201,7 @@ def prepare(exp: Experiment) -> Prepared:
         )
     scales = ScaleFactors.of_systems(nom1, nom2)
     n = nom1.n_joints
-    cls = load_controller_class(exp.controller.kind, file=exp.source)
+    cls = load_controller_class(exp.controller.kind, file=exp.source, search_dir=exp.folder)
     gains_on = parse_gains(cls, exp, n)
     to_other = scales if exp.controller.designed_on == "system1" else scales.inverse()
     gains = {exp.controller.designed_on: gains_on}
