@@ -91,7 +91,7 @@ class StateMap:
         return np.asarray(out, dtype=float)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class CheckResult:
     """Outcome of :func:`check_scaled`."""
 
@@ -109,6 +109,13 @@ class CheckResult:
     @property
     def equivalent(self) -> bool:
         return self.max_deviation <= self.tol and self.initial_deviation <= self.tol
+
+    def __repr__(self) -> str:
+        verdict = "equivalent" if self.equivalent else "NOT equivalent"
+        return (
+            f"CheckResult({verdict}: max nondimensional deviation {self.max_deviation:.3e} (tol {self.tol:g}) over {self.steps} steps, "
+            f"worst {self.worst or '-'} at step {self.worst_step})"
+        )
 
     def to_dict(self) -> dict[str, object]:
         return {

@@ -67,12 +67,18 @@ from equiv_bench.similitude.units import (
 
 
 # ------------------------------------------------------------------ the model
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ScaleReport:
     """What a transform did: the factors, and the dimension and factor of each actuator's ctrl."""
 
     factors: ScaleFactors
     controls: tuple[tuple[str, Dimension, float], ...]
+
+    def __repr__(self) -> str:
+        f = self.factors
+        one = self.control
+        ctrl = f"every ctrl x{one:.6g}" if one is not None else f"{len(self.controls)} actuators, each ctrl by its own factor"
+        return f"ScaleReport(mass x{f.mass:.6g}, length x{f.length:.6g}, time x{f.time:.6g}, torque x{f.torque:.6g}; {ctrl})"
 
     @property
     def control(self) -> float | None:

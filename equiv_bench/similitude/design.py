@@ -36,7 +36,7 @@ from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
 DESIGN_KEYS = ("system", "name", "fix", "add", "base", "output", "description")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Design:
     """System 1, the designed system 2, and the scale factors from 1 to 2."""
 
@@ -45,6 +45,10 @@ class Design:
     scales: ScaleFactors
     fixed: dict[str, Quantity]
     output: Path | None = None
+
+    def __repr__(self) -> str:
+        fixed = ", ".join(f"{k}={q.text}" for k, q in self.fixed.items())
+        return f"Design({self.system1.name} -> {self.system2.name}, fixed {fixed}; {self.scales!r})"
 
 
 def design_equivalent(

@@ -83,7 +83,7 @@ def format_form(name: str, base: Sequence[str], exps: Exponents) -> str:
     return text
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class PiGroup:
     """``Pi_name = name / prod_k base_k^exponents_k``."""
 
@@ -92,6 +92,9 @@ class PiGroup:
     exponents: Exponents
     value: float
     form: str
+
+    def __repr__(self) -> str:
+        return f"PiGroup(Pi_{self.name} = {self.form} = {self.value:.6g})"
 
     def to_dict(self) -> dict[str, object]:
         return {
@@ -104,7 +107,7 @@ class PiGroup:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Base:
     """The base variables of a system: names, SI values and dimensions."""
 
@@ -118,6 +121,9 @@ class Base:
         if exps is None:
             raise InputError(file, key, list(self.names), f"a base that spans {dimension}{' (' + what + ')' if what else ''}")
         return exps
+
+    def __repr__(self) -> str:
+        return "Base(" + ", ".join(f"{n} = {v:.6g} ({d})" for n, v, d in zip(self.names, self.values, self.dimensions, strict=True)) + ")"
 
     def reference(self, exps: Exponents) -> float:
         """``prod_k b_k^e_k``: the reference value that nondimensionalises a quantity."""

@@ -40,7 +40,7 @@ NAMED_DIMENSIONS: dict[str, Dimension] = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ScaleFactors:
     """Factors that turn a system-1 quantity into the equivalent system-2 quantity."""
 
@@ -91,6 +91,15 @@ class ScaleFactors:
 
     def inverse(self) -> ScaleFactors:
         return ScaleFactors(self.base_names, self.base_dimensions, tuple(1 / r for r in self.ratios))
+
+    def named(self) -> dict[str, float]:
+        """``q2 / q1`` of the named quantities (time, length, mass, force, torque, frequency), where the base spans them."""
+        return {k: self.factor(d) for k, d in NAMED_DIMENSIONS.items() if exponents_in(d, self.base_dimensions) is not None}
+
+    def __repr__(self) -> str:
+        named = ", ".join(f"{k}={v:.6g}" for k, v in self.named().items())
+        base = ", ".join(f"{n}={r:.6g}" for n, r in zip(self.base_names, self.ratios, strict=True))
+        return f"ScaleFactors(system2/system1: {named}; base ratios {base})"
 
     def to_dict(self) -> dict[str, object]:
         """Named factors, both ways: ``q2/q1`` and ``q1/q2``."""

@@ -52,7 +52,7 @@ class ControllerGains:
     gains: dict[str, tuple[Quantity, ...]]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class System:
     """A validated system: SI parameter values with dimensions, plus settings."""
 
@@ -64,6 +64,15 @@ class System:
     controller: ControllerGains | None = None
     description: str = ""
     source: str = "<memory>"
+
+    def __repr__(self) -> str:
+        shown = list(self.parameters.items())[:4]
+        params = ", ".join(f"{k}={q.text}" for k, q in shown) + (", ..." if len(self.parameters) > len(shown) else "")
+        extra = f", controller {self.controller.kind}" if self.controller else ""
+        return (
+            f"System({self.kind} {self.name!r}: {self.n_joints} joints, {len(self.parameters)} parameters ({params}), "
+            f"base {', '.join(self.base)}{extra})"
+        )
 
     # ----------------------------------------------------------------- values
     def value(self, name: str) -> float:

@@ -106,6 +106,9 @@ class Dimension:
         parts = [name if e == 1 else f"{name}^{e}" for name, e in zip(BASE_DIMENSIONS, self.exponents, strict=True) if e != 0]
         return " ".join(parts) if parts else "1"
 
+    def __repr__(self) -> str:
+        return f"Dimension({str(self)!r})"
+
 
 DIMENSIONLESS = Dimension()
 MASS = Dimension.of(M=1)
@@ -128,6 +131,10 @@ class Quantity:
 
     def __str__(self) -> str:
         return self.text
+
+    def __repr__(self) -> str:
+        si = format_si(self.value, self.dimension)
+        return f"Quantity({self.text!r}, SI {si})" if si.replace(".0 ", " ") != self.text else f"Quantity({self.text!r})"
 
 
 def _dimension_of(q: pint.Quantity, file: str | Path | None, key: str, text: object) -> Dimension:
