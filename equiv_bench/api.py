@@ -1,0 +1,385 @@
+"""The Python API: every stage of the testbench from Python, with or without files.
+
+A thin layer over the stages (the names :mod:`equiv_bench` exports): build or load a system
+with units written as text, design its equivalent, build and run an experiment in memory,
+read the verdict, the errors, the scale factors and both systems' trajectories as numpy arrays,
+write the run folder, sweep the manufacturing tolerances, scale any MJCF model. For a test
+suite, :func:`assert_equivalent` fails with the verdict's explanation. ``docs/api.md`` is the
+worked example (executed by the test suite).
+
+Everything here reuses the stages' own types (:class:`~equiv_bench.similitude.system.System`,
+:class:`~equiv_bench.similitude.design.Design`, :class:`~equiv_bench.experiment.files.Experiment`,
+:class:`~equiv_bench.experiment.runner.RunResult`); :class:`Result` and :class:`Sweep` only add
+readable accessors to what the runner and the sweep return.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from equiv_bench.errors import InputError
+from equiv_bench.experiment.files import Experiment, experiment_from_dict, load_experiment
+from equiv_bench.experiment.runner import LABELS, RunResult
+from equiv_bench.experiment.runner import run as run_experiment
+from equiv_bench.experiment.simulate import Trajectory
+from equiv_bench.similitude.design import Design, design_equivalent
+from equiv_bench.similitude.scaling import PiMismatch
+from equiv_bench.similitude.system import System, load_system, system_from_dict
+from equiv_bench.similitude.units import Quantity, parse_quantity
+
+SystemLike = System | str | Path | Mapping[str, Any]
+ExperimentLike = Experiment | str | Path | Mapping[str, Any]
+
+
+# ------------------------------------------------------------------ systems and designs
+def make_system(
+    kind: str,
+    name: str,
+    parameters: Mapping[str, str | float] | None = None,
+    *,
+    base: Sequence[str] | None = None,
+    options: Mapping[str, Any] | None = None,
+    controller: Mapping[str, Any] | None = None,
+    description: str = "",
+    **more_parameters: str | float,
+) -> System:
+    """A system from Python values, validated as a system file is.
+
+    Parameters are the paper's symbols with values as text with units (``m1="60 kg"``,
+    ``J1xx="0.044 kg*m^2"``), given as a mapping, as keyword arguments, or both. ``base``,
+    ``options`` and ``controller`` are what a system file's keys of those names hold.
+    A bad value is an :class:`~equiv_bench.errors.InputError` naming the parameter.
+    """
+    data: dict[str, Any] = {"kind": kind, "name": name, "parameters": {**(parameters or {}), **more_parameters}}
+    if description:
+        data["description"] = description
+    if base is not None:
+        data["base"] = list(base)
+    if options is not None:
+        data["options"] = dict(options)
+    if controller is not None:
+        data["controller"] = dict(controller)
+    return system_from_dict(data, source=f"<system {name}>")
+
+
+def as_system(system: SystemLike) -> System:
+    """A :class:`System` as it is, a system file's path, or a system-file mapping."""
+    if isinstance(system, System):
+        return system
+    if isinstance(system, (str, Path)):
+        return load_system(system)
+    return system_from_dict(system, source=f"<system {system.get('name', '?')}>")
+
+
+def design(
+    system1: SystemLike, fix: Mapping[str, str | float | Quantity], *, name: str, base: Sequence[str] | None = None, description: str = ""
+) -> Design:
+    """The system equivalent to ``system1`` with the quantities ``fix`` (text with units) given (Sec. VI).
+
+    As a design file's ``fix``: as many dimensionally independent quantities of system 2 as
+    there are base variables, e.g. ``{"g": "9.81 m/s^2", "m1": "1.27 kg", "J1xx": "0.72 kg*cm^2"}``.
+    """
+    s1 = as_system(system1)
+    source = f"<design {name}>"
+    fixed = {k: v if isinstance(v, Quantity) else parse_quantity(v, file=source, key=f"fix.{k}") for k, v in fix.items()}
+    return design_equivalent(s1, fixed, name, base, source=source, description=description)
+
+
+# ------------------------------------------------------------------ experiments
+def _system_ref(value: SystemLike | Design, label: str) -> Any:
+    """What ``system1``/``system2`` of an experiment mapping holds for ``value``."""
+    if isinstance(value, Design):
+        raise InputError(f"<experiment {label}>", label, repr(value), "a System: design.system1 or design.system2, not the design itself")
+    if isinstance(value, System):
+        return {"system": value.to_dict()}
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def make_experiment(
+    name: str,
+    system1: SystemLike,
+    system2: SystemLike,
+    *,
+    controller: Mapping[str, Any],
+    reference: Mapping[str, Any],
+    duration: Mapping[str, Any],
+    tolerance: float = 1e-6,
+    simulation: Mapping[str, Any] | None = None,
+    expect_equivalent: bool | None = None,
+    output: Mapping[str, Any] | None = None,
+    tolerances: Mapping[str, Any] | None = None,
+    description: str = "",
+    base_dir: str | Path | None = None,
+) -> Experiment:
+    """An experiment built in memory, validated as an experiment file is (``docs/files.md``).
+
+    ``system1`` and ``system2`` are :class:`System` objects (carried inline, exactly), paths of
+    system files, or what an experiment file's ``system1`` holds (``{"design": "x.yaml"}``,
+    with ``errors`` and ``set`` for an as-built system). ``controller``, ``reference``,
+    ``duration``, ``simulation``, ``output`` and ``tolerances`` are the mappings an experiment
+    file holds under those keys, e.g. ``duration={"system2": "5 s"}``. Relative paths are
+    resolved against ``base_dir`` (default: the current folder).
+    """
+    data: dict[str, Any] = {
+        "name": name,
+        "system1": _system_ref(system1, "system1"),
+        "system2": _system_ref(system2, "system2"),
+        "controller": dict(controller),
+        "reference": dict(reference),
+        "duration": dict(duration),
+        "tolerance": tolerance,
+    }
+    optional = {"description": description or None, "simulation": simulation, "expect_equivalent": expect_equivalent}
+    optional |= {"output": output, "tolerances": tolerances}
+    data |= {k: v for k, v in optional.items() if v is not None}
+    return experiment_from_dict(data, source=f"<experiment {name}>", base_dir=Path.cwd() if base_dir is None else base_dir)
+
+
+def as_experiment(experiment: ExperimentLike) -> Experiment:
+    """An :class:`Experiment` as it is, an experiment file's path, or an experiment mapping."""
+    if isinstance(experiment, Experiment):
+        return experiment
+    if isinstance(experiment, (str, Path)):
+        return load_experiment(experiment)
+    return experiment_from_dict(experiment, source=f"<experiment {experiment.get('name', '?')}>", base_dir=Path.cwd())
+
+
+# ------------------------------------------------------------------ results
+@dataclass(frozen=True, repr=False)
+class Result:
+    """The outcome of one experiment: verdict, errors, scale factors, trajectories.
+
+    ``raw`` is the runner's :class:`~equiv_bench.experiment.runner.RunResult` (what the report
+    and the plots are written from).
+    """
+
+    raw: RunResult
+
+    @property
+    def experiment(self) -> Experiment:
+        return self.raw.prepared.experiment
+
+    @property
+    def equivalent(self) -> bool:
+        """Whether the nondimensional joint angles agree to the experiment's tolerance."""
+        return self.raw.equivalent
+
+    @property
+    def verdict(self) -> str:
+        return "EQUIVALENT" if self.equivalent else "NOT EQUIVALENT"
+
+    @property
+    def tolerance(self) -> float:
+        return self.experiment.tolerance
+
+    @property
+    def errors(self) -> dict[str, float]:
+        """Largest absolute nondimensional error of system 2 against system 1, per channel (``q``, ``qd``, ``torque``, ...)."""
+        return {name: err.max_abs for name, err in self.raw.comparison.errors.items()}
+
+    @property
+    def rms_errors(self) -> dict[str, float]:
+        """Root-mean-square nondimensional error per channel."""
+        return {name: err.rms for name, err in self.raw.comparison.errors.items()}
+
+    @property
+    def scale_factors(self) -> dict[str, float]:
+        """``q2 / q1`` of time, length, mass, force, torque and frequency between the nominal systems."""
+        return self.raw.prepared.scales.named()
+
+    @property
+    def differing(self) -> list[PiMismatch]:
+        """The pi groups whose values differ between the two (as-built) systems."""
+        return list(self.raw.differing)
+
+    @property
+    def systems(self) -> dict[str, System]:
+        """The two systems as simulated (as built, when the experiment gives errors)."""
+        return {label: side.plant for label, side in self.raw.prepared.sides.items()}
+
+    def trajectory(self, label: str = "system1") -> Trajectory:
+        """One system's logged signals in its own SI units: ``t``, ``q``, ``qd``, ``u`` (and ``tip``, ``deflection``, ``qpos``)."""
+        return self.raw.trajectories[_label(label)]
+
+    def nondimensional(self, label: str = "system1") -> dict[str, np.ndarray]:
+        """One system's nondimensional signals: ``tau``, ``q``, ``qd``, ``torque`` (and ``tip``, ``deflection``)."""
+        return self.raw.nondimensional[_label(label)]
+
+    @property
+    def explanation(self) -> str:
+        """Why the verdict is what it is, in a few lines (the message of :func:`assert_equivalent`)."""
+        return "\n".join(explain(self.raw))
+
+    def write(self, results: str | Path = "results", *, csv: bool | None = None) -> Path:
+        """Write the run folder ``results/<experiment>/<run-id>/`` (as ``equiv-bench run``); returns it."""
+        from equiv_bench.output.report import write_run
+
+        return write_run(self.raw, Path(results), csv=csv)
+
+    def __repr__(self) -> str:
+        return (
+            f"Result({self.experiment.name}: {self.verdict}, max |q_hat error| {self.errors['q']:.3g} "
+            f"(tolerance {self.tolerance:g}); time x{self.scale_factors['time']:.6g}, torque x{self.scale_factors['torque']:.6g})"
+        )
+
+
+def _label(label: str) -> str:
+    if label not in LABELS:
+        raise InputError("<argument>", "label", label, "system1 or system2")
+    return label
+
+
+def explain(result: RunResult) -> list[str]:
+    """The verdict and why: the decisive error against the tolerance (and where), the other
+    channels, and the pi groups that differ (or that none does)."""
+    exp = result.prepared.experiment
+    s1, s2 = (result.prepared.sides[k].plant.name for k in LABELS)
+    comp = result.comparison
+    err = comp.errors["q"]
+    nd1 = result.nondimensional["system1"]
+    keep = np.isin(nd1["tau"], comp.tau)
+    diff = np.abs(comp.system2_on_grid["q"] - (nd1["q"][keep] if len(nd1["q"]) != len(comp.tau) else nd1["q"]))
+    row, joint = np.unravel_index(int(np.argmax(diff)), diff.shape) if diff.size else (0, 0)
+    relation = "<=" if result.equivalent else ">"
+    lines = [
+        f"{exp.name}: {s1} vs {s2}: {'EQUIVALENT' if result.equivalent else 'NOT EQUIVALENT'}",
+        f"  max |q_hat_2 - q_hat_1| = {err.max_abs:.3e} {relation} tolerance {exp.tolerance:g} "
+        f"(joint {int(joint) + 1} at tau = {float(comp.tau[row]):.4g})",
+    ]
+    others = [f"{name}_hat {e.max_abs:.3e}" for name, e in comp.errors.items() if name != "q"]
+    if others:
+        lines.append("  other channels (max abs): " + ", ".join(others))
+    if result.differing:
+        lines.append("  pi groups that differ (system 2 vs 1): " + ", ".join(f"Pi_{m.name} ({m.relative:+.2%})" for m in result.differing))
+    else:
+        lines.append("  no pi group differs" + ("" if result.equivalent else ": the difference comes from the simulation settings"))
+    return lines
+
+
+def run(experiment: ExperimentLike) -> Result:
+    """Run an experiment (an :class:`Experiment`, an experiment file or mapping): both systems
+    simulated in MuJoCo from their own MJCF, compared nondimensionally. Nothing is written
+    (:meth:`Result.write` writes the run folder)."""
+    return Result(run_experiment(as_experiment(experiment)))
+
+
+def assert_equivalent(experiment_or_result: ExperimentLike | Result | RunResult, *, tolerance: float | None = None) -> Result:
+    """For a test suite: run (if need be) and raise ``AssertionError`` with the verdict's
+    explanation unless the two systems are equivalent (to ``tolerance`` if given, else the
+    experiment's). Returns the result."""
+    result = _result_of(experiment_or_result)
+    tol = result.tolerance if tolerance is None else tolerance
+    if not result.errors["q"] <= tol:
+        note = "" if tolerance is None else f"\n  (asked: tolerance {tolerance:g})"
+        raise AssertionError(result.explanation + note)
+    return result
+
+
+def assert_not_equivalent(experiment_or_result: ExperimentLike | Result | RunResult, *, tolerance: float | None = None) -> Result:
+    """The negative control of :func:`assert_equivalent`: raise unless the two systems differ by more than the tolerance."""
+    result = _result_of(experiment_or_result)
+    tol = result.tolerance if tolerance is None else tolerance
+    if result.errors["q"] <= tol:
+        raise AssertionError(result.explanation + "\n  (expected NOT equivalent)")
+    return result
+
+
+def _result_of(value: ExperimentLike | Result | RunResult) -> Result:
+    if isinstance(value, Result):
+        return value
+    if isinstance(value, RunResult):
+        return Result(value)
+    return run(value)
+
+
+# ------------------------------------------------------------------ many runs
+@dataclass(frozen=True, repr=False)
+class Sweep:
+    """A Monte Carlo tolerance sweep: every sampled arm's deviation and the yield (``raw``: the sweep's own result)."""
+
+    raw: Any  #: :class:`equiv_bench.tolerances.sweep.SweepResult`
+
+    @property
+    def deviations(self) -> np.ndarray:
+        """Each sampled as-built arm's largest nondimensional joint-angle deviation from the nominal system."""
+        return np.asarray(self.raw.deviation)
+
+    @property
+    def yield_fraction(self) -> float:
+        """The fraction of sampled arms within the experiment's tolerance."""
+        return float(self.raw.yield_fraction)
+
+    def summary(self) -> dict[str, Any]:
+        return self.raw.summary()
+
+    def write(self, results: str | Path = "results") -> Path:
+        """Write the sweep folder (as ``equiv-bench sweep``); returns it."""
+        from equiv_bench.tolerances.sweep import write_sweep
+
+        return write_sweep(self.raw, Path(results))
+
+    def __repr__(self) -> str:
+        s = self.summary()
+        return f"Sweep({s['samples']} arms, seed {s['seed']}: yield {s['yield']:.1%} within {s['tolerance']:g}, max deviation {s['deviation']['max']:.3g})"
+
+
+def sweep(
+    experiment: ExperimentLike, *, samples: int | None = None, seed: int | None = None, executor: str = "local", progress: bool = False
+) -> Sweep:
+    """Monte Carlo over the experiment's ``tolerances`` section (``equiv-bench sweep``)."""
+    from equiv_bench.tolerances.sweep import sweep as run_sweep
+
+    return Sweep(run_sweep(as_experiment(experiment), samples=samples, seed=seed, executor=executor, progress=progress))
+
+
+# ------------------------------------------------------------------ any MJCF
+def scale_mjcf(
+    source: str | Path,
+    output: str | Path,
+    *,
+    length: float | None = None,
+    mass: float | None = None,
+    time: float | None = None,
+    gravity: str | float | None = None,
+    name: str | None = None,
+    force: bool = False,
+) -> Any:
+    """Write the dynamically equivalent model of any MJCF file (``equiv-bench scale``).
+
+    Any three of ``length``, ``mass``, ``time`` (ratios new/old) and ``gravity`` (the target
+    magnitude, text with units such as ``"9.81 m/s^2"`` or m/s^2). Returns the
+    :class:`~equiv_bench.mjcf.ScaleReport` (the factors and each actuator's control factor).
+    """
+    import warnings
+
+    from equiv_bench.mjcf import parse_gravity, scale_file
+
+    g = parse_gravity(gravity, key="gravity") if isinstance(gravity, str) else gravity
+    with warnings.catch_warnings():  # MuJoCo's compiler warnings on user models are not ours to print
+        warnings.simplefilter("ignore")
+        return scale_file(source, output, length=length, mass=mass, time=time, gravity=g, name=name, force=force)
+
+
+def check_mjcf(model1: str | Path, model2: str | Path, *, steps: int = 1000, random_controls: int | None = 0, tol: float = 1e-8) -> Any:
+    """Simulate an MJCF model and its scaled version (written by :func:`scale_mjcf`) from the same
+    nondimensional state, with random controls (seed ``random_controls``; ``None``: zero controls)
+    mapped by each actuator's factor; returns the :class:`~equiv_bench.mjcf.CheckResult` (``equiv-bench check-scaled``)."""
+    import warnings
+
+    from equiv_bench.mjcf import check_scaled, factors_between, load_spec, spec_actuator_units
+    from equiv_bench.mjcf import random_controls as draw_controls
+
+    spec1, spec2 = load_spec(model1), load_spec(model2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        m1, m2 = spec1.copy().compile(), spec2.copy().compile()
+    units = spec_actuator_units(spec1)
+    controls = None if random_controls is None else draw_controls(m1, units, steps, random_controls)
+    return check_scaled(m1, m2, units, factors_between(m1, m2), steps=steps, controls=controls, tol=tol)

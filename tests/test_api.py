@@ -1,0 +1,219 @@
+"""The Python API (equiv_bench.api, exported lazily from equiv_bench): systems, designs and experiments in memory."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import EXPERIMENTS
+
+import equiv_bench as eb
+from equiv_bench import _EXPORTS
+from equiv_bench.experiment.runner import prepare
+
+MOON_FILE = EXPERIMENTS / "systems" / "rigid_arm_moon.yaml"
+SLIDING = {"kind": "sliding_mode", "designed_on": "system2", "gains": {"lambda": "10 1/s", "K": "10 1/s^2", "Delta": "0.17 1/s"}}
+MOVE = {"setpoint": {"start": [0, 0], "goal": ["pi/2", "-pi/2"]}}
+
+
+def test_import_is_cheap() -> None:
+    """`import equiv_bench` (what the command line imports) loads none of the heavy libraries."""
+    code = "import equiv_bench, sys; print(sorted(m for m in ('numpy', 'pint', 'mujoco', 'pydantic', 'matplotlib') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "[]"
+
+
+@pytest.mark.parametrize("name", sorted(_EXPORTS))
+def test_every_export_resolves_and_is_documented(name: str) -> None:
+    value = getattr(eb, name)
+    assert value.__doc__ and value.__doc__.strip(), name
+    assert name in dir(eb)
+
+
+def test_an_unknown_name_is_an_attribute_error() -> None:
+    with pytest.raises(AttributeError, match="no_such_thing"):
+        eb.no_such_thing  # noqa: B018
+
+
+def _moon_parameters() -> dict[str, str]:
+    return {k: q.text for k, q in eb.load_system(MOON_FILE).parameters.items()}
+
+
+def test_make_system_from_keywords_or_a_dict_is_the_file_system() -> None:
+    params = _moon_parameters()
+    by_kwargs = eb.make_system("rigid_arm", "moon_arm", **params)
+    by_dict = eb.make_system("rigid_arm", "moon_arm", params)
+    shipped = eb.load_system(MOON_FILE)
+    for s in (by_kwargs, by_dict):
+        assert s.values() == shipped.values()
+    assert "moon_arm" in repr(by_kwargs) and "m1=60 kg" in repr(by_kwargs)
+
+
+def test_make_system_reports_the_bad_parameter() -> None:
+    with pytest.raises(eb.InputError, match=r"parameters\.m2: got '-1 kg'; expected a positive value"):
+        eb.make_system("rigid_arm", "bad", {**_moon_parameters(), "m2": "-1 kg"})
+
+
+def test_design_scale_factors_print_as_named_numbers() -> None:
+    d = eb.design(MOON_FILE, {"g": "9.81 m/s^2", "m1": "1.27 kg", "J1xx": "0.72 kg*cm^2"}, name="earth_arm")
+    text = repr(d)
+    assert "Fraction" not in text and "time=0.215598" in text and "torque=0.0352039" in text
+    assert repr(d.scales).startswith("ScaleFactors(system2/system1: time=")
+    assert d.scales.named()["frequency"] == pytest.approx(4.638, rel=1e-3)
+
+
+def test_a_wrong_design_is_an_input_error() -> None:
+    with pytest.raises(eb.InputError, match=r"fix: .*dimensionally independent"):
+        eb.design(MOON_FILE, {"m1": "1 kg", "m2": "1 kg", "g": "9.81 m/s^2"}, name="x")
+
+
+@pytest.fixture(scope="module")
+def earth() -> eb.Design:
+    return eb.load_design(EXPERIMENTS / "designs" / "rigid_arm_earth.yaml")
+
+
+@pytest.fixture(scope="module")
+def in_memory(earth: eb.Design) -> eb.Result:
+    exp = eb.make_experiment(
+        "in_memory", earth.system1, earth.system2, controller=SLIDING, reference=MOVE, duration={"system2": "5 s"}, tolerance=1e-9
+    )
+    return eb.run(exp)
+
+
+def test_an_experiment_in_memory_is_the_file_experiment_exactly(in_memory: eb.Result) -> None:
+    """Systems carried inline (System.to_dict, full precision) give bit-identical runs to the shipped files."""
+    from_file = eb.run(EXPERIMENTS / "rigid_arm_sliding_mode.yaml")
+    for label in ("system1", "system2"):
+        np.testing.assert_array_equal(in_memory.trajectory(label).q, from_file.trajectory(label).q)
+        np.testing.assert_array_equal(in_memory.trajectory(label).u, from_file.trajectory(label).u)
+    assert in_memory.equivalent and in_memory.errors == from_file.errors
+
+
+def test_result_reads_as_numbers_and_arrays(in_memory: eb.Result) -> None:
+    r = in_memory
+    assert r.verdict == "EQUIVALENT" and r.errors["q"] <= 1e-9
+    assert set(r.scale_factors) == {"time", "length", "mass", "force", "torque", "frequency"}
+    t1, t2 = r.trajectory("system1"), r.trajectory("system2")
+    assert isinstance(t1.q, np.ndarray) and t1.q.shape == t2.q.shape
+    assert t2.t[-1] == pytest.approx(t1.t[-1] * r.scale_factors["time"], rel=1e-12)
+    np.testing.assert_allclose(r.nondimensional("system2")["tau"], r.nondimensional("system1")["tau"], rtol=1e-12)
+    assert "EQUIVALENT" in repr(r) and "torque x0.0352039" in repr(r)
+    with pytest.raises(eb.InputError, match="system1 or system2"):
+        r.trajectory("system3")
+
+
+def test_result_writes_the_run_folder(in_memory: eb.Result, tmp_path: Path) -> None:
+    folder = in_memory.write(tmp_path, csv=True)
+    assert (folder / "report.json").is_file() and (folder / "system1.csv").is_file()
+    assert folder.parent.name == "in_memory"
+
+
+def test_assert_equivalent_passes_and_its_negative_control_fails(in_memory: eb.Result, earth: eb.Design) -> None:
+    """The failure message is the verdict's explanation: the error, the tolerance, the pi group that differs."""
+    assert eb.assert_equivalent(in_memory) is in_memory
+    heavy = eb.make_experiment(
+        "heavy_elbow",
+        earth.system1,
+        {"system": earth.system2.to_dict(), "errors": {"M2": 0.10}},
+        controller=SLIDING,
+        reference=MOVE,
+        duration={"system2": "5 s"},
+        tolerance=1e-9,
+    )
+    with pytest.raises(AssertionError) as failure:
+        eb.assert_equivalent(heavy)
+    message = str(failure.value)
+    assert message.startswith("heavy_elbow: moon_arm vs earth_arm_as_built: NOT EQUIVALENT")
+    assert "> tolerance 1e-09" in message and "Pi_M2 (+10.00%)" in message
+    eb.assert_not_equivalent(heavy)
+    with pytest.raises(AssertionError, match="expected NOT equivalent"):
+        eb.assert_not_equivalent(in_memory)
+
+
+def test_assert_equivalent_takes_a_tighter_tolerance(in_memory: eb.Result) -> None:
+    with pytest.raises(AssertionError, match="asked: tolerance 1e-20"):
+        eb.assert_equivalent(in_memory, tolerance=1e-20)
+
+
+def test_relative_paths_of_an_in_memory_experiment_follow_base_dir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Paths resolve against base_dir (default: the current folder); a wrong folder is one InputError naming the file."""
+    data = {
+        "name": "paths",
+        "system1": "systems/rigid_arm_moon.yaml",
+        "system2": {"design": "designs/rigid_arm_earth.yaml"},
+        "controller": SLIDING,
+        "reference": MOVE,
+        "duration": {"system2": "5 s"},
+    }
+    assert prepare(eb.experiment_from_dict(data, base_dir=EXPERIMENTS)).sides["system1"].plant.name == "moon_arm"
+    monkeypatch.chdir(EXPERIMENTS)
+    assert prepare(eb.experiment_from_dict(data)).sides["system2"].plant.name == "earth_arm"
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(eb.InputError, match=r"systems/rigid_arm_moon\.yaml: <file>: .*expected an existing YAML file"):
+        prepare(eb.experiment_from_dict(data))
+
+
+def test_an_experiment_needs_exactly_one_source_per_system(earth: eb.Design) -> None:
+    with pytest.raises(eb.InputError, match=r"system2: .*exactly one of 'file', 'design' or 'system'"):
+        eb.make_experiment(
+            "x",
+            earth.system1,
+            {"file": "a.yaml", "system": earth.system2.to_dict()},
+            controller=SLIDING,
+            reference=MOVE,
+            duration={"system2": "5 s"},
+        )
+
+
+CUSTOM_LAW = '''
+from typing import ClassVar
+
+from equiv_bench.control import Controller
+from equiv_bench.similitude.units import Dimension
+
+
+class SpringDamper(Controller):
+    """u = Kp (q_ref - q) - Kd qd: a PD law of the user's own."""
+
+    PARAMS: ClassVar = {"Kp": Dimension.of(M=1, L=2, T=-2), "Kd": Dimension.of(M=1, L=2, T=-1)}
+
+    def torque(self, t, q, qd, target, dt):
+        return self.gains["Kp"] * (target.q - q) - self.gains["Kd"] * qd
+'''
+
+
+def test_a_controller_module_beside_the_experiment_needs_no_pythonpath(tmp_path: Path) -> None:
+    """`kind: my_laws:SpringDamper` with my_laws.py next to the experiment file: run from another folder, no PYTHONPATH."""
+    folder = tmp_path / "study"
+    folder.mkdir()
+    (folder / "my_laws.py").write_text(CUSTOM_LAW)
+    (folder / "custom.yaml").write_text(
+        textwrap.dedent(
+            f"""\
+            name: custom_law
+            system1: {MOON_FILE}
+            system2: {{design: {EXPERIMENTS / "designs" / "rigid_arm_earth.yaml"}}}
+            controller: {{kind: "my_laws:SpringDamper", designed_on: system2, gains: {{Kp: 400 N*m/rad, Kd: 60 N*m*s/rad}}}}
+            reference: {{setpoint: {{start: [0, 0], goal: [pi/2, -pi/2]}}}}
+            duration: {{system2: 1 s}}
+            tolerance: 1e-9
+            expect_equivalent: true
+            output: {{plots: false, trajectories: false}}
+            """
+        )
+    )
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = {k: v for k, v in __import__("os").environ.items() if k != "PYTHONPATH"}
+    run = [sys.executable, "-m", "equiv_bench.cli", "run", str(folder / "custom.yaml"), "--results", str(tmp_path / "r"), "--check"]
+    proc = subprocess.run(run, cwd=elsewhere, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert "EQUIVALENT" in proc.stdout
+    (folder / "custom.yaml").write_text((folder / "custom.yaml").read_text().replace("my_laws:", "no_such_laws:"))
+    proc = subprocess.run(run, cwd=elsewhere, env=env, capture_output=True, text=True)  # negative control
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    assert "controller.kind: got 'no_such_laws:SpringDamper'; expected an importable 'module:Class'" in proc.stderr
