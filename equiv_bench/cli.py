@@ -34,6 +34,7 @@ class Command:
 
 #: Every subcommand, in the order ``--help`` lists them. Each module has ``register(subparsers)``,
 #: which adds its subcommands (with the same help) and sets ``func`` (``args -> int``).
+# fmt: off
 COMMANDS: dict[str, Command] = {
     "pi-groups": Command("similitude", "print the pi groups of a system file", mujoco=False),
     "design": Command("similitude", "design the equivalent system from a design file", mujoco=False),
@@ -48,6 +49,7 @@ COMMANDS: dict[str, Command] = {
     "check-scaled": Command("scaling_cli", "simulate a model and its scaled version and report the max nondimensional deviation"),
     "examples": Command("examples", "write the shipped systems, designs, experiments and models into a folder", mujoco=False),
 }
+# fmt: on
 
 
 class _Parser(argparse.ArgumentParser):

@@ -136,6 +136,8 @@ def test_commands_without_mujoco_ignore_mujoco_gl(args: list[str]) -> None:
     import subprocess
     import sys
 
-    proc = subprocess.run([sys.executable, "-m", "equiv_bench.cli", *args], env=os.environ | {"MUJOCO_GL": "foo"}, capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "equiv_bench.cli", *args], env=os.environ | {"MUJOCO_GL": "foo"}, capture_output=True, text=True
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout and not proc.stderr

@@ -218,7 +218,7 @@ def write_run(result: RunResult, results_root: Path, *, csv: bool | None = None)
     """Write the whole run folder; returns its final path.
 
     ``csv``: also one CSV per system (default: the experiment's ``output.csv``). ``report.json``
-    is written last and lists every file of the folder with its size (``written``)."""
+    is written last and lists every other file of the folder with its size (``written``)."""
     exp = result.prepared.experiment
     with staged_run_dir(results_root, exp.name) as (tmp, final):
         for label, side in result.prepared.sides.items():
