@@ -109,7 +109,7 @@ def test_examples_writes_the_repository_files_and_they_run(tmp_path: Path, monke
     assert main(["examples", "x"]) == 0
     for folder, source in (("experiments", EXPERIMENTS), ("models", MODELS)):
         assert _files(tmp_path / "x" / folder) == _files(source)
-        match, mismatch, errors = filecmp.cmpfiles(source, tmp_path / "x" / folder, [str(p) for p in _files(source)], shallow=False)
+        _, mismatch, errors = filecmp.cmpfiles(source, tmp_path / "x" / folder, [str(p) for p in _files(source)], shallow=False)
         assert not mismatch and not errors
     monkeypatch.chdir(tmp_path / "x")
     capsys.readouterr()

@@ -47,3 +47,15 @@ def test_every_python_block_of_docs_api_runs(tmp_path: Path, monkeypatch: pytest
         except Exception as exc:
             first = block.strip().splitlines()[0]
             raise AssertionError(f"docs/api.md block {i} ({first!r}) failed: {type(exc).__name__}: {exc}\n{out.getvalue()}") from exc
+
+
+@pytest.mark.slow
+def test_the_readme_python_block_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The README's Python example, from the repository root (its paths are the repository's)."""
+    monkeypatch.chdir(ROOT)
+    blocks = python_blocks((ROOT / "README.md").read_text())
+    assert blocks
+    namespace: dict[str, object] = {"__name__": "readme"}
+    with contextlib.redirect_stdout(io.StringIO()):
+        for block in blocks:
+            exec(compile(block, "README.md", "exec"), namespace)

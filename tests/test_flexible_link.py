@@ -100,7 +100,7 @@ def test_hub_beam_earth_root_and_high_roots() -> None:
 def test_hub_beam_frequency_earth(systems) -> None:
     for plane, beam in hub_beams(systems["earth"]).items():
         assert beam.eta == pytest.approx(1.852, abs=5e-4), plane
-        assert beam.omegas(1)[0] == pytest.approx(55.59, abs=5e-3)  # Eq. 4 as corrected in NOTES.md
+        assert beam.omegas(1)[0] == pytest.approx(55.59, abs=5e-3)  # Eq. 4 as corrected in docs/paper_errata.md
     assert hub_beam_frequencies(69e9, 1e-8 / 12, 0.27, 1.0, 0.5, 1)[0] == pytest.approx(55.59, abs=5e-3)
 
 
@@ -213,7 +213,7 @@ def test_second_order_convergence(systems) -> None:
 
     assert order("midpoint") >= 1.8
     assert order("clamp") >= 1.8  # full segments, 2 E I / dl at the clamp
-    assert order("clamp-naive") < 1.2  # E I / dl at the clamp: first order (MUJOCO_NOTES.md)
+    assert order("clamp-naive") < 1.2  # E I / dl at the clamp: first order (docs/mujoco_notes.md)
 
 
 def test_timestep_is_the_default_of_the_fastest_mode(systems, models) -> None:

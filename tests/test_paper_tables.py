@@ -1,6 +1,6 @@
 """The paper's numbers (Tables 1-6, Sec. VI.C), recomputed by the similitude core.
 
-Tolerances follow /work/shared/paper/NOTES.md: the paper rounded its inputs (J_1 = 0.0444 or
+Tolerances follow docs/paper_errata.md: the paper rounded its inputs (J_1 = 0.0444 or
 0.0447 instead of Table 1's 0.044), so Tables 2-3 agree to about 1%, Tables 5-6 to 0.5%.
 """
 
@@ -134,13 +134,13 @@ def test_table2_exact_pi_groups(moon_arm, name, expected):
     [("J1yy", 2813.0), ("J2yy", 2813.0), ("J1zz", 2813.0), ("J2zz", 2813.0), ("Ih1", 67.5), ("Ih2", 67.5), ("g", 60.0737)],
 )
 def test_table2_rounded_pi_groups(moon_arm, name, expected):
-    """Pi_Jyy, Pi_Jzz, Pi_Ih, Pi_G within 1.5%: the paper computed them with J_1 = 0.0444 / 0.0447, not Table 1's 0.044 (NOTES.md)."""
+    """Pi_Jyy, Pi_Jzz, Pi_Ih, Pi_G within 1.5%: the paper computed them with J_1 = 0.0444 / 0.0447, not Table 1's 0.044 (docs/paper_errata.md)."""
     groups = {g.name: g.value for g in pi_groups(moon_arm)}
     assert groups[name] == pytest.approx(expected, rel=1.5e-2)
 
 
 def test_table2_pi_g_with_j1_0447():
-    """With J_1 = 0.0447 (k_1 = 0.02730 m) Pi_G = g/(k_1 Omega^2) is the printed 60.0737 within 0.1% (NOTES.md)."""
+    """With J_1 = 0.0447 (k_1 = 0.02730 m) Pi_G = g/(k_1 Omega^2) is the printed 60.0737 within 0.1% (docs/paper_errata.md)."""
     moon = system_from_dict(moon_dict(J1xx="0.0447 kg*m^2"))
     groups = {g.name: g.value for g in pi_groups(moon)}
     assert moon.value("k1") == pytest.approx(0.02730, rel=1e-3)
@@ -301,7 +301,7 @@ def test_audit_required_earth_gains_follow_eq31(moon_arm, rigid_audit, gain, ome
 
 @pytest.mark.parametrize(("gain", "notes_value"), [("lambda", 8.2), ("Delta", 0.14)])
 def test_audit_required_gains_match_notes(rigid_audit, gain, notes_value):
-    """NOTES.md: Pi_lambda = 1.76 and Pi_Delta = 0.03 imply Earth gains 8.2 and 0.14 at Omega_e = 4.66 (1%: NOTES rounds to 2 digits)."""
+    """docs/paper_errata.md: Pi_lambda = 1.76 and Pi_Delta = 0.03 imply Earth gains 8.2 and 0.14 at Omega_e = 4.66 (1%: the errata round to 2 digits)."""
     _, rows = rigid_audit
     assert rows[gain].required2 == pytest.approx(notes_value, rel=1e-2)
 

@@ -50,7 +50,7 @@ def test_fig3_moon_run_lasts_4_66_times_the_earth_run(results: dict[str, RunResu
     np.testing.assert_allclose(r.trajectories["system2"].q[-1], [np.pi / 2, -np.pi / 2], atol=1e-3)
     assert t2[-1] == pytest.approx(5.0, abs=r.prepared.sides["system2"].timestep)
     assert t1[-1] / t2[-1] == pytest.approx(1 / r.prepared.scales.time, rel=1e-9)
-    assert t1[-1] / t2[-1] == pytest.approx(4.66, rel=0.01)  # paper rounding, NOTES.md
+    assert t1[-1] / t2[-1] == pytest.approx(4.66, rel=0.01)  # paper rounding, docs/paper_errata.md
 
 
 def test_fig4_moon_torque_is_28_46_times_earth_torque(results: dict[str, RunResult]) -> None:

@@ -3,7 +3,7 @@
 The plant is the as-built (errant) arm, ``Mbar qdd + Cbar = F``; the desired dynamics are
 the equivalent system's, ``M qdd + C = w``. With ``w`` the output of any inner controller,
 
-    F = Mbar M^-1 (w - C) + Cbar                                   (Eq. 25, NOTES.md)
+    F = Mbar M^-1 (w - C) + Cbar                                   (Eq. 25, docs/paper_errata.md)
 
 makes the plant follow the desired dynamics from ``w`` to ``q``. ``C`` holds Coriolis,
 centripetal, gravity and friction terms: MuJoCo's ``qfrc_bias - qfrc_passive``. Both sides

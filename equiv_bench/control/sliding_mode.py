@@ -1,4 +1,4 @@
-"""Sliding-mode control with a saturation boundary layer (Eq. 28-31, sign as in NOTES.md).
+"""Sliding-mode control with a saturation boundary layer (Eq. 28-31, sign as in docs/paper_errata.md).
 
 With ``x = (q, qd)``, ``xdot = f(x) + B u``, ``f = (qd, M^-1 (qfrc_passive - qfrc_bias))``,
 ``B = (0, M^-1)`` and ``S = [diag(lambda), I]``, the sliding variable is

@@ -450,7 +450,7 @@ def _fix_asset_dirs(spec: mujoco.MjSpec, source: Path, out: Path) -> dict[str, t
 
 
 def scaled_xml(spec: mujoco.MjSpec) -> str:
-    """Full-precision MJCF of a spec (``savecompiled`` off, see MUJOCO_NOTES.md)."""
+    """Full-precision MJCF of a spec (``savecompiled`` off, see docs/mujoco_notes.md)."""
     spec.compiler.savecompiled = False
     return spec.to_xml()
 

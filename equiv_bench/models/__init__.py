@@ -37,7 +37,7 @@ def build_model(system: System) -> mujoco.MjModel:
 
 
 def to_xml(spec: mujoco.MjSpec) -> str:
-    """MJCF text with full float precision (``savecompiled`` off, MUJOCO_NOTES.md)."""
+    """MJCF text with full float precision (``savecompiled`` off, docs/mujoco_notes.md)."""
     spec.compiler.savecompiled = False
     return spec.to_xml()
 

@@ -19,7 +19,7 @@ Layout, at rest (the link lies along +x, horizontal; ``dl = l / N``)::
   rule of ``int (l - x)^2 / EI dx`` and the first-frequency error falls as ``1 / N^2``
   (docs/flexible_link.md). Full segments with the hinges at their ends (``layout="clamp"``)
   are second order too when the clamp spring is ``2 E I / dl``; ``layout="clamp-naive"`` has
-  the ``E I / dl`` clamp spring that MUJOCO_NOTES.md warns about (first order). Both are kept
+  the ``E I / dl`` clamp spring that docs/mujoco_notes.md warns about (first order). Both are kept
   for the convergence study only.
 - Each rigid piece of length ``L`` has mass ``rho L`` at its centre and the inertia of a thin
   rod plus the section's rotary inertia: ``(j_x L, rho L^3/12 + j_y L, rho L^3/12 + j_z L)``

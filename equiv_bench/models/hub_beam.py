@@ -9,7 +9,7 @@ where ``beta_k`` are the positive roots of the frequency equation, with ``eta = 
 
     eta beta^3 (1 + cos b cosh b) + (sin b cosh b - cos b sinh b) = 0         (Eq. 5)
 
-(paper/NOTES.md). ``eta -> inf`` is the clamped-free beam (``1 + cos b cosh b = 0``,
+(docs/paper_errata.md). ``eta -> inf`` is the clamped-free beam (``1 + cos b cosh b = 0``,
 ``beta_1 = 1.8751``), ``eta -> 0`` the pinned-free beam (``tan b = tanh b``, ``beta_1 = 3.9266``).
 The root ``beta = 0`` is the hub's rigid rotation and is not returned. The equation is solved
 divided by ``cosh b`` (which overflows beyond ``b ~ 710``), so high roots stay accurate.

@@ -3,7 +3,7 @@
 MuJoCo integrates joint stiffness explicitly with every integrator (``implicit`` and
 ``implicitfast`` make only damping implicit), so the step must satisfy
 ``h < c / omega_max`` with ``c = 2`` (Euler, implicit, implicitfast) or ``2.785`` (RK4),
-where ``omega_max`` is the model's fastest natural frequency (MUJOCO_NOTES.md). The default
+where ``omega_max`` is the model's fastest natural frequency (docs/mujoco_notes.md). The default
 is a quarter of that limit, and never coarser than ``1e-3 / Omega`` (a thousand steps per
 unit of nondimensional time), so it scales with ``1/Omega`` and two equivalent models get
 steps in the ratio of their time scales.

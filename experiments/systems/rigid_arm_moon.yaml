@@ -1,6 +1,6 @@
 # Paper Table 1: the two-link elbow manipulator built for the Moon (system 1 of Sec. VI.A).
 # Values as printed; J_xx = 0.044 is the table's value (m r^2 / 2 of the listed cylinder
-# would be 0.048, see ../shared/paper/NOTES.md). The controller gains are the ones the paper
+# would be 0.048, see docs/paper_errata.md). The controller gains are the ones the paper
 # *prints* for the Moon; `equiv-bench audit` shows they do not follow from the Earth gains.
 kind: rigid_arm
 name: moon_arm
