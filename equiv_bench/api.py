@@ -270,23 +270,26 @@ def run(experiment: ExperimentLike) -> Result:
     return Result(run_experiment(as_experiment(experiment)))
 
 
+def _equivalent(result: Result, tolerance: float | None) -> bool:
+    """The run's own verdict, or, with ``tolerance``, whether the joint angles agree to it."""
+    return result.equivalent if tolerance is None else result.errors["q"] <= tolerance
+
+
 def assert_equivalent(experiment_or_result: ExperimentLike | Result | RunResult, *, tolerance: float | None = None) -> Result:
     """For a test suite: run (if need be) and raise ``AssertionError`` with the verdict's
-    explanation unless the two systems are equivalent (to ``tolerance`` if given, else the
-    experiment's). Returns the result."""
+    explanation unless the two systems are equivalent (the run's verdict; with ``tolerance``,
+    the joint angles to that tolerance instead of the experiment's). Returns the result."""
     result = _result_of(experiment_or_result)
-    tol = result.tolerance if tolerance is None else tolerance
-    if not result.errors["q"] <= tol:
-        note = "" if tolerance is None else f"\n  (asked: tolerance {tolerance:g})"
+    if not _equivalent(result, tolerance):
+        note = "" if tolerance is None else f"\n  (asked: tolerance {tolerance:g} on the joint angles)"
         raise AssertionError(result.explanation + note)
     return result
 
 
 def assert_not_equivalent(experiment_or_result: ExperimentLike | Result | RunResult, *, tolerance: float | None = None) -> Result:
-    """The negative control of :func:`assert_equivalent`: raise unless the two systems differ by more than the tolerance."""
+    """The negative control of :func:`assert_equivalent`: raise unless the verdict is NOT equivalent."""
     result = _result_of(experiment_or_result)
-    tol = result.tolerance if tolerance is None else tolerance
-    if result.errors["q"] <= tol:
+    if _equivalent(result, tolerance):
         raise AssertionError(result.explanation + "\n  (expected NOT equivalent)")
     return result
 

@@ -42,9 +42,9 @@ def summary(result: RunResult, folder: Path) -> list[str]:
 
 
 def written_summary(folder: Path) -> str:
-    """What the run folder holds, e.g. ``report.json, trajectories.npz, 4 PNG plots, 2 MJCF models (1.2 MB)``."""
+    """What the run folder holds, e.g. ``report.json, trajectories.npz, 4 PNG images, 2 MJCF models (2.2 MB)``."""
     files = [p for p in sorted(folder.iterdir()) if p.is_file()]
-    kinds = {".png": "PNG plots", ".xml": "MJCF models", ".csv": "CSV files"}
+    kinds = {".png": "PNG images", ".xml": "MJCF models", ".csv": "CSV files"}
     names = [p.name for p in files if p.suffix not in kinds]
     names += [f"{n} {kinds[s]}" for s in kinds if (n := sum(p.suffix == s for p in files))]
     return f"{', '.join(names)} ({sum(p.stat().st_size for p in files) / 1e6:.2g} MB)"
