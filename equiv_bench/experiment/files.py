@@ -5,7 +5,7 @@ reference, the duration, the step and sample settings, the equivalence tolerance
 write::
 
     name: rigid_arm_sliding_mode
-    system1: systems/rigid_arm_moon.yaml            # a system file, or {design: ..., errors: ..., set: ...}
+    system1: systems/rigid_arm_moon.yaml            # a system file, or {design: ...} or {system: {...}}, with errors: and set:
     system2: {design: designs/rigid_arm_earth.yaml} # system 2 of a design file
     controller:
       kind: sliding_mode                            # pd, pid, sliding_mode or "module:Class"
@@ -17,10 +17,12 @@ write::
     duration: {system2: 5 s}                        # or {system1: ...} or {tau: ...}
     simulation: {timestep: model}                   # or {tau: 1e-3} or {seconds: 1e-4}
     tolerance: 1e-9                                 # every channel, relative to its scale (or {q: .., torque: ..})
-    output: {plots: true, trajectories: true}
+    output: {plots: true, trajectories: true, csv: false}
 
-Paths are relative to the experiment file. Durations and periods with units are in the
-named system's own seconds; ``tau`` is nondimensional time ``Omega t``.
+Paths are relative to the experiment file (an experiment built in memory with
+:func:`experiment_from_dict` has ``base_dir``, default the current folder). Durations and
+periods with units are in the named system's own seconds; ``tau`` is nondimensional time
+``Omega t``.
 """
 
 from __future__ import annotations
@@ -73,6 +75,8 @@ class SystemRef(_Strict):
     """An MJCF model file (any arm): the controller acts on its named hinge joints."""
     scale: ScaleChoice | None = None
     """System 2 only: the MJCF transform from system 1's model (alone: system 2 is that transform)."""
+    system: dict[str, Any] | None = None
+    """A system given inline: the mapping a system file holds (kind, name, parameters with units, ...)."""
     errors: dict[str, float] = Field(default_factory=dict)
     """As-built relative errors: parameter -> e, the built value is ``(1 + e)`` times nominal.
     For a model: ``element.name.attribute`` keys, e.g. ``body.forearm.mass: 0.05``."""
@@ -83,14 +87,14 @@ class SystemRef(_Strict):
 
     @model_validator(mode="after")
     def _one_source(self) -> SystemRef:
-        sources = [k for k in ("file", "design", "model") if getattr(self, k) is not None]
+        sources = [k for k in ("file", "design", "model", "system") if getattr(self, k) is not None]
         if len(sources) > 1 or (not sources and self.scale is None):
-            raise ValueError("exactly one of 'file', 'design', 'model' (or 'scale' alone, for system 2)")
+            raise ValueError("exactly one of 'file', 'design', 'system', 'model' (or 'scale' alone, for system 2)")
         if self.scale is not None and sources and sources != ["model"]:
             raise ValueError("'scale' only alone or with 'model' (an MJCF transform), not with a system or design file")
         if self.side is not None and self.design is None:
             raise ValueError("'side' only with 'design' (which system of the design file)")
-        if self.set and self.file is None and self.design is None:
+        if self.set and self.file is None and self.design is None and self.system is None:
             raise ValueError("'set' only with a system or design file (give a model's as-built changes as 'errors')")
         return self
 
@@ -224,8 +228,14 @@ class Simulation(_Strict):
 
 
 class Output(_Strict):
+    """What a run writes besides ``report.json`` and both systems' MJCF."""
+
     plots: bool = True
+    """PNG overlays of the nondimensional signals."""
     trajectories: bool = True
+    """``trajectories.npz``: every logged signal of both systems, full resolution."""
+    csv: bool = False
+    """One CSV per system as well (nondimensional channels and torques; large: opt in, or ``run --csv``)."""
     video: bool = False
 
 
@@ -248,6 +258,9 @@ class ChannelTolerances(_Strict):
 
 
 class Experiment(_Strict):
+    """An experiment: two systems, a controller designed on one of them, a reference, a duration,
+    simulation settings, the equivalence tolerance and what to write (the keys of an experiment file)."""
+
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
     system1: SystemRef
@@ -274,6 +287,13 @@ class Experiment(_Strict):
     the figure is named in the plot's caption in the report (never in its title)."""
     # Set by the loader, not the file:
     source: str = Field(default="<memory>", exclude=True)
+    base_dir: str | None = Field(default=None, exclude=True)
+    """The folder relative paths are resolved against; ``None``: the folder of ``source``."""
+
+    @property
+    def folder(self) -> Path:
+        """The folder relative paths (system and design files, a controller module) are resolved against."""
+        return Path(self.base_dir) if self.base_dir is not None else Path(self.source).parent
 
     def channel_tolerances(self) -> dict[str, float]:
         """The tolerance of every channel the verdict checks (relative to the channel's scale)."""
@@ -300,7 +320,7 @@ def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str] | N
         current = candidates[0] if candidates else None
     if current is None:
         return None
-    return [k for k in current.model_fields if k != "source"]
+    return [k for k in current.model_fields if k not in ("source", "base_dir")]
 
 
 def _union_tag(part: object) -> bool:
@@ -325,7 +345,18 @@ def _plain(msg: str) -> str:
 def load_experiment(path: str | Path) -> Experiment:
     """Load and validate an experiment file into an :class:`Experiment`."""
     p = Path(path)
-    data = read_yaml(p)
+    return experiment_from_dict(read_yaml(p), source=p)
+
+
+def experiment_from_dict(data: dict[str, Any], *, source: str | Path = "<memory>", base_dir: str | Path | None = None) -> Experiment:
+    """Validate an experiment mapping (what an experiment file holds) into an :class:`Experiment`.
+
+    ``source`` names it in error messages; relative paths in it are resolved against
+    ``base_dir``, by default the folder of ``source`` (the current folder for ``<memory>``).
+    Errors are :class:`InputError` naming the key, as for a file.
+    """
+    p = Path(source)
+    data = dict(data)
     for key in ("system1", "system2"):
         if key in data:
             data[key] = _as_ref(data[key])
@@ -353,4 +384,4 @@ def load_experiment(path: str | Path) -> Experiment:
             value = yaml.safe_dump(value, default_flow_style=True, width=10**6).strip()
             value = value if len(value) <= 120 else value[:117] + "..."
         raise InputError(p, key, value, _plain(err["msg"])) from None
-    return exp.model_copy(update={"source": str(p)})
+    return exp.model_copy(update={"source": str(source), "base_dir": None if base_dir is None else str(base_dir)})

@@ -27,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -87,7 +88,9 @@ def _context_class(name: str) -> type:
     os.environ["MUJOCO_GL"] = name
     module = importlib.import_module(_BACKEND_MODULES[name])
     cls = module.GLContext
-    ctx = cls(16, 16)
+    with warnings.catch_warnings():  # GLFW warns once per failed call; the error raised says it all
+        warnings.simplefilter("ignore")
+        ctx = cls(16, 16)
     ctx.make_current()
     ctx.free()
     return cls
@@ -112,9 +115,9 @@ def select_backend() -> tuple[str, type]:
     if requested:
         if requested not in _BACKEND_MODULES:
             raise RenderUnavailableError(f"MUJOCO_GL={requested!r} cannot render offscreen here; use one of egl, osmesa, glfw")
-        if requested == "glfw" and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        if requested in ("glfw", "glx") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             raise RenderUnavailableError(
-                "MUJOCO_GL=glfw needs a display, and there is none; use MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri)"
+                f"MUJOCO_GL={requested} needs a display, and there is none; use MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri)"
             )
         try:
             return requested, _context_class(requested)
@@ -447,8 +450,16 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
     except OSError as exc:
         raise output_error(folder, exc, "write the video there") from None
     try:
-        for tr in tracks:
-            views.append(_View(tr.model, options, gl_class))
+        try:
+            with warnings.catch_warnings():  # GLFW warns once per failed call; the error below says it all
+                warnings.simplefilter("ignore")
+                for tr in tracks:
+                    views.append(_View(tr.model, options, gl_class))
+        except (mujoco.FatalError, RuntimeError, OSError, AttributeError, ImportError) as exc:  # no usable OpenGL after all
+            raise RenderUnavailableError(
+                f"cannot render with MUJOCO_GL={os.environ.get('MUJOCO_GL', '<unset>')} ({type(exc).__name__}: {_short(str(exc))}); "
+                "set MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri) or osmesa (Debian: libosmesa6)"
+            ) from None
         with (
             mediapy.VideoWriter(stage / VIDEO_NAME, shape=layout.shape, fps=options.fps, codec="h264", qp=options.qp) as writer,
             tqdm(total=n, desc=f"render {folder.name}", unit="frame", file=sys.stderr, disable=not options.progress) as bar,

@@ -37,7 +37,7 @@ from equiv_bench.similitude.yamlfile import file_kind, read_yaml
 DESIGN_KEYS = ("system", "name", "fix", "add", "base", "output", "description")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Design:
     """System 1, the designed system 2, and the scale factors from 1 to 2."""
 
@@ -46,6 +46,10 @@ class Design:
     scales: ScaleFactors
     fixed: dict[str, Quantity]
     output: Path | None = None
+
+    def __repr__(self) -> str:
+        fixed = ", ".join(f"{k}={q.text}" for k, q in self.fixed.items())
+        return f"Design({self.system1.name} -> {self.system2.name}, fixed {fixed}; {self.scales!r})"
 
 
 def design_equivalent(

@@ -10,14 +10,26 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
 from pathlib import Path
 
-import pint
-
 from equiv_bench.errors import InputError
+
+# ``pint.compat`` imports dask whenever it is installed (0.07-0.13 s of CPU, a tenth of a short
+# command), only to let a Quantity wrap a dask array, which equiv_bench never does. dask is hidden
+# while pint is imported (``importlib.util.find_spec('dask')`` is then None), so pint's dask
+# support is off in this process; dask itself imports normally afterwards (``sweep --executor dask``).
+_HIDE_DASK = "dask" not in sys.modules
+if _HIDE_DASK:
+    sys.modules["dask"] = None  # type: ignore[assignment]
+try:
+    import pint
+finally:
+    if _HIDE_DASK:
+        del sys.modules["dask"]
 
 #: The fundamental dimensions, in the order of :attr:`Dimension.exponents`.
 BASE_DIMENSIONS: tuple[str, ...] = ("M", "L", "T", "A", "Theta")
@@ -32,8 +44,18 @@ _PINT_NAMES: dict[str, str] = {
 
 @cache
 def unit_registry() -> pint.UnitRegistry:
-    """The one pint registry of the package (pint quantities of two registries never mix)."""
-    return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+    """The one pint registry of the package (pint quantities of two registries never mix).
+
+    pint keeps its parsed unit definitions in the user's cache folder (``cache_folder=":auto:"``,
+    e.g. ``~/.cache/pint``): building the registry from it takes about 0.05 s of CPU instead of
+    0.2-0.3 s, the largest part of a short command such as ``pi-groups``. The cache is keyed by
+    the definitions' content. A cache that cannot be used (a read-only home, a file being written
+    by another process) is not an error: the registry is then built from the definitions.
+    """
+    try:
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True, cache_folder=":auto:")
+    except Exception:  # OSError, a truncated pickle (EOFError, UnpicklingError), ...
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
 
 
 @dataclass(frozen=True)
@@ -84,6 +106,9 @@ class Dimension:
         parts = [name if e == 1 else f"{name}^{e}" for name, e in zip(BASE_DIMENSIONS, self.exponents, strict=True) if e != 0]
         return " ".join(parts) if parts else "1"
 
+    def __repr__(self) -> str:
+        return f"Dimension({str(self)!r})"
+
 
 DIMENSIONLESS = Dimension()
 MASS = Dimension.of(M=1)
@@ -106,6 +131,10 @@ class Quantity:
 
     def __str__(self) -> str:
         return self.text
+
+    def __repr__(self) -> str:
+        si = format_si(self.value, self.dimension)
+        return f"Quantity({self.text!r}, SI {si})" if si.replace(".0 ", " ") != self.text else f"Quantity({self.text!r})"
 
 
 def _dimension_of(q: pint.Quantity, file: str | Path | None, key: str, text: object) -> Dimension:
