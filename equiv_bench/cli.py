@@ -6,7 +6,10 @@ never imports it). Adding a subcommand is one entry in :data:`COMMANDS` and a mo
 :mod:`equiv_bench.commands` with ``register(subparsers)``.
 
 Every :class:`~equiv_bench.errors.EquivBenchError` is printed as one line on stderr and
-exits with status 2; nothing else is caught, so a bug still shows its traceback.
+exits with status 2; an argument error is one line with the nearest valid option; SIGINT
+(Ctrl-C) and SIGTERM, from the first instruction on (imports included), unwind the work (every
+staged output is removed on the way) and end in one line with status 130 or 143. Nothing else
+is caught, so a bug still shows its traceback.
 """
 
 from __future__ import annotations
@@ -14,12 +17,13 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from equiv_bench import __version__
-from equiv_bench.errors import EquivBenchError
+from equiv_bench.errors import EquivBenchError, Terminated
 
 
 @dataclass(frozen=True)
@@ -52,12 +56,48 @@ COMMANDS: dict[str, Command] = {
 # fmt: on
 
 
+def nearest(word: str, candidates: Sequence[str]) -> str | None:
+    """The candidate closest to a misspelt word (``--resluts`` -> ``--results``), if any is close."""
+    import difflib
+
+    found = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
+    return found[0] if found else None
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse that exits with status 2 and one line (its default, made explicit)."""
+    """argparse whose errors are one line, exit 2: the problem and the nearest valid option or
+    choice (not the whole usage block)."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        self.print_usage(sys.stderr)
+        import re
+
+        unknown = re.match(r"unrecognized arguments: (\S+)", message)
+        choice = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+        if unknown:
+            word = unknown.group(1)
+            near = nearest(word.split("=", 1)[0], self._all_options()) if word.startswith("-") else None
+            message = f"unknown argument {word}" + (f"; did you mean {near}?" if near else " (see --help)")
+        elif choice:
+            options = [c.strip().strip("'") for c in choice.group(2).split(",")]
+            near = nearest(choice.group(1), options)
+            message = message.split(" (choose from")[0] + (f"; did you mean {near}?" if near else f"; expected one of {', '.join(options)}")
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+    def _subparser(self) -> argparse.ArgumentParser | None:
+        """The parser of the subcommand on the command line, if this is the top-level parser."""
+        for action in self._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                name = _command_in(sys.argv[1:] if _ARGV is None else _ARGV)
+                return action.choices.get(name or "")
+        return None
+
+    def _all_options(self) -> list[str]:
+        parsers = [self] + ([s] if (s := self._subparser()) is not None else [])
+        return [o for p in parsers for a in p._actions for o in a.option_strings]
+
+
+#: The arguments of the current ``main`` call (for the parser's hints).
+_ARGV: list[str] | None = None
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
@@ -88,7 +128,11 @@ def _import_mujoco() -> str | None:
         with warnings.catch_warnings():  # GLFW warns (to stderr) before the failure that is reported below
             warnings.simplefilter("ignore")
             import mujoco  # noqa: F401
+    except OSError as exc:  # a file that cannot be read: say which (not the OpenGL backend)
+        return _import_problem(exc)
     except Exception as exc:  # RuntimeError (bad value), AttributeError/ImportError (library missing)
+        if _SIGNALLED:  # the signal arrived inside the extension's initialisation
+            raise Terminated() if _SIGNALLED[0] == signal.SIGTERM else KeyboardInterrupt() from None
         gl = os.environ.get("MUJOCO_GL", "<unset>")
         return (
             f"MuJoCo could not start with MUJOCO_GL={gl} ({type(exc).__name__}: {exc}); "
@@ -97,30 +141,92 @@ def _import_mujoco() -> str | None:
     return None
 
 
+def _handled_keyboard_interrupt() -> None:
+    """Tell the interpreter the KeyboardInterrupt was handled.
+
+    CPython marks a KeyboardInterrupt as unhandled when it escapes code run through its
+    ``PyRun_*`` functions (some extension modules run their initialisation that way), and then
+    ends the process by SIGINT whatever ``main`` returned; running an empty string through the
+    same function clears the mark, so the exit status is 130 as reported.
+    """
+    import ctypes
+
+    ctypes.pythonapi.PyRun_SimpleString(b"")
+
+
+#: The signal that arrived during this ``main`` call, if any (an extension module's initialisation
+#: turns the exception it raises into an ImportError, which must not be blamed on MuJoCo).
+_SIGNALLED: list[int] = []
+
+
+def _terminate(signum: int, frame: object) -> None:
+    _SIGNALLED.append(signum)
+    raise Terminated()
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    _SIGNALLED.append(signum)
+    raise KeyboardInterrupt()
+
+
+def _import_problem(exc: OSError) -> str:
+    """What to say when a module cannot be read: the file, not MuJoCo or the OpenGL backend."""
+    name = exc.filename or "a file of equiv-bench or of a package it imports"
+    return f"cannot read {name} ({exc.strerror or type(exc).__name__}): the installation's files must be readable"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    global _ARGV
+    previous = {s: signal.signal(s, h) for s, h in ((signal.SIGTERM, _terminate), (signal.SIGINT, _interrupt))} if _on_main_thread() else {}
+    _SIGNALLED.clear()
+    try:
+        argv = list(sys.argv[1:] if argv is None else argv)
+        _ARGV = argv
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("equiv-bench: interrupted (Ctrl-C): stopped, nothing half-written was kept", file=sys.stderr)
+        _handled_keyboard_interrupt()
+        return 130
+    except Terminated:
+        print("equiv-bench: terminated (SIGTERM): stopped, nothing half-written was kept", file=sys.stderr)
+        return 143
+    except BrokenPipeError:  # output piped into e.g. `head`: not an error of ours
+        sys.stdout = open(os.devnull, "w")  # silence the interpreter's flush at exit
+        return 0
+    finally:
+        _ARGV = None
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def _on_main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _main(argv: list[str]) -> int:
     name = _command_in(argv)
     command = COMMANDS.get(name or "")
-    if command is not None and command.mujoco:
-        problem = _import_mujoco()
-        if problem is not None:
-            print(f"equiv-bench: error: {problem}", file=sys.stderr)
-            return 2
-        from equiv_bench.models.timestep import capture_mujoco_warnings
+    try:
+        if command is not None and command.mujoco:
+            problem = _import_mujoco()
+            if problem is not None:
+                print(f"equiv-bench: error: {problem}", file=sys.stderr)
+                return 2
+            from equiv_bench.models.timestep import capture_mujoco_warnings
 
-        capture_mujoco_warnings()  # a diverged run is one error line, with MuJoCo's own words in it
-    args = build_parser(name).parse_args(argv)
+            capture_mujoco_warnings()  # a diverged run is one error line, with MuJoCo's own words in it
+        parser = build_parser(name)
+    except OSError as exc:  # a module of ours that cannot be read
+        print(f"equiv-bench: error: {_import_problem(exc)}", file=sys.stderr)
+        return 2
+    args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except EquivBenchError as exc:
         print(f"equiv-bench: error: {exc}", file=sys.stderr)
         return exc.exit_code
-    except BrokenPipeError:  # output piped into e.g. `head`: not an error of ours
-        sys.stdout = open(os.devnull, "w")  # silence the interpreter's flush at exit
-        return 0
-    except KeyboardInterrupt:
-        print("equiv-bench: interrupted", file=sys.stderr)
-        return 130
 
 
 if __name__ == "__main__":

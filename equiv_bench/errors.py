@@ -55,3 +55,9 @@ class OutputExistsError(EquivBenchError, FileExistsError):
 
 class OutputError(EquivBenchError, OSError):
     """A destination that cannot be written: a missing parent folder, no permission, a full disk."""
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived: unwinds like Ctrl-C's KeyboardInterrupt (every staged output is removed on the way)."""
+
+    exit_code = 143

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import errno
 import os
+import signal
 import subprocess
 import sys
 import textwrap
@@ -220,3 +221,89 @@ def test_an_infinite_duration_is_one_error(tmp_path: Path, capsys: pytest.Captur
     exp = short_experiment(tmp_path)
     exp.write_text(exp.read_text().replace("system2: 0.2 s", "tau: .inf"))
     assert "finite" in one_line(capsys, "run", exp, "--results", tmp_path / "r")
+
+
+# ------------------------------------------------------------------ signals
+def cli(*argv: object) -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, "-m", "equiv_bench.cli", *map(str, argv)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_for_mujoco(proc: subprocess.Popen[str], timeout: float = 30.0) -> None:
+    """Until the child has begun importing MuJoCo (its library is mapped): it is then in our imports.
+
+    (Before that the interpreter is starting up, in code that is not ours.)"""
+    maps = Path(f"/proc/{proc.pid}/maps")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            if "libmujoco" in maps.read_text():
+                return
+        except OSError:
+            pass
+        time.sleep(0.002)
+    raise AssertionError("the child never imported MuJoCo")
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize("after", [0.0, 0.5, 1.5])
+def test_a_signal_at_any_moment_is_one_line(tmp_path: Path, sig: signal.Signals, code: int, after: float) -> None:
+    """Ctrl-C or SIGTERM during the imports (as soon as MuJoCo loads) or the simulation: one line, its
+    exit status, within 2 s, nothing half-written."""
+    proc = cli("run", EXPERIMENTS / "flexible_link_pd.yaml", "--results", tmp_path / "r")
+    wait_for_mujoco(proc)
+    time.sleep(after)
+    proc.send_signal(sig)
+    start = time.monotonic()
+    out, err = proc.communicate(timeout=10)
+    assert time.monotonic() - start < 2.0
+    assert proc.returncode == code, (proc.returncode, err)
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert not (tmp_path / "r").exists() or leftovers(tmp_path / "r") == []
+
+
+def test_sigterm_while_the_run_folder_is_written_leaves_nothing(tmp_path: Path) -> None:
+    """The signal arrives while the staged folder exists: it is removed, no .partial stays, exit 143."""
+    proc = cli("run", EXPERIMENTS / "flexible_link_pd.yaml", "--results", tmp_path / "r")
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not list((tmp_path / "r").glob("*/.*.partial")):
+        time.sleep(0.005)
+    assert list((tmp_path / "r").glob("*/.*.partial")), "the run folder was never being written"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=10)
+    assert proc.returncode == 143 and err.count("\n") == 1, err
+    assert leftovers(tmp_path / "r") == [] and not list((tmp_path / "r").glob("*/*/report.json"))
+
+
+# ------------------------------------------------------------------ argument errors and blame
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["run", "x.yaml", "--resluts", "r"], ["unknown argument --resluts", "did you mean --results?"]),
+        (["sweep", "x.yaml", "--executor", "daskk"], ["invalid choice: 'daskk'", "did you mean dask?"]),
+        (["runn"], ["did you mean run?"]),
+        (["run"], ["required: experiment"]),
+    ],
+)
+def test_argument_errors_are_one_line_with_the_nearest_option(capsys: pytest.CaptureFixture[str], argv: list[str], words: list[str]) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and err.count("\n") == 1 and "usage:" not in err, err
+    for w in words:
+        assert w in err, err
+
+
+def test_an_unreadable_file_of_our_own_is_named(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without permission to read its own files, the CLI names the file, not MuJoCo or MUJOCO_GL."""
+    import importlib
+
+    real = importlib.import_module
+
+    def unreadable(name: str, *args: object) -> object:
+        if name.startswith("equiv_bench.commands."):
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), f"/opt/site-packages/{name.replace('.', '/')}.py")
+        return real(name, *args)
+
+    monkeypatch.setattr(importlib, "import_module", unreadable)
+    err = one_line(capsys, "pi-groups", MOON)
+    assert "cannot read /opt/site-packages/equiv_bench/commands/similitude.py (Permission denied)" in err and "MUJOCO_GL" not in err
