@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from equiv_bench.errors import InputError, OutputExistsError
+from equiv_bench.errors import InputError
+from equiv_bench.files import check_output_file
 from equiv_bench.output.tables import format_table, print_json
 from equiv_bench.similitude.design import Design, load_design
 from equiv_bench.similitude.pi_groups import pi_groups, system_base
@@ -24,6 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("design", help="design the equivalent system from a design file")
     p.add_argument("design", type=Path)
     p.add_argument("--write", nargs="?", const="", metavar="PATH", help="write system 2 as a system file (default: the design's output)")
+    p.add_argument("-o", "--output", type=Path, metavar="PATH", help="write system 2 as a system file at PATH (as --write PATH)")
     p.add_argument("--force", action="store_true", help="overwrite an existing system file")
     p.add_argument(
         "--factor",
@@ -99,6 +101,10 @@ def design_dict(design: Design, extra: dict[str, str]) -> dict:
 
 
 def cmd_design(args: argparse.Namespace) -> int:
+    if args.output is not None:
+        if args.write:
+            raise InputError("<argument>", "--output", str(args.output), "either --output PATH or --write PATH, not both")
+        args.write = str(args.output)
     design = load_design(args.design)
     data = design_dict(design, dict.fromkeys(args.factor))
     target = None
@@ -106,8 +112,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         target = Path(args.write) if args.write else design.output
         if target is None:
             raise InputError(args.design, "output", None, "an output path in the design file, or --write PATH")
-        if target.exists() and not args.force:
-            raise OutputExistsError(f"{target} exists; pass --force to overwrite it")
+        check_output_file(target, force=args.force, what="system file")
     if args.json:
         print_json(data)
     else:

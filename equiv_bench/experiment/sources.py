@@ -48,15 +48,18 @@ LABELS = ("system1", "system2")
 
 
 def experiment_dir(exp: Experiment) -> Path:
-    return Path(exp.source).parent
+    """The folder the experiment's relative paths start from (its file's, or ``base_dir`` in memory)."""
+    return exp.folder
 
 
 # ================================================================== system files
 def load_side(ref: SystemRef, exp: Experiment, label: str) -> tuple[System, System]:
-    """``(nominal, as built)`` for one system-file reference of an experiment."""
+    """``(nominal, as built)`` for one system-file reference of an experiment (a file, a design, or inline)."""
     base = experiment_dir(exp)
     if ref.file:
         nominal = load_system(base / ref.file)
+    elif ref.system is not None:
+        nominal = system_from_dict(ref.system, source=f"{exp.source} ({label}.system)")
     else:
         design = load_design(base / str(ref.design))
         nominal = design.system1 if ref.side == "system1" else design.system2

@@ -100,7 +100,7 @@ PROBE = 1e-12
 EPS = float(np.finfo(float).eps)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class CheckResult:
     """Outcome of :func:`check_scaled`."""
 
@@ -164,6 +164,13 @@ class CheckResult:
         if self.sensitive:
             return f"{amp}, so rounding alone can grow to this deviation: sensitive (chaotic or contact) dynamics, not necessarily a bad scale"
         return f"{amp}, far less than the deviation needs: the models are not a scaled copy of each other"
+
+    def __repr__(self) -> str:
+        verdict = "equivalent" if self.equivalent else "NOT equivalent"
+        return (
+            f"CheckResult({verdict}: max nondimensional deviation {self.max_deviation:.3e} (tol {self.tol:g}) over {self.steps} steps, "
+            f"worst {self.worst or '-'} at step {self.worst_step})"
+        )
 
     def to_dict(self) -> dict[str, object]:
         return {

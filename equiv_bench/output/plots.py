@@ -1,133 +1,251 @@
-"""Overlay plots of a run (PNG): nondimensional angles, torques, tip signals, and the error.
+"""Plots of a run (PNG): the nondimensional overlays, each system in its own units, and the error.
 
-System 1 is drawn solid, system 2 dashed on top: equivalent systems show one curve.
+System 1 is drawn as a wide translucent line, system 2 as a thin dashed line of the same colour on
+top: equivalent systems show one curve. Titles name the experiment and the quantity; a paper's
+figure number belongs in a caption (the HTML report's, from the experiment's ``paper_figures``),
+never in a title. The error plot draws each channel's running maximum, relative to the channel's
+scale, with the channel's tolerance as a labelled line inside the axes and the legend outside
+the data; a nondimensional torque whose scale is far from 1 is drawn relative to that scale.
+
+What a run's plots cost is mostly text (tick labels, titles, legends), so they are drawn the
+cheap way, as measured (benchmarks/front_door.py): every plot of a run is a panel of one
+matplotlib figure, drawn once by Agg and cut into one PNG per panel; margins are fixed (a
+layout engine measures every text a second time); labels are plain Unicode text, not mathtext;
+and a line is drawn through at most about :data:`MAX_LINE_POINTS` of its points
+(:func:`thin`): in each of that many equal runs of samples, the first, the lowest, the highest
+and the last, which is what a line some 700 pixels wide can show of a 20,000-row run (the full
+resolution is in ``trajectories.npz``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure, SubFigure
+from matplotlib.ticker import LogFormatter
+from PIL import Image
 
 from equiv_bench.experiment.runner import RunResult
+from equiv_bench.experiment.verdict import CHANNEL_LABELS
 
-_TINY = 1e-18  # floor of the log-scale error plot
+#: Floor of the log-scale error plot (a difference of exactly 0 has no logarithm).
+FLOOR = 1e-18
+#: A line keeps the extremes of this many runs of samples (the plots are about 900 pixels wide).
+MAX_LINE_POINTS = 1000
+#: A nondimensional channel whose scale is outside this range is drawn relative to its scale.
+READABLE = (1e-2, 1e2)
+TAU = "nondimensional time τ = Ω t"
+#: Fixed margins (fractions of a panel) for the title, the axis labels and tick labels of up to
+#: about eight characters, and a legend beside the axes (a layout engine, ``tight_layout``,
+#: measured every text twice and took a third of the plotting time).
+MARGINS: dict[str, float] = {"left": 0.09, "right": 0.74, "bottom": 0.13, "top": 0.9, "wspace": 0.3}
+#: Pixels per inch of the PNG files.
+DPI = 110
 
 
-def _names(result: RunResult) -> dict[str, str]:
-    return {label: side.name for label, side in result.prepared.sides.items()}
+def thin(y: np.ndarray, buckets: int = MAX_LINE_POINTS) -> np.ndarray:
+    """Indices of ``y`` (1-D) that draw the same line at a resolution of ``buckets`` columns: in
+    each of ``buckets`` equal runs of samples its first, lowest, highest and last one (in order)."""
+    n = len(y)
+    if n <= 4 * buckets:
+        return np.arange(n)
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    starts, ends = edges[:-1], edges[1:] - 1
+    width = int(np.max(ends - starts + 1))
+    # pad every run to the widest with its own last value, then take argmin/argmax per row
+    cols = np.minimum(starts[:, None] + np.arange(width)[None, :], ends[:, None])
+    block = y[cols]
+    lo = cols[np.arange(buckets), np.argmin(block, axis=1)]
+    hi = cols[np.arange(buckets), np.argmax(block, axis=1)]
+    return np.unique(np.concatenate([starts, lo, hi, ends]))
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+def running_max(values: np.ndarray) -> np.ndarray:
+    """The envelope of a non-negative signal: its largest value so far."""
+    return np.maximum.accumulate(values) if len(values) else values
 
 
-def _style(ax: plt.Axes, title: str, xlabel: str, ylabel: str, **legend: object) -> None:
-    ax.set_title(title)
+def _line(ax: Axes, x: np.ndarray, y: np.ndarray, *args: object, **kwargs: object) -> Any:
+    """``ax.plot`` of the :func:`thin` points of ``y`` against ``x``."""
+    keep = thin(y)
+    return ax.plot(x[keep], y[keep], *args, **kwargs)[0]
+
+
+def _style(ax: Axes, title: str, xlabel: str, ylabel: str, *, outside: bool = True) -> None:
+    ax.set_title(title, fontsize=10)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8, **legend)
+    if outside:  # the legend beside the axes, off the data
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    else:
+        ax.legend(fontsize=7)
 
 
-def _overlay(result: RunResult, channel: str, ylabel: str, title: str, path: Path, labels: list[str] | None = None) -> Path:
-    nd1, nd2 = result.nondimensional["system1"], result.nondimensional["system2"]
-    names = _names(result)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    n = nd1[channel].shape[1]
-    for c in range(n):
-        lab = labels[c] if labels else f"{channel} {c + 1}"
-        (line,) = ax.plot(nd1["tau"], nd1[channel][:, c], lw=2.5, alpha=0.6, label=f"{lab}: {names['system1']}")
-        ax.plot(nd2["tau"], nd2[channel][:, c], "--", color="k", lw=1.0, label=f"{lab}: {names['system2']}")
-        line.set_zorder(1)
-    _style(ax, title, r"nondimensional time $\tau = \Omega t$", ylabel, ncol=2)
-    return _save(fig, path)
+@dataclass(frozen=True)
+class Panel:
+    """One PNG of a run: its name, its size in inches, what draws it on a sub-figure, and its caption."""
+
+    name: str
+    size: tuple[float, float]
+    draw: Callable[[SubFigure], None]
+    caption: str
+    margins: dict[str, float] | None = None  #: default :data:`MARGINS`
 
 
-def _dimensional_torques(result: RunResult, path: Path) -> Path:
-    """Paper Fig. 4: each system's torque against its own time, on its own axes."""
-    names = _names(result)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for ax, label in zip(axes, ("system1", "system2"), strict=True):
-        tr = result.trajectories[label]
-        for c in range(tr.u.shape[1]):
-            ax.plot(tr.t, tr.u[:, c], label=f"joint {c + 1}")
-        _style(ax, f"{names[label]} (g = {result.prepared.sides[label].gravity:.4g} m/s$^2$)", "time, s", "torque, N m")
-    return _save(fig, path)
+@dataclass(frozen=True)
+class Plot:
+    """A written plot: its file, what it shows, and the paper figure it reproduces (for captions)."""
+
+    path: Path
+    caption: str
+    paper_figure: str | None = None
 
 
-def _errors(result: RunResult, path: Path) -> Path:
-    comp = result.comparison
-    nd1 = result.nondimensional["system1"]
-    keep = np.isin(nd1["tau"], comp.tau)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    for name, v2 in comp.system2_on_grid.items():
-        v1 = nd1[name][keep] if len(nd1[name]) != len(comp.tau) else nd1[name]
-        err = np.max(np.abs(v2 - v1).reshape(len(comp.tau), -1), axis=1)
-        ax.semilogy(comp.tau, np.maximum(err, _TINY), label=f"{name} (max {comp.errors[name].max_abs:.2e})")
-    tol = result.prepared.experiment.channel_tolerances()["q"]
-    ax.axhline(tol * comp.errors["q"].scale, color="r", ls=":", label="tolerance (joint angles)")
-    verdict = "EQUIVALENT" if result.equivalent else "NOT equivalent"
-    _style(ax, f"|system 2 - system 1|, nondimensional: {verdict}", r"$\tau$", "max abs error")
-    return _save(fig, path)
+class _Panels:
+    """The plots of one run, each a :class:`Panel`."""
+
+    def __init__(self, result: RunResult) -> None:
+        self.r = result
+        self.exp = result.prepared.experiment.name
+        self.names = {label: side.name for label, side in result.prepared.sides.items()}
+        self.joints = list(result.prepared.sides["system1"].joints.names)
+
+    def overlay(self, name: str, channel: str, quantity: str, ylabel: str, components: list[str]) -> Panel:
+        nd1, nd2 = self.r.nondimensional["system1"], self.r.nondimensional["system2"]
+        scale = self.r.comparison.errors[channel].scale if channel in self.r.comparison.errors else 1.0
+        relative = channel == "torque" and scale > 0 and not READABLE[0] <= scale <= READABLE[1]
+        k = 1.0 / scale if relative else 1.0
+        label = f"{ylabel} / {scale:.3g} (its scale)" if relative else ylabel
+
+        def draw(fig: SubFigure) -> None:
+            ax = fig.subplots()
+            for c, comp in enumerate(components):
+                line = _line(ax, nd1["tau"], k * nd1[channel][:, c], lw=3, alpha=0.45, label=f"{comp}: {self.names['system1']}")
+                _line(ax, nd2["tau"], k * nd2[channel][:, c], "--", color=line.get_color(), lw=1.1, label=f"{comp}: {self.names['system2']}")
+            _style(ax, f"{self.exp}: {quantity}", TAU, label)
+
+        caption = f"{quantity} of both systems against tau (system 1 wide, system 2 dashed on top)"
+        if relative:
+            caption += f", relative to the channel's scale {scale:.3g}"
+        return Panel(name, (9, 4.2), draw, caption)
+
+    def error(self) -> Panel:
+        """Each channel's running maximum of |system 2 - system 1| / scale, with its tolerance."""
+        comp, nd1 = self.r.comparison, self.r.nondimensional["system1"]
+        keep = np.isin(nd1["tau"], comp.tau) if len(nd1["tau"]) != len(comp.tau) else slice(None)
+        channels = self.r.verdict.channels
+
+        def draw(fig: SubFigure) -> None:
+            ax = fig.subplots()
+            colors: dict[str, Any] = {}
+            for channel, verdict in channels.items():
+                v2, v1 = comp.system2_on_grid[channel], nd1[channel][keep]
+                err = np.max(np.abs(v2 - v1).reshape(len(comp.tau), -1), axis=1) / max(verdict.scale, 1e-300)
+                env = np.maximum(running_max(err), FLOOR)
+                colors[channel] = _line(ax, comp.tau, env, lw=1.8, label=f"{CHANNEL_LABELS[channel]} (max {verdict.relative:.1e})").get_color()
+            ax.set_yscale("log")
+            ax.yaxis.set_major_formatter(LogFormatter(labelOnlyBase=True))  # 1e-16: plain text (mathtext labels cost 0.08 s a plot)
+            by_tolerance: dict[float, list[str]] = {}
+            for channel, verdict in channels.items():
+                by_tolerance.setdefault(verdict.tolerance, []).append(channel)
+            for tol, chans in by_tolerance.items():
+                color = colors[chans[0]] if len(chans) == 1 else "0.25"
+                which = CHANNEL_LABELS[chans[0]] if len(chans) == 1 else "every channel"
+                ax.axhline(tol, color=color, ls=":", lw=1.3)
+                ax.annotate(f"tolerance of {which}: {tol:g}", xy=(0.01, tol), xycoords=("axes fraction", "data"), xytext=(0, 3),
+                            textcoords="offset points", fontsize=7, color=color, va="bottom")  # fmt: skip
+            ax.set_ylim(top=max(ax.get_ylim()[1], 30 * max(by_tolerance)))
+            verdict = "EQUIVALENT" if self.r.equivalent else "NOT EQUIVALENT"
+            _style(ax, f"{self.exp}: largest error so far, relative to each channel's scale ({verdict})", TAU, "running max |x2 - x1| / scale")
+
+        return Panel("error", (9, 4.2), draw, "each channel's running maximum of |system 2 - system 1| relative to its scale, with its tolerance (dotted)")
+
+    def dimensional_torques(self) -> Panel:
+        """Each system's torque against its own time, in its own units."""
+
+        def draw(fig: SubFigure) -> None:
+            axes = fig.subplots(1, 2)
+            for ax, label in zip(axes, ("system1", "system2"), strict=True):
+                tr = self.r.trajectories[label]
+                for c in range(tr.u.shape[1]):
+                    _line(ax, tr.t, tr.u[:, c], label=self.joints[c])
+                side = self.r.prepared.sides[label]
+                _style(ax, f"{self.exp}: {self.names[label]} (g = {side.gravity:.4g} m/s²)", "time, s", "actuator torque, N m", outside=False)
+
+        return Panel("torques_dimensional", (11, 4), draw, "actuator torques of each system against its own time, in N m",
+                     {**MARGINS, "left": 0.07, "right": 0.98})  # fmt: skip
+
+    def compensation(self) -> Panel | None:
+        """The compensation torques F_x = F - w of each compensated system (Eq. 26)."""
+        labels = [label for label, tr in self.r.trajectories.items() if "compensation" in tr.extra]
+        if not labels:
+            return None
+
+        def draw(fig: SubFigure) -> None:
+            axes = fig.subplots(1, len(labels), squeeze=False)
+            for ax, label in zip(axes[0], labels, strict=True):
+                tr = self.r.trajectories[label]
+                for c in range(tr.u.shape[1]):
+                    _line(ax, tr.t, tr.extra["compensation"][:, c], label=f"{self.joints[c]}: Fx (compensation)")
+                    _line(ax, tr.t, tr.extra["inner"][:, c], ":", label=f"{self.joints[c]}: w (controller)")
+                _style(ax, f"{self.exp}: {self.names[label]}, compensation torques (Eq. 26)", "time, s", "torque, N m")
+
+        return Panel("compensation", (9 * len(labels), 4), draw, "the compensation torque F_x = F - w (Eq. 26) beside the controller's command w")
 
 
-def _compensation(result: RunResult, path: Path) -> Path | None:
-    """Paper Fig. 10: the compensation torques F_x = F - w of each compensated system."""
-    labels = [label for label, tr in result.trajectories.items() if "compensation" in tr.extra]
-    if not labels:
-        return None
-    names = _names(result)
-    fig, axes = plt.subplots(1, len(labels), figsize=(8 * len(labels), 4), squeeze=False)
-    for ax, label in zip(axes[0], labels, strict=True):
-        tr = result.trajectories[label]
-        for c in range(tr.u.shape[1]):
-            ax.plot(tr.t, tr.extra["compensation"][:, c], label=f"joint {c + 1}: $F_x$ (compensation)")
-            ax.plot(tr.t, tr.extra["inner"][:, c], ":", label=f"joint {c + 1}: $w$ (controller)")
-        _style(ax, f"{names[label]}: compensation torques (Eq. 26, Fig. 10)", "time, s", "torque, N m")
-    return _save(fig, path)
-
-
-def write_plots(result: RunResult, folder: Path) -> list[Path]:
-    """All plots of a run; returns their paths."""
-    paths = [
-        _overlay(result, "q", r"joint angle $\hat q$, rad", "Joint angles (paper Fig. 3 / 8 / 9)", folder / "angles.png"),
-        _overlay(
-            result,
-            "torque",
-            r"torque $\hat H = H / (m_1 k_1^2 \Omega^2)$"
-            if result.prepared.sides["system1"].nominal is not None and result.prepared.sides["system1"].nominal.kind == "rigid_arm"
-            else r"torque $\hat H = H / (m l^2 \Omega^2)$"
-            if result.prepared.sides["system1"].nominal is not None
-            else r"torque $\hat H = H / (M L^2 \Omega^2)$",
-            "Control torques, nondimensional (Fig. 4 / 7)",
-            folder / "torques.png",
-        ),
-        _dimensional_torques(result, folder / "torques_dimensional.png"),
-        _errors(result, folder / "error.png"),
+def panels(result: RunResult) -> list[Panel]:
+    """The plots of a run, in order: what every run shows, then the compensation and tip signals it has."""
+    p = _Panels(result)
+    kind = result.prepared.sides["system1"].nominal.kind if result.prepared.sides["system1"].nominal is not None else "mjcf"
+    torque_ref = {"rigid_arm": "m1 k1² Ω²", "flexible_link": "m l² Ω²"}.get(kind, "M L² Ω²")
+    out = [
+        p.overlay("angles", "q", "joint angles", "joint angle q, rad", p.joints),
+        p.overlay("torques", "torque", "actuator torques, nondimensional", f"torque H / ({torque_ref})", p.joints),
+        p.dimensional_torques(),
+        p.error(),
     ]
-    comp = _compensation(result, folder / "compensation.png")
+    comp = p.compensation()
     if comp is not None:
-        paths.append(comp)
-    nd1 = result.nondimensional["system1"]
-    if "deflection" in nd1:
-        xyz = ["x", "y", "z"]
-        paths.append(
-            _overlay(
-                result,
-                "deflection",
-                "tip deflection / l (hub frame)",
-                "Tip deflection (paper Fig. 5)",
-                folder / "tip_deflection.png",
-                ["axial", "horizontal", "vertical"],
-            )
-        )
-        paths.append(_overlay(result, "tip", "tip position / l", "Tip position (paper Fig. 6)", folder / "tip_position.png", xyz))
+        out.append(comp)
+    if "deflection" in result.nondimensional["system1"]:
+        out.append(p.overlay("tip_deflection", "deflection", "tip deflection in the hub frame", "tip deflection / l", ["axial", "horizontal", "vertical"]))
+        out.append(p.overlay("tip_position", "tip", "tip position", "tip position / l", ["x", "y", "z"]))
+    return out
+
+
+def draw_panels(items: list[Panel], folder: Path) -> list[Path]:
+    """Draw ``items`` stacked on one figure, render it once, and write each panel's pixels as ``<name>.png``."""
+    width = max(p.size[0] for p in items)
+    fig = Figure(figsize=(width, sum(p.size[1] for p in items)), dpi=DPI)
+    rows = fig.subfigures(len(items), 1, height_ratios=[p.size[1] for p in items], squeeze=False)[:, 0]
+    regions: list[SubFigure] = []
+    for p, row in zip(items, rows, strict=True):
+        region = row if p.size[0] == width else row.subfigures(1, 2, width_ratios=[p.size[0], width - p.size[0]])[0]
+        p.draw(region)
+        region.subplots_adjust(**(p.margins or MARGINS))
+        regions.append(region)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    pixels = np.asarray(canvas.buffer_rgba())
+    height = pixels.shape[0]
+    paths = []
+    for p, region in zip(items, regions, strict=True):
+        x0, y0, x1, y1 = (round(v) for v in region.bbox.extents)  # display pixels, origin bottom left
+        path = folder / f"{p.name}.png"
+        Image.fromarray(pixels[height - y1 : height - y0, x0:x1, :3]).save(path)
+        paths.append(path)
     return paths
+
+
+def write_plots(result: RunResult, folder: Path) -> list[Plot]:
+    """All plots of a run (:func:`panels`), written into ``folder``."""
+    items = panels(result)
+    figures = result.prepared.experiment.paper_figures
+    return [Plot(path, p.caption, figures.get(p.name)) for p, path in zip(items, draw_panels(items, folder), strict=True)]

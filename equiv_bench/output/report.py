@@ -10,18 +10,16 @@ from __future__ import annotations
 import csv
 import json
 import platform
-import shutil
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
+import zipfile
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from equiv_bench.errors import OutputExistsError
 from equiv_bench.experiment.runner import LABELS, RunResult, native_pd_reason
+from equiv_bench.files import new_run_dir, staged_run_dir  # noqa: F401 (where run folders come from)
 from equiv_bench.similitude.pi_groups import pi_groups
 from equiv_bench.similitude.units import format_si
 
@@ -105,6 +103,8 @@ def report_dict(result: RunResult) -> dict[str, Any]:
                 "nominal": s.nominal.name if s.nominal is not None else s.model.name.removesuffix("_as_built"),  # type: ignore[union-attr]
                 "as_built_differs_from_nominal": s.as_built_differs,
                 "parameters": s.plant.to_dict()["parameters"] if s.plant is not None else None,
+                "parameters_as_written": {k: q.text for k, q in s.plant.parameters.items()} if s.plant is not None else None,
+                "gravity": s.gravity,
                 "model_errors": s.model.errors if s.model is not None else None,
                 "joints": list(s.joints.names),
                 "actuation": s.model.actuation if s.model is not None else "motors",
@@ -132,42 +132,26 @@ def report_dict(result: RunResult) -> dict[str, Any]:
         "settings": exp.model_dump(mode="json"),
         "versions": package_versions(),
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "created_unix": time.time(),
     }
 
 
-def new_run_dir(results_root: Path, experiment: str, prefix: str = "") -> tuple[Path, Path]:
-    """``(temporary dir, final dir)`` for a new run; the final name is never reused.
-
-    ``prefix`` starts the run id (``sensitivity-``, ``sweep-``)."""
-    parent = results_root / experiment
-    parent.mkdir(parents=True, exist_ok=True)
-    stamp = prefix + time.strftime("%Y%m%d-%H%M%S")
-    for i in range(1000):
-        run_id = stamp if i == 0 else f"{stamp}-{i}"
-        final = parent / run_id
-        tmp = parent / f".{run_id}.partial"
-        if final.exists() or tmp.exists():
-            continue
-        tmp.mkdir()
-        return tmp, final
-    raise OutputExistsError(f"no free run id under {parent}")
+#: zlib level of ``trajectories.npz``: level 1 writes in half the time of numpy's default (6) for
+#: about 1% more bytes (float64 signals compress little at any level).
+NPZ_COMPRESSLEVEL = 1
 
 
-@contextmanager
-def staged_run_dir(results_root: Path, experiment: str, prefix: str = "") -> Iterator[tuple[Path, Path]]:
-    """Yield ``(temporary dir, final dir)``; the temporary one becomes the final one only when
-    the block completes, and is removed on any error, so no half-written result is left."""
-    tmp, final = new_run_dir(results_root, experiment, prefix)
-    try:
-        yield tmp, final
-        tmp.rename(final)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> Path:
+    """``np.savez_compressed`` at :data:`NPZ_COMPRESSLEVEL` (the same format; ``np.load`` reads it)."""
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=NPZ_COMPRESSLEVEL) as zf:
+        for name, value in arrays.items():
+            with zf.open(f"{name}.npy", "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, np.asanyarray(value), allow_pickle=False)
+    return path
 
 
-def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
-    """``trajectories.npz`` (both systems, dimensional and nondimensional) and one CSV per system."""
+def write_trajectories(result: RunResult, folder: Path) -> Path:
+    """``trajectories.npz``: both systems, dimensional and nondimensional, every logged row."""
     arrays: dict[str, np.ndarray] = {}
     for label in LABELS:
         traj = result.trajectories[label]
@@ -179,9 +163,12 @@ def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
             arrays[f"{label}/hat_{name}"] = value
         for name, value in traj.extra.items():
             arrays[f"{label}/{name}"] = value
-    npz = folder / "trajectories.npz"
-    np.savez_compressed(npz, **arrays)
-    paths = [npz]
+    return save_npz(folder / "trajectories.npz", arrays)
+
+
+def write_csv(result: RunResult, folder: Path) -> list[Path]:
+    """One CSV per system: time, tau, the nondimensional channels and the torques in N m."""
+    paths = []
     for label in LABELS:
         nd = result.nondimensional[label]
         traj = result.trajectories[label]
@@ -201,17 +188,37 @@ def write_trajectories(result: RunResult, folder: Path) -> list[Path]:
     return paths
 
 
-def write_run(result: RunResult, results_root: Path) -> Path:
-    """Write the whole run folder; returns its final path."""
+def written_files(folder: Path) -> dict[str, int]:
+    """``name -> bytes`` of every file in a run folder (``report.json`` lists what the run wrote)."""
+    return {p.name: p.stat().st_size for p in sorted(folder.iterdir()) if p.is_file()}
+
+
+def write_run(result: RunResult, results_root: Path, *, csv: bool | None = None) -> Path:
+    """Write the whole run folder; returns its final path.
+
+    ``csv``: also one CSV per system (default: the experiment's ``output.csv``). ``report.json``
+    is written last and lists every other file of the folder with its size (``written``)."""
     exp = result.prepared.experiment
     with staged_run_dir(results_root, exp.name) as (tmp, final):
-        (tmp / "report.json").write_text(json.dumps(report_dict(result), indent=2) + "\n")
         for label, side in result.prepared.sides.items():
             (tmp / f"{label}.xml").write_text(side.xml)
         if exp.output.trajectories:
             write_trajectories(result, tmp)
+        if exp.output.csv if csv is None else csv:
+            write_csv(result, tmp)
         if exp.output.plots:
             from equiv_bench.output.plots import write_plots
 
-            write_plots(result, tmp)
+            report_plots = [
+                {"file": p.path.name, "caption": p.caption, "paper_figure": p.paper_figure} for p in write_plots(result, tmp)
+            ]
+        else:
+            report_plots = []
+        from equiv_bench.output.html import PAGE, run_page, write_index
+
+        report = report_dict(result) | {"plots": report_plots, "written": written_files(tmp)}
+        (tmp / PAGE).write_text(run_page(report, tmp))
+        report["written"][PAGE] = (tmp / PAGE).stat().st_size
+        (tmp / "report.json").write_text(json.dumps(report, indent=2) + "\n")  # last: it lists every other file
+    write_index(results_root)
     return final

@@ -22,9 +22,12 @@ import copy
 import importlib
 import math
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -34,6 +37,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import EquivBenchError, InputError, OutputExistsError
+from equiv_bench.files import output_error
 
 LABELS = ("system1", "system2")
 VIDEO_NAME = "video.mp4"
@@ -84,7 +88,9 @@ def _context_class(name: str) -> type:
     os.environ["MUJOCO_GL"] = name
     module = importlib.import_module(_BACKEND_MODULES[name])
     cls = module.GLContext
-    ctx = cls(16, 16)
+    with warnings.catch_warnings():  # GLFW warns once per failed call; the error raised says it all
+        warnings.simplefilter("ignore")
+        ctx = cls(16, 16)
     ctx.make_current()
     ctx.free()
     return cls
@@ -109,9 +115,9 @@ def select_backend() -> tuple[str, type]:
     if requested:
         if requested not in _BACKEND_MODULES:
             raise RenderUnavailableError(f"MUJOCO_GL={requested!r} cannot render offscreen here; use one of egl, osmesa, glfw")
-        if requested == "glfw" and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        if requested in ("glfw", "glx") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             raise RenderUnavailableError(
-                "MUJOCO_GL=glfw needs a display, and there is none; use MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri)"
+                f"MUJOCO_GL={requested} needs a display, and there is none; use MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri)"
             )
         try:
             return requested, _context_class(requested)
@@ -416,12 +422,15 @@ def _old_outputs(folder: Path, force: bool) -> list[Path]:
 
 
 def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = VideoOptions(), force: bool = False) -> RenderResult:
-    """Render ``video.mp4`` and ``keyframe_*.png`` of two tracks into ``folder``."""
+    """Render ``video.mp4`` and ``keyframe_*.png`` of two tracks into ``folder``.
+
+    Everything is rendered into a hidden staging folder inside ``folder`` first; the existing
+    video and key frames (with ``force``) are replaced only once the new ones are complete, so a
+    failed render (no OpenGL, a full disk, Ctrl-C) leaves what was there untouched.
+    """
     options.check()
     old = _old_outputs(folder, force)
     backend, gl_class = select_backend()
-    for p in old:
-        p.unlink()
     import imageio_ffmpeg
     import mediapy
     from tqdm import tqdm
@@ -432,16 +441,27 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
     taus = tau_grid(tracks, n)
     poses = [tr.at(taus) for tr in tracks]
     key_idx = sorted({int(i) for i in np.linspace(0, n - 1, options.keyframes).round()}) if options.keyframes else []
-    keyframes: list[Path] = []
-    partial = folder / f".{VIDEO_NAME}.partial.mp4"
+    staged: list[Path] = []
     start = time.perf_counter()
     render_seconds = 0.0
     views: list[_View] = []
     try:
-        for tr in tracks:
-            views.append(_View(tr.model, options, gl_class))
+        stage = Path(tempfile.mkdtemp(prefix=".render-", suffix=".partial", dir=folder))
+    except OSError as exc:
+        raise output_error(folder, exc, "write the video there") from None
+    try:
+        try:
+            with warnings.catch_warnings():  # GLFW warns once per failed call; the error below says it all
+                warnings.simplefilter("ignore")
+                for tr in tracks:
+                    views.append(_View(tr.model, options, gl_class))
+        except (mujoco.FatalError, RuntimeError, OSError, AttributeError, ImportError) as exc:  # no usable OpenGL after all
+            raise RenderUnavailableError(
+                f"cannot render with MUJOCO_GL={os.environ.get('MUJOCO_GL', '<unset>')} ({type(exc).__name__}: {_short(str(exc))}); "
+                "set MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri) or osmesa (Debian: libosmesa6)"
+            ) from None
         with (
-            mediapy.VideoWriter(partial, shape=layout.shape, fps=options.fps, codec="h264", qp=options.qp) as writer,
+            mediapy.VideoWriter(stage / VIDEO_NAME, shape=layout.shape, fps=options.fps, codec="h264", qp=options.qp) as writer,
             tqdm(total=n, desc=f"render {folder.name}", unit="frame", file=sys.stderr, disable=not options.progress) as bar,
         ):
             for k, tau in enumerate(taus):
@@ -452,32 +472,45 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
                 frame = compose(images, captions, layout)
                 writer.add_image(frame)
                 if k in key_idx:
-                    path = folder / KEYFRAME_PATTERN.format(len(keyframes))
+                    path = stage / KEYFRAME_PATTERN.format(len(staged))
                     mediapy.write_image(path, frame)
-                    keyframes.append(path)
+                    staged.append(path)
                 bar.update()
-        partial.rename(folder / VIDEO_NAME)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        for p in keyframes:
-            p.unlink(missing_ok=True)
-        raise
+        # Complete: replace the old outputs by the new ones.
+        for p in old:
+            p.unlink()
+        keyframes = [folder / p.name for p in staged]
+        for p, final in zip(staged, keyframes, strict=True):
+            p.replace(final)
+        (stage / VIDEO_NAME).replace(folder / VIDEO_NAME)
+    except OSError as exc:
+        raise output_error(folder, exc, "write the video") from None
     finally:
         for view in views:
             view.close()
+        shutil.rmtree(stage, ignore_errors=True)
     return RenderResult(folder / VIDEO_NAME, keyframes, n, options.fps, layout, backend, taus, render_seconds, time.perf_counter() - start)
 
 
 def render_run(folder: Path, options: VideoOptions = VideoOptions(), force: bool = False) -> RenderResult:
-    """Render a run folder's ``video.mp4`` and key frames from its own models and trajectories."""
+    """Render a run folder's ``video.mp4`` and key frames from its own models and trajectories;
+    the folder's report.html then shows them."""
     folder = Path(folder)
     tracks = load_tracks(folder)
-    return render_tracks(tracks, folder, options, force)
+    return _with_page(render_tracks(tracks, folder, options, force), folder)
 
 
 def render_result(result: Any, folder: Path, options: VideoOptions = VideoOptions(), force: bool = False) -> RenderResult:
     """Render a freshly written run (``equiv-bench run --video``) from the in-memory result."""
-    return render_tracks(tracks_from_result(result), Path(folder), options, force)
+    return _with_page(render_tracks(tracks_from_result(result), Path(folder), options, force), Path(folder))
+
+
+def _with_page(res: RenderResult, folder: Path) -> RenderResult:
+    if (folder / "report.json").is_file():
+        from equiv_bench.output.html import write_run_page
+
+        write_run_page(folder)
+    return res
 
 
 def describe(res: RenderResult) -> list[str]:

@@ -10,14 +10,26 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
 from pathlib import Path
 
-import pint
-
 from equiv_bench.errors import InputError
+
+# ``pint.compat`` imports dask whenever it is installed (0.07-0.13 s of CPU, a tenth of a short
+# command), only to let a Quantity wrap a dask array, which equiv_bench never does. dask is hidden
+# while pint is imported (``importlib.util.find_spec('dask')`` is then None), so pint's dask
+# support is off in this process; dask itself imports normally afterwards (``sweep --executor dask``).
+_HIDE_DASK = "dask" not in sys.modules
+if _HIDE_DASK:
+    sys.modules["dask"] = None  # type: ignore[assignment]
+try:
+    import pint
+finally:
+    if _HIDE_DASK:
+        del sys.modules["dask"]
 
 #: The fundamental dimensions, in the order of :attr:`Dimension.exponents`.
 BASE_DIMENSIONS: tuple[str, ...] = ("M", "L", "T", "A", "Theta")
@@ -32,8 +44,18 @@ _PINT_NAMES: dict[str, str] = {
 
 @cache
 def unit_registry() -> pint.UnitRegistry:
-    """The one pint registry of the package (pint quantities of two registries never mix)."""
-    return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+    """The one pint registry of the package (pint quantities of two registries never mix).
+
+    pint keeps its parsed unit definitions in the user's cache folder (``cache_folder=":auto:"``,
+    e.g. ``~/.cache/pint``): building the registry from it takes about 0.05 s of CPU instead of
+    0.2-0.3 s, the largest part of a short command such as ``pi-groups``. The cache is keyed by
+    the definitions' content. A cache that cannot be used (a read-only home, a file being written
+    by another process) is not an error: the registry is then built from the definitions.
+    """
+    try:
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True, cache_folder=":auto:")
+    except Exception:  # OSError, a truncated pickle (EOFError, UnpicklingError), ...
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
 
 
 @dataclass(frozen=True)
@@ -84,6 +106,9 @@ class Dimension:
         parts = [name if e == 1 else f"{name}^{e}" for name, e in zip(BASE_DIMENSIONS, self.exponents, strict=True) if e != 0]
         return " ".join(parts) if parts else "1"
 
+    def __repr__(self) -> str:
+        return f"Dimension({str(self)!r})"
+
 
 DIMENSIONLESS = Dimension()
 MASS = Dimension.of(M=1)
@@ -107,6 +132,10 @@ class Quantity:
     def __str__(self) -> str:
         return self.text
 
+    def __repr__(self) -> str:
+        si = format_si(self.value, self.dimension)
+        return f"Quantity({self.text!r}, SI {si})" if si.replace(".0 ", " ") != self.text else f"Quantity({self.text!r})"
+
 
 def _dimension_of(q: pint.Quantity, file: str | Path | None, key: str, text: object) -> Dimension:
     exps = dict.fromkeys(BASE_DIMENSIONS, Fraction(0))
@@ -121,14 +150,50 @@ def _dimension_of(q: pint.Quantity, file: str | Path | None, key: str, text: obj
 _TOKEN = re.compile(r"\d+\.?\d*(?:[eE][-+]?\d+)?|\.\d+(?:[eE][-+]?\d+)?|[A-Za-z_][A-Za-z_0-9]*|\*\*|\S")
 
 
+#: Longest quantity text accepted (a value with a unit is short; longer text is a mistake).
+MAX_TEXT = 200
+#: Largest exponent written after ``^`` or ``**`` (``m^2``, ``s^-3``): pint would evaluate any power.
+MAX_EXPONENT = 12
+#: Magnitudes of a quantity in SI, outside which it is refused (beyond any physical arm, and
+#: small enough that products of a few parameters stay finite in double precision).
+MAX_MAGNITUDE, MIN_MAGNITUDE = 1e30, 1e-30
+
+
+def _check_exponents(tokens: list[str], text: str, file: str | Path | None, key: str) -> None:
+    """Each ``^`` or ``**`` is followed by one small number (``m^2``, ``s**-1``, ``m^(1/2)``), never by another power."""
+    for i, t in enumerate(tokens):
+        if t not in ("^", "**"):
+            continue
+        rest = tokens[i + 1 :]
+        if rest[:1] in (["-"], ["+"]):
+            rest = rest[1:]
+        inner = rest[1:]
+        if inner[:1] in (["-"], ["+"]):
+            inner = inner[1:]
+        if rest[:1] == ["("] and len(inner) >= 4 and inner[1] == "/" and inner[3] == ")":
+            exponent, after = [inner[0], inner[2]], inner[4:]
+        else:
+            exponent, after = rest[:1], rest[1:]
+        try:
+            values = [float(e) for e in exponent]
+        except ValueError:
+            values = []
+        if not values or any(abs(v) > MAX_EXPONENT for v in values) or after[:1] in (["^"], ["**"]):
+            raise InputError(file, key, text, f"a unit whose powers are single numbers of at most {MAX_EXPONENT}, e.g. 'm/s^2' or 'kg*m^2'")
+
+
 def _check_written_form(text: str, file: str | Path | None, key: str) -> None:
-    """Reject what pint would silently multiply: ``'60 kg 3'`` (180 kg), ``'60 kg, 3'``, a bare ``'kg'``.
+    """Reject what pint would silently multiply: ``'60 kg 3'`` (180 kg), ``'60 kg, 3'``, a bare ``'kg'``;
+    and what it would take forever to evaluate (``'9**9**9 kg'``, a text of thousands of characters).
 
     A number may start the text or follow an operator or an opening parenthesis (or be the
     ``1`` of a reciprocal unit such as ``1/s``); a unit
     expression must come with a number (``pi`` counts as one).
     """
+    if len(text) > MAX_TEXT:
+        raise InputError(file, key, text, f"a number with a unit, at most {MAX_TEXT} characters")
     tokens = _TOKEN.findall(text)
+    _check_exponents(tokens, text, file, key)
     if not any(t[0].isdigit() or t[0] == "." or t == "pi" for t in tokens):
         raise InputError(file, key, text, "a number with a unit, e.g. '60 kg' (no number was given)")
     previous = None
@@ -142,10 +207,13 @@ def _check_written_form(text: str, file: str | Path | None, key: str) -> None:
         previous = t
 
 
-def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "value") -> Quantity:
+def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "value", bounded: bool = True) -> Quantity:
     """Parse ``"0.72 kg*cm^2"`` (or a bare number, which is dimensionless) into SI.
 
-    Raises :class:`InputError` naming ``file`` and ``key`` when the text is not a quantity.
+    Raises :class:`InputError` naming ``file`` and ``key`` when the text is not a quantity, or
+    (``bounded``, the default for every input) when its SI magnitude is outside
+    ``[MIN_MAGNITUDE, MAX_MAGNITUDE]`` (and not 0): no arm has such a value, and products of a few
+    parameters would overflow.
     """
     if isinstance(text, bool) or not isinstance(text, (str, int, float)):
         raise InputError(file, key, text, "a number with a unit, e.g. '60 kg' or '1.64 m/s^2'")
@@ -160,6 +228,8 @@ def parse_quantity(text: object, *, file: str | Path | None = None, key: str = "
         raise InputError(file, key, text, f"a number with a unit pint understands ({str(exc) or type(exc).__name__})") from None
     if not math.isfinite(magnitude):
         raise InputError(file, key, text, "a finite number")
+    if bounded and magnitude != 0 and not MIN_MAGNITUDE <= abs(magnitude) <= MAX_MAGNITUDE:
+        raise InputError(file, key, text, f"a value between {MIN_MAGNITUDE:g} and {MAX_MAGNITUDE:g} in SI units (or 0), got {magnitude:.3g}")
     return Quantity(magnitude, _dimension_of(q, file, key, text), str(text))
 
 
