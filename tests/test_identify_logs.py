@@ -90,23 +90,27 @@ def test_bad_log_is_one_error_line_exit_2(case: str, tmp_path: Path, capsys: pyt
 
 def test_not_a_log(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A missing file and a folder (a run folder's logs are its system CSVs) are one line each."""
-    for path, text in ((tmp_path / "nope.csv", "an existing log file"), (tmp_path, "a log file, not a folder")):
+    for path, text in ((tmp_path / "nope.csv", "an existing log file"), (tmp_path, "a log file, or a run folder")):
         assert main(["identify", str(EARTH), str(path), "--results", str(tmp_path / "r"), "--no-progress"]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and text in err, err
 
 
-def test_a_run_folders_system_csv_is_a_log(tmp_path: Path) -> None:
-    """The testbench's own output: system2.csv of a run folder reads as the run's angles, velocities and torques."""
-    assert main(["run", str(EXPERIMENTS / "rigid_arm_prototype_pd.yaml"), "--results", str(tmp_path)]) == 0
+def test_a_run_folder_is_a_log(tmp_path: Path) -> None:
+    """The testbench's own output: a run folder (system 2), or its system1/system2.csv, reads as that run's
+    angles, velocities and torques, from the CSV the run wrote or from trajectories.npz."""
+    assert main(["run", str(EXPERIMENTS / "rigid_arm_prototype_pd.yaml"), "--csv", "--results", str(tmp_path)]) == 0
     folder = next((tmp_path / "rigid_arm_prototype_pd").iterdir())
-    log = read_log(folder / "system2.csv", 2)
     data = np.load(folder / "trajectories.npz")
-    np.testing.assert_allclose(log.q.t, data["system2/t"], rtol=1e-15)
-    np.testing.assert_allclose(log.q.values, data["system2/q"], rtol=1e-15, atol=1e-15)
-    np.testing.assert_allclose(log.qd.values, data["system2/qd"], rtol=1e-12, atol=1e-12)  # type: ignore[union-attr]
-    np.testing.assert_allclose(log.tau.values, data["system2/u"], rtol=1e-15, atol=1e-15)
-    assert log.meta["experiment"] == "rigid_arm_prototype_pd" and log.meta["side"] == "system2"
+    from_npz, from_csv = read_log(folder, 2), read_log(folder / "system2.csv", 2)
+    (folder / "system1.csv").unlink()
+    moon = read_log(folder / "system1.csv", 2)  # no CSV any more: from trajectories.npz
+    for log, label in ((from_npz, "system2"), (from_csv, "system2"), (moon, "system1")):
+        np.testing.assert_allclose(log.q.t, data[f"{label}/t"], rtol=1e-15)
+        np.testing.assert_allclose(log.q.values, data[f"{label}/q"], rtol=1e-15, atol=1e-15)
+        np.testing.assert_allclose(log.qd.values, data[f"{label}/qd"], rtol=1e-12, atol=1e-12)  # type: ignore[union-attr]
+        np.testing.assert_allclose(log.tau.values, data[f"{label}/u"], rtol=1e-15, atol=1e-15)
+        assert log.meta["experiment"] == "rigid_arm_prototype_pd" and log.meta["side"] == label
     (folder / "report.json").unlink()
     with pytest.raises(InputError, match=r"report\.json"):
         read_log(folder / "system2.csv")

@@ -254,7 +254,7 @@ def test_a_signal_at_any_moment_is_one_line(tmp_path: Path, sig: signal.Signals,
     time.sleep(after)
     proc.send_signal(sig)
     start = time.monotonic()
-    out, err = proc.communicate(timeout=10)
+    _out, err = proc.communicate(timeout=10)
     assert time.monotonic() - start < 2.0
     assert proc.returncode == code, (proc.returncode, err)
     assert err.count("\n") == 1 and "Traceback" not in err, err

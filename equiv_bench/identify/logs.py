@@ -17,7 +17,7 @@ values (``equiv_bench.similitude.units``: pint, any unit of the right dimension)
 Signals sampled at different rates share the file: a cell is left empty where that signal was
 not sampled at that instant. The joints of one signal are sampled together (all ``q`` cells of
 a line are filled, or none). A run folder's own per-system output (``results/<experiment>/<run>/
-system2.csv``, beside its ``report.json``) is a log too.
+system2.csv``, beside its ``report.json``), or the run folder itself (its ``trajectories.npz``), is a log too.
 
 Every problem (a missing column, a unit of the wrong dimension, a time that does not increase,
 a NaN, text where a number belongs) is one :class:`InputError` naming the file, the column,
@@ -96,11 +96,19 @@ class Log:
 
 # ------------------------------------------------------------------ reading
 def read_log(path: str | Path, n_joints: int | None = None) -> Log:
-    """Read a log CSV (or a run folder's ``system1.csv``/``system2.csv``); ``n_joints``: what the system has."""
+    """Read a log CSV, or a run folder's output (``n_joints``: what the system has).
+
+    A run folder (with ``report.json`` and ``trajectories.npz``) is its system 2, the prototype
+    of the testbench's experiments; ``RUN/system1.csv`` or ``RUN/system2.csv`` names the system
+    (read from the CSV when the run wrote one, else from ``trajectories.npz``)."""
     p = Path(path)
     if p.is_dir():
-        hint = ", ".join(str(p / n) for n in RUN_CSV_NAMES if (p / n).exists()) or "a CSV file"
-        raise InputError(p, "<file>", str(p), f"a log file, not a folder (a run folder's logs are {hint})")
+        if (p / "report.json").is_file() and (p / "trajectories.npz").is_file():
+            log = _read_run_npz(p, "system2")
+            return _check_joints(log, n_joints, p)
+        raise InputError(p, "<file>", str(p), "a log file, or a run folder (with report.json and trajectories.npz)")
+    if p.name in RUN_CSV_NAMES and not p.exists() and (p.parent / "trajectories.npz").is_file():
+        return _check_joints(_read_run_npz(p.parent, p.stem), n_joints, p)
     try:
         text = p.read_text()
     except FileNotFoundError:
@@ -117,9 +125,30 @@ def read_log(path: str | Path, n_joints: int | None = None) -> Log:
         log = _read_run_csv(p, body, first)
     else:
         log = _read_csv(p, body, first, comments)
+    return _check_joints(log, n_joints, p)
+
+
+def _check_joints(log: Log, n_joints: int | None, p: Path) -> Log:
     if n_joints is not None and log.n_joints != n_joints:
         raise InputError(p, "<header>", f"{log.n_joints} joints (q1..q{log.n_joints})", f"the {n_joints} joints of the system")
     return log
+
+
+def _read_run_npz(folder: Path, label: str) -> Log:
+    """A run folder's ``trajectories.npz``: system ``label``'s t, q, qd and actuator torque u (SI)."""
+    f = folder / "trajectories.npz"
+    try:
+        with np.load(f, allow_pickle=False) as data:
+            t, q, qd, u = (np.asarray(data[f"{label}/{k}"], dtype=float) for k in ("t", "q", "qd", "u"))
+        info = json.loads((folder / "report.json").read_text())
+    except (OSError, ValueError, KeyError) as exc:
+        raise InputError(f, label, None, f"a run folder's trajectories.npz with {label}/t, q, qd, u ({type(exc).__name__})") from None
+    if len(t) < 2 or not np.all(np.diff(t) > 0) or not all(np.isfinite(a).all() for a in (t, q, qd, u)):
+        raise InputError(f, f"{label}/t", len(t), "at least two rows of finite values with increasing time")
+    systems = info.get("systems", {}) if isinstance(info, dict) else {}
+    meta = {"run": str(folder), "experiment": info.get("experiment") if isinstance(info, dict) else None, "side": label,
+            "system": systems.get(label, {}).get("name") if isinstance(systems.get(label), dict) else None}  # fmt: skip
+    return Log(str(folder / f"{label}.csv"), Channel(t, q), Channel(t, u), Channel(t, qd), meta=meta)
 
 
 def _cells(line: str) -> list[str]:
