@@ -105,7 +105,7 @@ def test_the_as_built_system_file(identified: tuple[Path, dict]) -> None:
     # Physically consistent: J2zz moved by exactly what J2yy did (the mass moved along the link).
     assert built.value("J2zz") - design.value("J2zz") == pytest.approx(built.value("J2yy") - design.value("J2yy"), rel=1e-12)
     assert built.value("J1xx") == design.value("J1xx")
-    html = (folder / "report.html").read_text()
+    html = (folder / "sysid_report.html").read_text()
     assert '<script src="plotly.min.js"></script>' in html and "cdn.plot.ly" not in html
     assert (folder / "plotly.min.js").stat().st_size > 1e6 and (folder / "fit.png").exists()
     assert data["fit"]["seconds"] > 0 and data["fit"]["residual_rms_rad"]["q1"] < 2e-4

@@ -180,7 +180,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         if "compensated_every_step" in comp:
             print(f"    applied every step (no hold): {comp['compensated_every_step']['verdict']}")
         print(f"    without it: {comp['uncompensated']['verdict']}")
-    print(f"  written: {folder} (as_built.yaml, identification.json, report.html)")
+    print(f"  written: {folder} (as_built.yaml, identification.json, sysid_report.html)")
     return 0
 
 

@@ -22,6 +22,8 @@ from equiv_bench.identify.predict import Prediction
 from equiv_bench.output.report import package_versions, staged_run_dir
 
 PLOTLY_FILE = "plotly.min.js"
+#: mujoco.sysid's report (report.html is left to the testbench's own page of a run folder)
+SYSID_REPORT = "sysid_report.html"
 
 
 def _clean(v: Any) -> Any:
@@ -41,13 +43,13 @@ def _clean(v: Any) -> Any:
 
 # ------------------------------------------------------------------ identify
 def write_identification(ident: Identification, results_root: Path, flight: dict[str, Any] | None = None) -> Path:
-    """``results/<design>/identify-<run-id>/``: identification.json, design.yaml, as_built.yaml, fit.png, report.html."""
+    """``results/<design>/identify-<run-id>/``: identification.json, design.yaml, as_built.yaml, fit.png, sysid_report.html."""
     with staged_run_dir(results_root, ident.design.name, prefix="identify-") as (tmp, final):
         data = ident.to_dict() | {"design": "design.yaml", "design_source": ident.design.source}
         if flight is not None:
             data["flight"] = flight
         data["versions"] = package_versions() | {"mujoco.sysid": "with mujoco"}
-        data["files"] = {"report": "report.html", "as_built": "as_built.yaml", "design": "design.yaml", "fit_plot": "fit.png"}
+        data["files"] = {"sysid_report": "sysid_report.html", "as_built": "as_built.yaml", "design": "design.yaml", "fit_plot": "fit.png"}
         ident.design.write(tmp / "design.yaml")
         ident.as_built.write(tmp / "as_built.yaml")
         (tmp / "identification.json").write_text(json.dumps(_clean(data), indent=2) + "\n")
@@ -188,7 +190,7 @@ def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, An
         rb.add_section(OptimizationTrace("Optimization trace (last fit)", res.extras["objective"], res.extras["candidate"], opt.get_bounds(), opt.get_non_frozen_parameter_names()))
     html = rb.build().replace(plotly_script_tag(), f'<script src="{PLOTLY_FILE}"></script>')
     (folder / PLOTLY_FILE).write_text(offline.get_plotlyjs())
-    path = folder / "report.html"
+    path = folder / SYSID_REPORT
     path.write_text(html, encoding="utf-8")
     return path
 
