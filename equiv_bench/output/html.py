@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import base64
 import json
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -228,3 +228,50 @@ def write_index(root: Path) -> Path:
 
     html = environment().get_template("index.html").render(rows=rows, version=__version__, created=None)
     return write_text(root / INDEX, html)
+
+
+# ------------------------------------------------------------------ summary pages (sweep, sensitivity, identify, predict)
+def cell(value: Any, fmt: str = ".4g") -> dict[str, Any]:
+    """A table cell: numbers formatted (``fmt``) and right-aligned, anything else as text."""
+    if isinstance(value, bool) or value is None:
+        return {"text": "-" if value is None else ("yes" if value else "no"), "num": False}
+    if isinstance(value, (int, float)):
+        return {"text": format(value, fmt) if isinstance(value, float) else str(value), "num": True}
+    return {"text": str(value), "num": False}
+
+
+def table(headers: list[str], rows: Iterable[Iterable[Any]], *, highlight: Iterable[bool] | None = None, fmt: str = ".4g") -> dict[str, Any]:
+    """A section's table: ``rows`` of values (see :func:`cell`), rows flagged in ``highlight`` shown as differing."""
+    flags = list(highlight) if highlight is not None else None
+    out = []
+    for i, row in enumerate(rows):
+        out.append({"cells": [cell(v, fmt) for v in row], "highlight": bool(flags[i]) if flags is not None else False})
+    return {"headers": headers, "rows": out}
+
+
+def section(title: str, *, note: str = "", pairs: Iterable[tuple[str, Any]] = (), figures: Iterable[tuple[Path, str]] = (),
+            links: Iterable[tuple[str, str]] = (), **tables: Any) -> dict[str, Any]:  # fmt: skip
+    """One section of a summary page: key-value pairs, a table (``headers=..., rows=...``), embedded figures, links beside the page."""
+    return {
+        "title": title,
+        "note": note,
+        "pairs": [(k, v) for k, v in pairs],
+        "headers": tables.get("headers"),
+        "rows": tables.get("rows", []),
+        "figures": [{"src": data_uri(path), "caption": caption} for path, caption in figures if Path(path).is_file()],
+        "links": [{"href": href, "text": text} for href, text in links],
+    }
+
+
+def summary_page(title: str, subtitle: str, head: str, css: str, lines: Iterable[str], sections: Iterable[dict[str, Any]]) -> str:
+    """A self-contained page of a sweep, a sensitivity study, an identification or a prediction."""
+    from equiv_bench import __version__
+
+    return environment().get_template("summary.html").render(
+        title=title,
+        subtitle=subtitle,
+        banner={"head": head, "css": css, "lines": list(lines)},
+        sections=list(sections),
+        version=__version__,
+        created=None,
+    )
