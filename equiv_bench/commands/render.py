@@ -1,24 +1,50 @@
-"""``render``: the side-by-side video (and PNG key frames) of a run folder."""
+"""``render``: the video (and PNG key frames) of a run folder: system 2 as a ghost over system 1,
+or the two side by side, at one nondimensional scale."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+from equiv_bench.output.frames import LAYOUTS
 from equiv_bench.output.video import VideoOptions, describe, render_run
 
 _DEFAULTS = VideoOptions()
 
 
+def magnification(text: str) -> float | None:
+    """``--magnify``: ``auto`` (None) or a number (checked by :meth:`VideoOptions.check`)."""
+    if text.strip().lower() == "auto":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected auto or a number, got {text!r}") from None
+
+
 def add_video_options(p: argparse.ArgumentParser, seconds_flag: str = "--seconds") -> None:
     """The options of the video, shared by ``render`` and ``run --video``."""
+    p.add_argument(
+        "--layout",
+        choices=LAYOUTS,
+        default=_DEFAULTS.layout,
+        help=f"overlay: system 2 as a translucent blue ghost over system 1; side-by-side: the two next to each other (default {_DEFAULTS.layout})",
+    )
+    p.add_argument(
+        "--magnify",
+        type=magnification,
+        default=_DEFAULTS.magnify,
+        metavar="auto|K",
+        help="draw the elastic joints' deflection (a flexible link's bending) K times larger in both systems; "
+        "auto (default): the largest deflection drawn as about 15%% of the motion's size; 1: as simulated",
+    )
     p.add_argument("--fps", type=float, default=_DEFAULTS.fps, help=f"frame rate (default {_DEFAULTS.fps:g})")
-    p.add_argument("--width", type=int, default=_DEFAULTS.width, help=f"width of each half in pixels (default {_DEFAULTS.width})")
+    p.add_argument("--width", type=int, default=_DEFAULTS.width, help=f"frame width in pixels, even (default {_DEFAULTS.width})")
     p.add_argument(
         "--height",
         type=int,
         default=_DEFAULTS.height,
-        help=f"height of each half's view, caption band excluded (default {_DEFAULTS.height})",
+        help=f"frame height in pixels, even, caption band included (default {_DEFAULTS.height})",
     )
     p.add_argument(
         seconds_flag,
@@ -43,15 +69,21 @@ def video_options(args: argparse.Namespace) -> VideoOptions:
         height=args.height,
         seconds=args.video_seconds,
         keyframes=args.keyframes,
+        layout=args.layout,
+        magnify=args.magnify,
         min_radius=args.min_radius,
     )
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("render", help="render a run folder's systems side by side, in step in tau, to video.mp4 and key frames")
+    p = sub.add_parser(
+        "render",
+        help="render a run folder's two systems in step in tau, system 2 as a ghost over system 1 (or side by side), "
+        "to video.mp4, video.json and key frames",
+    )
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a folder written by 'equiv-bench run'")
     add_video_options(p)
-    p.add_argument("--force", action="store_true", help="overwrite an existing video.mp4 and key frames")
+    p.add_argument("--force", action="store_true", help="overwrite an existing video.mp4, video.json and key frames")
     p.set_defaults(func=cmd_render)
 
 

@@ -1,153 +1,71 @@
-"""Offscreen videos of a run: both systems side by side, in step in nondimensional time.
+"""Offscreen videos of a run: system 2 as a ghost over system 1 (or the two side by side), in
+step in nondimensional time, at one nondimensional scale.
 
-Each half is the system's own model (``system1.xml`` / ``system2.xml`` of the run folder),
-posed with its own logged ``qpos`` and seen through its own camera ``side``, which the model
-generators place at a distance proportional to the system's length scale. Frames are taken at
-one common grid of nondimensional time ``tau = Omega t``, so two equivalent systems give two
-identical halves; nothing is rescaled from one system into the other. A caption band at the
-top of each half gives the system's name, its gravity and its own real time ``t = tau / Omega``.
+Each system is its own model (``system1.xml`` / ``system2.xml`` of the run folder) posed with
+its own logged ``qpos``. Frames are taken at one common grid of nondimensional time
+``tau = Omega t``, and every system is seen through one nondimensional framing
+(:mod:`equiv_bench.output.framing`: the camera's position over the system's reference length,
+fitted to the motion's extent), so two equivalent systems give two identical pictures; nothing
+is rescaled from one system's motion into the other's. The ``overlay`` layout (the default)
+lays system 2's moving geometry, tinted and translucent, over system 1's picture
+(:mod:`equiv_bench.output.frames`); ``side-by-side`` shows the two pictures next to each other.
+A flexible link's bending is drawn ``k`` times larger in both systems. The caption band gives
+each system's name, gravity and own real time ``t = tau / Omega``, the common ``tau``, the
+layout and ``k``.
 
-Rendering is headless: the OpenGL backend is ``MUJOCO_GL`` when it is set, else the first of
-``egl`` and ``osmesa`` that can create a context (tried in a subprocess, because a failed
-PyOpenGL platform cannot be undone in-process). ``import mujoco`` binds
-``mujoco.Renderer`` to the backend ``MUJOCO_GL`` named *at import time* (glfw when it was
-unset), so this module does not use ``mujoco.Renderer``: it creates the chosen backend's
-``GLContext`` itself and renders with ``mjr_render``. The clip is encoded by mediapy (h264,
-yuv420p) with the ffmpeg binary that imageio-ffmpeg ships.
+The clip is encoded by mediapy (h264, yuv420p) with the ffmpeg binary that imageio-ffmpeg
+ships; ``video.json`` beside it records the settings and the difference figures of the two
+systems' pictures (:class:`~equiv_bench.output.frames.Difference`).
 """
 
 from __future__ import annotations
 
-import copy
-import importlib
+import json
 import math
-import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
-from functools import cache
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from equiv_bench.errors import EquivBenchError, InputError, OutputExistsError
+from equiv_bench.errors import InputError, OutputExistsError
 from equiv_bench.files import output_error
+from equiv_bench.output import framing as fr
+from equiv_bench.output.frames import GHOST_RGB, LAYOUTS, SOLID_RGB, Difference, Layout, Line, compose, overlay
+from equiv_bench.output.gl import INSTALL_HINTS, RenderUnavailableError, View, radius_scale, select_backend
+
+__all__ = ["INSTALL_HINTS", "Layout", "RenderUnavailableError", "radius_scale", "select_backend"]
 
 LABELS = ("system1", "system2")
 VIDEO_NAME = "video.mp4"
+INFO_NAME = "video.json"
 KEYFRAME_PATTERN = "keyframe_{:03d}.png"
 CAMERA = "side"
-
-#: What to install when a backend cannot create a context (Debian package names).
-INSTALL_HINTS = {
-    "egl": "the Debian packages libegl1 and libgl1-mesa-dri (EGL with Mesa's software renderer)",
-    "osmesa": "the Debian package libosmesa6",
-    "glfw": "a display (X11 or Wayland) and the glfw Python package; on a headless machine use MUJOCO_GL=egl",
-}
-_BACKEND_MODULES = {"egl": "mujoco.egl", "osmesa": "mujoco.osmesa", "glfw": "mujoco.glfw", "glx": "mujoco.glfw"}
-_PROBE = "from {module} import GLContext; c = GLContext(16, 16); c.make_current(); c.free()"
-
-
-class RenderUnavailableError(EquivBenchError, RuntimeError):
-    """No OpenGL context can be created for offscreen rendering."""
-
-
-# ------------------------------------------------------------------ GL backend
-def _short(text: str, limit: int = 110) -> str:
-    text = " ".join(text.split())
-    return text if len(text) <= limit else text[: text.rfind(" ", 0, limit)] + " ..."
-
-
-def _probe(name: str) -> str | None:
-    """``None`` if backend ``name`` can create a context in a fresh process, else why not (one line)."""
-    env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"} | {"MUJOCO_GL": name}
-    try:
-        proc = subprocess.run(
-            [sys.executable, "-c", _PROBE.format(module=_BACKEND_MODULES[name])],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        return _short(f"{type(exc).__name__}: {exc}")
-    if proc.returncode == 0:
-        return None
-    lines = [ln.strip() for ln in proc.stderr.splitlines() if ln.strip()]
-    return _short(lines[-1] if lines else f"exit status {proc.returncode}")
-
-
-def _context_class(name: str) -> type:
-    """Import backend ``name``'s ``GLContext`` class into this process and create one context."""
-    os.environ["MUJOCO_GL"] = name
-    module = importlib.import_module(_BACKEND_MODULES[name])
-    cls = module.GLContext
-    ctx = cls(16, 16)
-    ctx.make_current()
-    ctx.free()
-    return cls
-
-
-def _unavailable(failures: dict[str, str]) -> RenderUnavailableError:
-    tried = "; ".join(f"MUJOCO_GL={k}: {v}" for k, v in failures.items())
-    hints = " or ".join(f"{INSTALL_HINTS.get(k, 'a working OpenGL')} (for {k})" for k in failures)
-    return RenderUnavailableError(
-        f"no OpenGL context for offscreen rendering ({tried}); install {hints}, or set MUJOCO_GL to a working backend"
-    )
-
-
-@cache
-def select_backend() -> tuple[str, type]:
-    """``(name, GLContext class)`` of the OpenGL backend to render with, chosen once per process.
-
-    An existing ``MUJOCO_GL`` is respected (and only it is tried); otherwise ``egl`` then
-    ``osmesa``. Raises :class:`RenderUnavailableError` with what to install when none works.
-    """
-    requested = os.environ.get("MUJOCO_GL", "").strip().lower()
-    if requested:
-        if requested not in _BACKEND_MODULES:
-            raise RenderUnavailableError(f"MUJOCO_GL={requested!r} cannot render offscreen here; use one of egl, osmesa, glfw")
-        if requested == "glfw" and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            raise RenderUnavailableError(
-                "MUJOCO_GL=glfw needs a display, and there is none; use MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri)"
-            )
-        try:
-            return requested, _context_class(requested)
-        except Exception as exc:
-            raise _unavailable({requested: _short(f"{type(exc).__name__}: {exc}")}) from None
-    # PyOpenGL fixes its platform at first import: when something already chose one, only it can work.
-    platform = os.environ.get("PYOPENGL_PLATFORM", "").strip().lower()
-    candidates = [platform] if "OpenGL" in sys.modules and platform in ("egl", "osmesa") else ["egl", "osmesa"]
-    failures: dict[str, str] = {}
-    for name in candidates:
-        why = _probe(name)
-        if why is None:
-            try:
-                return name, _context_class(name)
-            except Exception as exc:
-                why = _short(f"{type(exc).__name__}: {exc}")
-        failures[name] = why
-    raise _unavailable(failures)
 
 
 # ------------------------------------------------------------------ options
 @dataclass(frozen=True)
 class VideoOptions:
-    """What to render. ``width`` x ``height`` is each half's view; the caption band goes on top."""
+    """What to render. ``width`` x ``height`` is the whole frame, caption band included."""
 
     fps: float = 30.0
-    width: int = 640
-    height: int = 480
+    width: int = 1280
+    height: int = 720
     seconds: float = 4.0
     """Length of the clip, which always spans the whole common tau range of the run."""
     keyframes: int = 5
     """PNG stills at evenly spaced frames of the clip (the first and the last included); 0: none."""
+    layout: str = "overlay"
+    """``overlay`` (system 2 as a ghost over system 1) or ``side-by-side``."""
+    magnify: float | None = None
+    """Draw the elastic joints' deflection this many times larger; ``None``: automatic."""
     camera: str = CAMERA
+    """The model camera whose orientation and field of view the framing keeps."""
     min_radius: float = 0.005
     """Draw links at least this thick (radius over the camera distance; 0: the model's own radii)."""
     shadow_size: int = 1024
@@ -160,102 +78,48 @@ class VideoOptions:
     def n_frames(self) -> int:
         return max(2, round(self.fps * self.seconds))
 
+    @property
+    def frame_layout(self) -> Layout:
+        return Layout.of(self.layout, self.width, self.height)
+
     def check(self) -> None:
         for key in ("width", "height"):
             v = getattr(self, key)
-            if not isinstance(v, int) or v < 16 or v % 2:
-                raise InputError("<argument>", f"--{key}", v, "an even number of pixels >= 16 (h264 with yuv420p needs even sizes)")
+            if not isinstance(v, int) or v < 32 or v % 2:
+                raise InputError("<argument>", f"--{key}", v, "an even number of pixels >= 32 (h264 with yuv420p needs even sizes)")
+        if self.layout not in LAYOUTS:
+            raise InputError("<argument>", "--layout", self.layout, f"one of {', '.join(LAYOUTS)}")
+        band = self.frame_layout.caption
+        if self.height < band + 16:
+            raise InputError("<argument>", "--height", self.height, f"at least {band + 16} pixels (a {band}-pixel caption band and the view)")
         if not self.fps > 0:
             raise InputError("<argument>", "--fps", self.fps, "a positive frame rate")
         if not self.seconds > 0:
             raise InputError("<argument>", "--seconds", self.seconds, "a positive clip length in seconds")
+        if self.magnify is not None and not 1 <= self.magnify <= fr.MAX_MAGNIFICATION:
+            raise InputError("<argument>", "--magnify", self.magnify, f"auto, or a factor from 1 (as simulated) to {fr.MAX_MAGNIFICATION:g}")
         if not 0 <= self.min_radius < 0.1:
             raise InputError("<argument>", "--min-radius", self.min_radius, "a fraction of the camera distance from 0 to 0.1")
         if not 0 <= self.keyframes <= self.n_frames:
             raise InputError("<argument>", "--keyframes", self.keyframes, f"0 to {self.n_frames} (the clip's frame count)")
 
 
-# ------------------------------------------------------------------ rendering one view
-_ROUND_GEOMS = [int(mujoco.mjtGeom.mjGEOM_SPHERE), int(mujoco.mjtGeom.mjGEOM_CYLINDER), int(mujoco.mjtGeom.mjGEOM_CAPSULE)]
-
-
-def radius_scale(model: mujoco.MjModel, cam_id: int, min_radius: float) -> float:
-    """Factor (>= 1) on the radii of the round visual geoms so the thinnest cylinder or capsule is
-    at least ``min_radius`` times the camera's distance from the model's centre.
-
-    The camera distance and the radii both scale with the system's length, so two equivalent
-    systems get the same factor and still look identical; ``min_radius = 0`` draws the model's
-    own radii. Only drawing is affected: the run was simulated (and is posed here) with the model
-    as written, whose visual geoms carry no mass.
-    """
-    cyl = np.isin(model.geom_type, _ROUND_GEOMS[1:])
-    if min_radius <= 0 or not cyl.any():
-        return 1.0
-    distance = float(np.linalg.norm(model.cam_pos[cam_id] - model.stat.center))
-    return max(1.0, min_radius * distance / float(model.geom_size[cyl, 0].min()))
-
-
-class _View:
-    """One model seen through one fixed camera, rendered offscreen into its own GL context."""
-
-    def __init__(self, model: mujoco.MjModel, options: VideoOptions, gl_class: type) -> None:
-        self.ctx: mujoco.MjrContext | None = None
-        width, height, camera = options.width, options.height, options.camera
-        model = copy.copy(model)  # the drawing settings below are this view's own
-        self.model = model
-        self.data = mujoco.MjData(model)
-        cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
-        if cam_id < 0:
-            raise InputError(None, "camera", camera, f"a camera of the model {model_label(model)}")
-        scale = radius_scale(model, cam_id, options.min_radius)
-        round_geoms = np.isin(model.geom_type, _ROUND_GEOMS)
-        model.geom_size[round_geoms, 0] *= scale
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, height)
-        model.vis.quality.shadowsize = min(model.vis.quality.shadowsize, options.shadow_size)
-        self.gl = gl_class(width, height)
-        self.gl.make_current()
-        self.ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.ctx)
-        self.scene = mujoco.MjvScene(model, maxgeom=max(1000, 4 * model.ngeom))
-        self.option = mujoco.MjvOption()
-        self.camera = mujoco.MjvCamera()
-        self.camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self.camera.fixedcamid = cam_id
-        self.rect = mujoco.MjrRect(0, 0, width, height)
-        self.rgb = np.empty((height, width, 3), dtype=np.uint8)
-
-    def render(self, qpos: np.ndarray) -> np.ndarray:
-        self.data.qpos[:] = qpos
-        mujoco.mj_forward(self.model, self.data)
-        self.gl.make_current()
-        mujoco.mjv_updateScene(self.model, self.data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL, self.scene)
-        mujoco.mjr_render(self.rect, self.scene, self.ctx)
-        mujoco.mjr_readPixels(self.rgb, None, self.rect, self.ctx)
-        return np.flipud(self.rgb).copy()
-
-    def close(self) -> None:
-        if self.ctx is not None:
-            self.gl.make_current()
-            self.ctx.free()
-            self.ctx = None
-            self.gl.free()
-
-
 # ------------------------------------------------------------------ what to render
 @dataclass
 class Track:
-    """One system's logged motion and its model."""
+    """One system's logged motion, its model and its reference length."""
 
     label: str
     model: mujoco.MjModel
     t: np.ndarray  #: (N,) s, the system's own time
     tau: np.ndarray  #: (N,) nondimensional time
     qpos: np.ndarray  #: (N, nq)
+    length: float  #: m, the reference length that makes the system's positions nondimensional
+    title: str = ""  #: the system's name in the run (else the model's own, :func:`model_label`)
 
     @property
     def name(self) -> str:
-        return model_label(self.model)
+        return self.title or model_label(self.model)
 
     @property
     def g(self) -> float:
@@ -295,6 +159,7 @@ def load_tracks(folder: Path) -> list[Track]:
     if missing:
         extra = "; re-run with output: {trajectories: true}" if missing == ["trajectories.npz"] else ""
         raise _not_a_run(folder, f"missing {', '.join(missing)}{extra}")
+    lengths, names = _reference_lengths(folder)
     tracks = []
     with np.load(folder / "trajectories.npz") as npz:
         for label in LABELS:
@@ -305,8 +170,21 @@ def load_tracks(folder: Path) -> list[Track]:
             t, tau, qpos = (np.asarray(npz[k], dtype=float) for k in keys)
             if qpos.ndim != 2 or qpos.shape[1] != model.nq or len(qpos) != len(tau):
                 raise _not_a_run(folder, f"{label}/qpos has shape {qpos.shape}, the model has nq = {model.nq}")
-            tracks.append(Track(label, model, t, tau, qpos))
+            tracks.append(Track(label, model, t, tau, qpos, lengths[label], names[label]))
     return tracks
+
+
+def _reference_lengths(folder: Path) -> tuple[dict[str, float], dict[str, str]]:
+    """Each system's reference length (``systems.<label>.references.length_m``) and name from ``report.json``."""
+    try:
+        systems = json.loads((folder / "report.json").read_text())["systems"]
+        lengths = {label: float(systems[label]["references"]["length_m"]) for label in LABELS}
+        names = {label: str(systems[label].get("name") or "") for label in LABELS}
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise _not_a_run(folder, f"report.json gives no systems.<label>.references.length_m ({type(exc).__name__}: {exc})") from None
+    if not all(math.isfinite(v) and v > 0 for v in lengths.values()):
+        raise _not_a_run(folder, f"report.json's reference lengths {lengths} are not positive")
+    return lengths, names
 
 
 def tracks_from_result(result: Any) -> list[Track]:
@@ -317,7 +195,8 @@ def tracks_from_result(result: Any) -> list[Track]:
         if traj.qpos is None:
             raise InputError(result.prepared.experiment.source, label, None, "a run that logged qpos")
         model = mujoco.MjModel.from_xml_string(result.prepared.sides[label].xml)
-        tracks.append(Track(label, model, traj.t, result.nondimensional[label]["tau"], traj.qpos))
+        side = result.prepared.sides[label]
+        tracks.append(Track(label, model, traj.t, result.nondimensional[label]["tau"], traj.qpos, side.refs.length, side.name))
     return tracks
 
 
@@ -328,98 +207,160 @@ def tau_grid(tracks: list[Track], n_frames: int) -> np.ndarray:
     return np.linspace(start, end, n_frames)
 
 
-# ------------------------------------------------------------------ composing frames
+# ------------------------------------------------------------------ what the camera shows
 @dataclass(frozen=True)
-class Layout:
-    """Where things are in a frame: ``caption`` rows on top, then two views side by side."""
+class Magnification:
+    """The factor on the elastic joints' deflection, drawn alike in both systems."""
 
-    width: int  #: of one half
-    height: int  #: of one view
-    caption: int  #: height of the caption band
+    k: float
+    auto: bool
+    elastic_joints: int  #: of system 1
+    largest_deflection: float  #: the largest simulated deflection of a geom corner over the reference length, both systems
 
-    @property
-    def shape(self) -> tuple[int, int]:
-        return self.caption + self.height, 2 * self.width
-
-    def half(self, frame: np.ndarray, i: int) -> np.ndarray:
-        """Half ``i`` (0 or 1) of a frame, without its caption band."""
-        return frame[self.caption :, i * self.width : (i + 1) * self.width]
-
-    @classmethod
-    def of(cls, options: VideoOptions) -> Layout:
-        caption = 2 * math.ceil(max(28, 0.12 * options.height) / 2)  # even, for yuv420p
-        return cls(options.width, options.height, caption)
+    def text(self) -> str:
+        """Its caption ('' for models without elastic joints)."""
+        if not self.elastic_joints:
+            return ""
+        if self.k == 1:
+            return "bending as simulated"
+        return f"bending drawn ×{self.k:g}" + (" (auto)" if self.auto else "")
 
 
-@cache
-def _font(size: int) -> Any:
-    from PIL import ImageFont
+@dataclass
+class Plan:
+    """Everything decided before the first frame: the taus, each system's times and poses (as
+    drawn), the one nondimensional framing, the magnification and the drawn-radius factor."""
 
-    try:
-        import matplotlib
-
-        return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"), size)
-    except (ImportError, OSError):
-        return ImageFont.load_default(size)
-
-
-def _fit_font(draw: Any, lines: list[str], width: int, size: int) -> Any:
-    while size > 6 and max(draw.textlength(s, font=_font(size)) for s in lines) > width:
-        size -= 1
-    return _font(size)
+    taus: np.ndarray
+    times: list[np.ndarray]
+    poses: list[np.ndarray]
+    framing: fr.Framing
+    magnification: Magnification
+    radius_factor: float
 
 
+def plan(tracks: list[Track], options: VideoOptions) -> Plan:
+    """Decide the frames' taus, the magnification and the framing (see :mod:`~equiv_bench.output.framing`)."""
+    taus = tau_grid(tracks, options.n_frames)
+    at = [tr.at(taus) for tr in tracks]
+    times, logged = [t for t, _ in at], [q for _, q in at]
+    elastic = [len(fr.elastic_joints(tr.model)) for tr in tracks]
+    if options.magnify not in (None, 1) and not any(elastic):
+        raise InputError(
+            "<argument>",
+            "--magnify",
+            options.magnify,
+            "auto or 1: these models have no elastic joints (hinges or slides with a stiffness and no actuator) to magnify",
+        )
+    azimuth, elevation, fovy = _orientation(tracks, options.camera)
+    deflections = [fr.deflection(tr.model, q, tr.length) for tr, q in zip(tracks, logged, strict=True)]
+    if options.magnify is None:
+        rigid = [fr.motion_points(tr.model, q, tr.length) for tr, q in zip(tracks, logged, strict=True)]
+        k = fr.auto_magnification(deflections, fr.view_span(np.concatenate([p.reshape(-1, 3) for p in rigid]), azimuth, elevation))
+    else:
+        k = float(options.magnify)
+    poses = [fr.magnify(tr.model, q, k) for tr, q in zip(tracks, logged, strict=True)]
+    points = np.concatenate([fr.motion_points(tr.model, q, tr.length).reshape(-1, 3) for tr, q in zip(tracks, poses, strict=True)])
+    if not len(points):
+        raise InputError(None, "model", tracks[0].name, "a model with visible geoms on moving bodies (nothing to film)")
+    width, height = options.frame_layout.view_size
+    framing = fr.frame_motion(points, azimuth, elevation, fovy, width / height)
+    lead = tracks[0]
+    factor = radius_scale(lead.model, framing.distance * lead.length, options.min_radius)
+    magnification = Magnification(k, options.magnify is None, elastic[0], max(deflections))
+    return Plan(taus, times, poses, framing, magnification, factor)
+
+
+def _orientation(tracks: list[Track], camera: str) -> tuple[float, float, float]:
+    """The named camera's orientation in the first model that has it (else the default view)."""
+    for tr in tracks:
+        if mujoco.mj_name2id(tr.model, mujoco.mjtObj.mjOBJ_CAMERA, camera) >= 0:
+            return fr.orientation(tr.model, camera)
+    return fr.orientation(tracks[0].model, camera)
+
+
+# ------------------------------------------------------------------ captions
 def caption_lines(track: Track, t: float, tau: float) -> list[str]:
+    """A side-by-side half's system: its name, then its gravity, own time and the common tau."""
     number = track.label.removeprefix("system")
     return [f"system {number}: {track.name}", f"g = {track.g:.4g} m/s²   t = {t:.3f} s   τ = {tau:.3f}"]
 
 
-def compose(views: list[np.ndarray], captions: list[list[str]], layout: Layout) -> np.ndarray:
-    """One frame: the views side by side, each under its own caption band."""
-    from PIL import Image, ImageDraw
+def overlay_line(track: Track, t: float) -> str:
+    """An overlay's line for one system: which it is, its name, gravity and own time."""
+    number = track.label.removeprefix("system")
+    role = "amber, solid" if number == "1" else "blue ghost"
+    return f"system {number} ({role}): {track.name}   g = {track.g:.4g} m/s²   t = {t:.3f} s"
 
-    band = Image.new("RGB", (layout.shape[1], layout.caption), (24, 24, 28))
-    draw = ImageDraw.Draw(band)
-    pad = max(4, layout.caption // 7)
-    for i, lines in enumerate(captions):
-        font = _fit_font(draw, lines, layout.width - 2 * pad, round(0.36 * layout.caption))
-        y = pad
-        for line in lines:
-            draw.text((i * layout.width + pad, y), line, fill=(235, 235, 235), font=font)
-            y += round(1.2 * font.size)
-    draw.line([(layout.width, 0), (layout.width, layout.caption)], fill=(110, 110, 120), width=2)
-    return np.vstack([np.asarray(band), np.hstack(views)])
+
+def mode_line(layout: str, magnification: Magnification, tau: float | None = None) -> str:
+    """The layout and the magnification (and, for the overlay, the common tau)."""
+    words = "overlay at one nondimensional scale (grey: both agree)" if layout == "overlay" else "side by side at one nondimensional scale"
+    parts = ([f"τ = {tau:.3f}"] if tau is not None else []) + [words]
+    return "   ".join(parts + ([magnification.text()] if magnification.text() else []))
+
+
+def frame_captions(tracks: list[Track], times: list[float], tau: float, layout: str, magnification: Magnification) -> list[list[Line]]:
+    """The caption band's columns for one frame."""
+    if layout == "overlay":
+        colours = (SOLID_RGB, GHOST_RGB)
+        lines: list[Line] = [(overlay_line(tr, t), c) for tr, t, c in zip(tracks, times, colours, strict=True)]
+        return [[*lines, (mode_line(layout, magnification, tau), None)]]
+    return [[(s, None) for s in [*caption_lines(tr, t, tau), mode_line(layout, magnification)]] for tr, t in zip(tracks, times, strict=True)]
 
 
 # ------------------------------------------------------------------ rendering
 @dataclass
 class RenderResult:
     video: Path
+    info: Path
     keyframes: list[Path]
     n_frames: int
     fps: float
     layout: Layout
     backend: str
     tau: np.ndarray
-    render_seconds: float  #: posing and rendering both halves, all frames
+    plan: Plan
+    difference: Difference
+    render_seconds: float  #: posing and rendering both systems (picture and mask), all frames
     total_seconds: float  #: everything, encoding included
 
     @property
     def ms_per_frame(self) -> float:
-        """Posing and rendering both halves of one frame (caption and encoding excluded)."""
+        """Posing and rendering both systems for one frame (compositing, captions and encoding excluded)."""
         return 1e3 * self.render_seconds / self.n_frames
+
+    def to_dict(self) -> dict[str, Any]:
+        """What ``video.json`` holds."""
+        h, w = self.layout.shape
+        return {
+            "video": self.video.name,
+            "keyframes": [p.name for p in self.keyframes],
+            "layout": self.layout.kind,
+            "frame": {"width": w, "height": h, "caption_band": self.layout.caption},
+            "fps": self.fps,
+            "frames": self.n_frames,
+            "tau": [float(self.tau[0]), float(self.tau[-1])],
+            "magnification": asdict(self.plan.magnification) | {"caption": self.plan.magnification.text()},
+            "framing": asdict(self.plan.framing) | {"units": "lengths over each system's reference length; angles in degrees"},
+            "drawn_radius_factor": self.plan.radius_factor,
+            "difference": self.difference.summary()
+            | {"of": "system 1's and system 2's views as rendered (lossless, captions excluded); pixel values 0-255"},
+            "backend": self.backend,
+            "ms_per_frame": self.ms_per_frame,
+        }
 
 
 def _old_outputs(folder: Path, force: bool) -> list[Path]:
-    """The video and key frames already in ``folder`` (an error unless ``force``)."""
-    old = [p for p in [folder / VIDEO_NAME] if p.exists()] + sorted(folder.glob("keyframe_*.png"))
+    """The video, its ``video.json`` and key frames already in ``folder`` (an error unless ``force``)."""
+    old = [p for p in (folder / VIDEO_NAME, folder / INFO_NAME) if p.exists()] + sorted(folder.glob("keyframe_*.png"))
     if old and not force:
         raise OutputExistsError(f"{old[0]} exists; pass --force to overwrite the video and key frames")
     return old
 
 
 def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = VideoOptions(), force: bool = False) -> RenderResult:
-    """Render ``video.mp4`` and ``keyframe_*.png`` of two tracks into ``folder``.
+    """Render ``video.mp4``, ``video.json`` and ``keyframe_*.png`` of two tracks into ``folder``.
 
     Everything is rendered into a hidden staging folder inside ``folder`` first; the existing
     video and key frames (with ``force``) are replaced only once the new ones are complete, so a
@@ -433,44 +374,52 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
     from tqdm import tqdm
 
     mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
-    layout = Layout.of(options)
+    layout = options.frame_layout
     n = options.n_frames
-    taus = tau_grid(tracks, n)
-    poses = [tr.at(taus) for tr in tracks]
+    start = time.perf_counter()
+    pl = plan(tracks, options)
     key_idx = sorted({int(i) for i in np.linspace(0, n - 1, options.keyframes).round()}) if options.keyframes else []
     staged: list[Path] = []
-    start = time.perf_counter()
     render_seconds = 0.0
-    views: list[_View] = []
+    difference = Difference()
+    views: list[View] = []
     try:
         stage = Path(tempfile.mkdtemp(prefix=".render-", suffix=".partial", dir=folder))
     except OSError as exc:
         raise output_error(folder, exc, "write the video there") from None
     try:
         for tr in tracks:
-            views.append(_View(tr.model, options, gl_class))
+            camera = pl.framing.camera(tr.length)
+            views.append(View(tr.model, layout.view_size, camera, pl.framing.fovy, pl.radius_factor, options.shadow_size, gl_class))
         with (
             mediapy.VideoWriter(stage / VIDEO_NAME, shape=layout.shape, fps=options.fps, codec="h264", qp=options.qp) as writer,
             tqdm(total=n, desc=f"render {folder.name}", unit="frame", file=sys.stderr, disable=not options.progress) as bar,
         ):
-            for k, tau in enumerate(taus):
+            for k, tau in enumerate(pl.taus):
                 t0 = time.perf_counter()
-                images = [view.render(qpos[k]) for view, (_, qpos) in zip(views, poses, strict=True)]
+                (rgb1, mask1), (rgb2, mask2) = (view.render(q[k]) for view, q in zip(views, pl.poses, strict=True))
                 render_seconds += time.perf_counter() - t0
-                captions = [caption_lines(tr, float(t[k]), float(tau)) for tr, (t, _) in zip(tracks, poses, strict=True)]
-                frame = compose(images, captions, layout)
+                difference.add(rgb1, rgb2, mask1, mask2)
+                pictures = [overlay(rgb1, rgb2, mask1, mask2)] if layout.kind == "overlay" else [rgb1, rgb2]
+                columns = frame_captions(tracks, [float(t[k]) for t in pl.times], float(tau), layout.kind, pl.magnification)
+                frame = compose(pictures, columns, layout)
                 writer.add_image(frame)
                 if k in key_idx:
                     path = stage / KEYFRAME_PATTERN.format(len(staged))
                     mediapy.write_image(path, frame)
                     staged.append(path)
                 bar.update()
+        keyframes = [folder / p.name for p in staged]
+        result = RenderResult(
+            folder / VIDEO_NAME, folder / INFO_NAME, keyframes, n, options.fps, layout, backend, pl.taus, pl, difference, render_seconds, 0.0
+        )
+        (stage / INFO_NAME).write_text(json.dumps(result.to_dict(), indent=2) + "\n")
         # Complete: replace the old outputs by the new ones.
         for p in old:
             p.unlink()
-        keyframes = [folder / p.name for p in staged]
         for p, final in zip(staged, keyframes, strict=True):
             p.replace(final)
+        (stage / INFO_NAME).replace(folder / INFO_NAME)
         (stage / VIDEO_NAME).replace(folder / VIDEO_NAME)
     except OSError as exc:
         raise output_error(folder, exc, "write the video") from None
@@ -478,7 +427,8 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
         for view in views:
             view.close()
         shutil.rmtree(stage, ignore_errors=True)
-    return RenderResult(folder / VIDEO_NAME, keyframes, n, options.fps, layout, backend, taus, render_seconds, time.perf_counter() - start)
+    result.total_seconds = time.perf_counter() - start
+    return result
 
 
 def render_run(folder: Path, options: VideoOptions = VideoOptions(), force: bool = False) -> RenderResult:
@@ -505,10 +455,17 @@ def _with_page(res: RenderResult, folder: Path) -> RenderResult:
 def describe(res: RenderResult) -> list[str]:
     """Lines the command line prints after rendering."""
     h, w = res.layout.shape
+    d = res.difference.summary()
+    mag = res.plan.magnification
     lines = [
-        f"video: {res.video} ({res.n_frames} frames at {res.fps:g} fps = {res.n_frames / res.fps:.2f} s, {w}x{h}, "
-        f"tau {res.tau[0]:.3g}..{res.tau[-1]:.3g}; {res.backend}, {res.ms_per_frame:.0f} ms/frame, {res.total_seconds:.1f} s in all)"
+        f"video: {res.video} ({res.layout.kind}, {res.n_frames} frames at {res.fps:g} fps = {res.n_frames / res.fps:.2f} s, {w}x{h}, "
+        f"tau {res.tau[0]:.3g}..{res.tau[-1]:.3g}; {res.backend}, {res.ms_per_frame:.0f} ms/frame, {res.total_seconds:.1f} s in all)",
+        f"  system 2 against system 1, pictures as rendered: mean |diff| {d['mean_abs_diff']:.3f} of 255 "
+        f"(worst frame {d['worst_frame_mean_abs_diff']:.3f}); arm pixels covered by one system only "
+        f"{100 * d['arm_pixels_one_system_only']:.2f}% (worst frame {100 * d['worst_frame_arm_pixels_one_system_only']:.2f}%)",
     ]
+    if mag.elastic_joints:
+        lines.append(f"  {mag.text()}: the largest simulated deflection is {100 * mag.largest_deflection:.2g}% of the reference length")
     if res.keyframes:
         lines.append(f"key frames: {', '.join(str(p) for p in res.keyframes)}")
     return lines
