@@ -198,8 +198,9 @@ class View:
                 lut[g.segid + 1] = self.moving_sites[g.objid]
         return lut
 
-    def render(self, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(rgb (h, w, 3) uint8, mask (h, w) bool)`` of the model posed at ``qpos``."""
+    def render(self, qpos: np.ndarray, mask: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(rgb (h, w, 3) uint8, mask (h, w) bool)`` of the model posed at ``qpos`` (``mask``
+        False: the picture only, ``None`` for the mask)."""
         self.data.qpos[:] = qpos
         mujoco.mj_forward(self.model, self.data)
         self.gl.make_current()
@@ -208,14 +209,15 @@ class View:
         mujoco.mjv_updateScene(self.model, self.data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL, self.scene)
         mujoco.mjr_render(self.rect, self.scene, self.ctx)
         mujoco.mjr_readPixels(self.rgb, None, self.rect, self.ctx)
+        if not mask:
+            return np.flipud(self.rgb).copy(), None
         flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
         mujoco.mjr_render(self.rect, self.scene, self.ctx)
         mujoco.mjr_readPixels(self.seg, None, self.rect, self.ctx)
         seg = self.seg.astype(np.int32)
         ids = seg[..., 0] | (seg[..., 1] << 8) | (seg[..., 2] << 16)
         lut = self._segment_lut()
-        mask = lut[np.clip(ids, 0, len(lut) - 1)]
-        return np.flipud(self.rgb).copy(), np.flipud(mask).copy()
+        return np.flipud(self.rgb).copy(), np.flipud(lut[np.clip(ids, 0, len(lut) - 1)]).copy()
 
     def close(self) -> None:
         if self.ctx is not None:
