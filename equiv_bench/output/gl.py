@@ -96,9 +96,9 @@ def select_backend() -> tuple[str, type]:
     if requested:
         if requested not in _BACKEND_MODULES:
             raise RenderUnavailableError(f"MUJOCO_GL={requested!r} cannot render offscreen here; use one of egl, osmesa, glfw")
-        if requested == "glfw" and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        if requested in ("glfw", "glx") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             raise RenderUnavailableError(
-                "MUJOCO_GL=glfw needs a display, and there is none; use MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri)"
+                f"MUJOCO_GL={requested} needs a display, and there is none; use MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri)"
             )
         try:
             return requested, _context_class(requested)
@@ -174,10 +174,16 @@ class View:
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
         model.vis.quality.shadowsize = min(model.vis.quality.shadowsize, shadow_size)
         self.moving_geoms, self.moving_sites = moving(model)
-        self.gl = gl_class(width, height)
-        self.gl.make_current()
-        self.ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.ctx)
+        try:
+            self.gl = gl_class(width, height)
+            self.gl.make_current()
+            self.ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.ctx)
+        except Exception as exc:  # a backend that loaded but cannot render (mujoco.FatalError and the like)
+            raise RenderUnavailableError(
+                f"OpenGL cannot render a {width}x{height} view here ({_short(f'{type(exc).__name__}: {exc}')}); "
+                "set MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri) or osmesa (Debian: libosmesa6)"
+            ) from None
         self.scene = mujoco.MjvScene(model, maxgeom=max(1000, 4 * model.ngeom))
         self.option = mujoco.MjvOption()
         self.camera = camera
