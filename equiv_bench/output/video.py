@@ -255,8 +255,8 @@ def plan(tracks: list[Track], options: VideoOptions) -> Plan:
     azimuth, elevation, fovy = _orientation(tracks, options.camera)
     deflections = [fr.deflection(tr.model, q, tr.length) for tr, q in zip(tracks, logged, strict=True)]
     if options.magnify is None:
-        rigid = [fr.motion_points(tr.model, q, tr.length) for tr, q in zip(tracks, logged, strict=True)]
-        k = fr.auto_magnification(deflections, fr.view_span(np.concatenate([p.reshape(-1, 3) for p in rigid]), azimuth, elevation))
+        as_logged = [fr.motion_points(tr.model, q, tr.length) for tr, q in zip(tracks, logged, strict=True)]
+        k = fr.auto_magnification(deflections, fr.view_span(np.concatenate([p.reshape(-1, 3) for p in as_logged]), azimuth, elevation))
     else:
         k = float(options.magnify)
     poses = [fr.magnify(tr.model, q, k) for tr, q in zip(tracks, logged, strict=True)]
