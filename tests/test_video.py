@@ -4,7 +4,7 @@ step in nondimensional time, at one nondimensional framing; a flexible link's be
 Short clips (1 s at 10 fps, 640x360 frames) of shipped experiments cut short: the rigid arm's
 equivalent pair (``rigid_arm_sliding_mode.yaml``) and its negative control (M2 10% heavy on
 Earth, at most 2.4e-2 rad of joint-angle error) to tau = 8, a gross control (M2 doubled), the
-six-joint MJCF arm (``arm6_servo.yaml``) and its negative control (forearm 5% heavy, 1.2e-3 to
+six-joint MJCF arm (``arm6_servo.yaml``) and its negative control (forearm 5% heavy, 1.1e-3 to
 1.7e-3 rad) to 1 s, and the flexible link (``flexible_link_pd.yaml``) to 1.5 s.
 
 The difference figures are those of the render itself (``video.json``): the two systems'
@@ -15,17 +15,20 @@ through Mesa llvmpipe), these clips:
 clip                   mean |diff|     arm pixels covered by one
                        (0-255)         system only (whole clip)
 =====================  ==============  ===============================
-rigid, equivalent      0.0002          0.004%
-rigid, negative        0.49            8.4%
-rigid, gross (M2 x2)   2.0             37%
+rigid, equivalent      1.6e-5          0
+rigid, negative        0.69            28%
+rigid, gross (M2 x2)   1.8             85%
 arm6, equivalent       0               0
-arm6, negative         0.11            0.66%
+arm6, negative         0.107           0.60%
+flexible, equivalent   1.2e-6          0
 =====================  ==============  ===============================
 
-The thresholds below sit between these with a wide margin on either side: an equivalent clip
-must stay under 0.02 grey levels and 0.1% of the arm's pixels (50x its measured round-off), a
-negative control must exceed 10x those bounds, so no h264 or rasterisation noise can pass one
-for the other. Tests that need an OpenGL context are skipped with the reason when none can be
+The bounds below come from these and from the full-size renders of every shipped experiment
+(docs/video.md: the worst equivalent run there, 4.1e-4 grey levels and 0.0011% of the arm's
+pixels): an equivalent clip must stay under 0.002 grey levels and 0.02% of the arm's pixels,
+a negative control must exceed ten times those bounds (the six-joint arm's, the smaller, is 5x
+and 3x above that): rasterisation round-off cannot pass for a difference, nor a one-pixel
+fringe along the arm for a match. Tests that need an OpenGL context are skipped with the reason when none can be
 created; the others (bad input, the missing-OpenGL message, options, framing and magnification
 arithmetic) run everywhere.
 """
@@ -57,7 +60,7 @@ from equiv_bench.output.report import write_run
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 OPTIONS = video.VideoOptions(fps=10, seconds=1, width=640, height=360, keyframes=3, progress=False)
 LAYOUT = OPTIONS.frame_layout
-VIDEO_ARGS = ["--fps", "10", "--video-seconds", "1", "--width", "640", "--height", "360", "--keyframes", "3"]
+VIDEO_ARGS = ["--fps", "10", "--seconds", "1", "--width", "640", "--height", "360", "--keyframes", "3"]
 #: Bounds on the difference figures (see the module docstring for the measured values).
 EQUIVALENT_MAX = {"mean_abs_diff": 2e-3, "arm_pixels_one_system_only": 2e-4}
 NEGATIVE_MIN = {key: 10 * bound for key, bound in EQUIVALENT_MAX.items()}
@@ -410,17 +413,16 @@ def test_captions_give_each_system_its_own_time_at_the_same_tau(runs: dict[str, 
 
 # ------------------------------------------------------------------ the command line
 def _video_flags(command: str) -> set[str]:
-    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    sub = next(a for a in build_parser(command)._actions if a.dest == "command")
     parser = sub.choices[command]  # type: ignore[attr-defined]
     return {s for a in parser._actions for s in a.option_strings}
 
 
 def test_render_and_run_take_the_same_video_options() -> None:
     render, run_ = _video_flags("render"), _video_flags("run")
-    video_flags = {"--layout", "--magnify", "--fps", "--width", "--height", "--keyframes", "--min-radius"}
+    video_flags = {"--layout", "--magnify", "--fps", "--width", "--height", "--seconds", "--keyframes", "--min-radius", "--no-progress"}
     assert video_flags <= render and video_flags <= run_
-    # The clip's length: --seconds for render; run's flag is whichever its own --seconds is not taken by.
-    assert "--seconds" in render and ({"--seconds", "--video-seconds"} & run_)
+    assert render - video_flags == {"-h", "--help", "--force"}
 
 
 @pytest.mark.render

@@ -22,7 +22,7 @@ def magnification(text: str) -> float | None:
         raise argparse.ArgumentTypeError(f"expected auto or a number, got {text!r}") from None
 
 
-def add_video_options(p: argparse.ArgumentParser, seconds_flag: str = "--seconds") -> None:
+def add_video_options(p: argparse.ArgumentParser) -> None:
     """The options of the video, shared by ``render`` and ``run --video``."""
     p.add_argument(
         "--layout",
@@ -47,7 +47,7 @@ def add_video_options(p: argparse.ArgumentParser, seconds_flag: str = "--seconds
         help=f"frame height in pixels, even, caption band included (default {_DEFAULTS.height})",
     )
     p.add_argument(
-        seconds_flag,
+        "--seconds",
         dest="video_seconds",
         type=float,
         default=_DEFAULTS.seconds,
@@ -60,6 +60,7 @@ def add_video_options(p: argparse.ArgumentParser, seconds_flag: str = "--seconds
         default=_DEFAULTS.min_radius,
         help=f"draw links at least this thick, as a fraction of the camera distance (default {_DEFAULTS.min_radius:g}; 0: as modelled)",
     )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
 def video_options(args: argparse.Namespace) -> VideoOptions:
@@ -72,15 +73,12 @@ def video_options(args: argparse.Namespace) -> VideoOptions:
         layout=args.layout,
         magnify=args.magnify,
         min_radius=args.min_radius,
+        progress=not args.no_progress,
     )
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "render",
-        help="render a run folder's two systems in step in tau, system 2 as a ghost over system 1 (or side by side), "
-        "to video.mp4, video.json and key frames",
-    )
+    p = sub.add_parser("render", help="render a run folder's video, system 2 as a ghost over system 1 (or side by side) in step in tau, to video.mp4 and key frames")
     p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="a folder written by 'equiv-bench run'")
     add_video_options(p)
     p.add_argument("--force", action="store_true", help="overwrite an existing video.mp4, video.json and key frames")

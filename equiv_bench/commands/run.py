@@ -12,7 +12,6 @@ from equiv_bench.experiment.runner import RunResult, run
 from equiv_bench.experiment.verdict import CHANNEL_LABELS
 from equiv_bench.files import check_output_dir
 from equiv_bench.output.report import write_run
-from equiv_bench.output.video import RenderUnavailableError, describe, render_result, select_backend
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -21,8 +20,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--check", action="store_true", help="exit 1 unless the verdict matches the file's expect_equivalent")
     p.add_argument("--json", action="store_true", help="print the report summary as JSON")
+    p.add_argument("--csv", action="store_true", help="also write one CSV per system (as output.csv: true)")
     p.add_argument("--video", action="store_true", help="also render video.mp4 and key frames into the run folder (as output.video: true)")
-    add_video_options(p, seconds_flag="--video-seconds")
+    add_video_options(p)
     p.set_defaults(func=cmd_run)
 
 
@@ -35,8 +35,17 @@ def summary(result: RunResult, folder: Path) -> list[str]:
         mark = "ok  " if v.passed else "FAIL"
         lines.append(f"  {mark} {CHANNEL_LABELS[c]:<17} max {v.absolute:.3e} nondimensional, {v.relative:.2e} of its scale {v.scale:.3g} (tolerance {v.tolerance:g})")
     lines.append(f"  time scale (1/2) {1 / result.prepared.scales.time:.6g}, torque scale (1/2) {1 / result.prepared.scales.torque:.6g}")
-    lines += [f"  report: {folder / 'report.json'}", f"  plots:  {folder}/*.png"]
+    lines += [f"  report: {folder / 'report.html'} ({folder / 'report.json'})", f"  written: {written_summary(folder)}"]
     return lines
+
+
+def written_summary(folder: Path) -> str:
+    """What the run folder holds, e.g. ``report.json, trajectories.npz, 4 PNG images, 2 MJCF models (2.2 MB)``."""
+    files = [p for p in sorted(folder.iterdir()) if p.is_file()]
+    kinds = {".png": "PNG images", ".xml": "MJCF models", ".csv": "CSV files"}
+    names = [p.name for p in files if p.suffix not in kinds]
+    names += [f"{n} {kinds[s]}" for s in kinds if (n := sum(p.suffix == s for p in files))]
+    return f"{', '.join(names)} ({sum(p.stat().st_size for p in files) / 1e6:.2g} MB)"
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -44,12 +53,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_output_dir(args.results / exp.name)  # an unusable results folder fails before the simulation
     options = video_options(args) if args.video or exp.output.video else None
     if options is not None:
+        from equiv_bench.output.video import select_backend
+
         options.check()
         select_backend()  # no OpenGL: fail before simulating
     result = run(exp, progress=True)
-    folder = write_run(result, args.results)
+    folder = write_run(result, args.results, csv=args.csv or None)
     video = None
     if options is not None:
+        from equiv_bench.output.video import RenderUnavailableError, describe, render_result
+
         try:
             video = render_result(result, folder, options)
         except Exception as exc:  # the run itself is complete and kept

@@ -254,7 +254,7 @@ def _check_controller(exp: Experiment, cls: type[Controller], sides: dict[str, S
 
 def prepare(exp: Experiment) -> Prepared:
     """Resolve everything a run needs, before any simulation (so bad input fails fast)."""
-    cls = load_controller_class(exp.controller.kind, file=exp.source)
+    cls = load_controller_class(exp.controller.kind, file=exp.source, search_dir=exp.folder)
     sides, scales, mismatches = _sources(exp)
     _check_controller(exp, cls, sides)
     n = sides["system1"].n_joints

@@ -20,6 +20,7 @@ import importlib
 import os
 import subprocess
 import sys
+import warnings
 from functools import cache
 
 import mujoco
@@ -71,7 +72,9 @@ def _context_class(name: str) -> type:
     os.environ["MUJOCO_GL"] = name
     module = importlib.import_module(_BACKEND_MODULES[name])
     cls = module.GLContext
-    ctx = cls(16, 16)
+    with warnings.catch_warnings():  # GLFW warns once per failed call; the error raised says it all
+        warnings.simplefilter("ignore")
+        ctx = cls(16, 16)
     ctx.make_current()
     ctx.free()
     return cls
@@ -175,13 +178,15 @@ class View:
         model.vis.quality.shadowsize = min(model.vis.quality.shadowsize, shadow_size)
         self.moving_geoms, self.moving_sites = moving(model)
         try:
-            self.gl = gl_class(width, height)
-            self.gl.make_current()
-            self.ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+            with warnings.catch_warnings():  # GLFW warns once per failed call; the error below says it all
+                warnings.simplefilter("ignore")
+                self.gl = gl_class(width, height)
+                self.gl.make_current()
+                self.ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
             mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self.ctx)
-        except Exception as exc:  # a backend that loaded but cannot render (mujoco.FatalError and the like)
+        except Exception as exc:  # no usable OpenGL after all (mujoco.FatalError, RuntimeError, ImportError, ...)
             raise RenderUnavailableError(
-                f"OpenGL cannot render a {width}x{height} view here ({_short(f'{type(exc).__name__}: {exc}')}); "
+                f"cannot render with MUJOCO_GL={os.environ.get('MUJOCO_GL', '<unset>')} ({_short(f'{type(exc).__name__}: {exc}')}); "
                 "set MUJOCO_GL=egl (Debian: libegl1 libgl1-mesa-dri) or osmesa (Debian: libosmesa6)"
             ) from None
         self.scene = mujoco.MjvScene(model, maxgeom=max(1000, 4 * model.ngeom))

@@ -1,51 +1,69 @@
 """Plots of a run (PNG): the nondimensional overlays, each system in its own units, and the error.
 
-System 1 is drawn as a wide translucent line, system 2 as a thin dashed line on top: equivalent
-systems show one curve. Titles name the experiment and the quantity; a paper's figure number
-belongs in a caption (the HTML report's), never in a title. Lines are decimated to at most
-:data:`MAX_POINTS` points (a line cannot show more at these sizes); the error plot draws each
-channel's running maximum, relative to the channel's scale, beside the channel's tolerance.
+System 1 is drawn as a wide translucent line, system 2 as a thin dashed line of the same colour on
+top: equivalent systems show one curve. Titles name the experiment and the quantity; a paper's
+figure number belongs in a caption (the HTML report's, from the experiment's ``paper_figures``),
+never in a title. The error plot draws each channel's running maximum, relative to the channel's
+scale, with the channel's tolerance as a labelled line inside the axes and the legend outside
+the data; a nondimensional torque whose scale is far from 1 is drawn relative to that scale.
+
+What a run's plots cost is mostly text (tick labels, titles, legends), so they are drawn the
+cheap way, as measured (benchmarks/front_door.py): every plot of a run is a panel of one
+matplotlib figure, drawn once by Agg and cut into one PNG per panel; margins are fixed (a
+layout engine measures every text a second time); labels are plain Unicode text, not mathtext;
+and a line is drawn through at most about :data:`MAX_LINE_POINTS` of its points
+(:func:`thin`): in each of that many equal runs of samples, the first, the lowest, the highest
+and the last, which is what a line some 700 pixels wide can show of a 20,000-row run (the full
+resolution is in ``trajectories.npz``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure, SubFigure
+from matplotlib.ticker import LogFormatter
+from PIL import Image
 
 from equiv_bench.experiment.runner import RunResult
 from equiv_bench.experiment.verdict import CHANNEL_LABELS
 
-#: Most points drawn per line.
-MAX_POINTS = 1500
 #: Floor of the log-scale error plot (a difference of exactly 0 has no logarithm).
 FLOOR = 1e-18
+#: A line keeps the extremes of this many runs of samples (the plots are about 900 pixels wide).
+MAX_LINE_POINTS = 1000
 #: A nondimensional channel whose scale is outside this range is drawn relative to its scale.
 READABLE = (1e-2, 1e2)
-_TAU = r"nondimensional time $\tau = \Omega t$"
+TAU = "nondimensional time τ = Ω t"
+#: Fixed margins (fractions of a panel) for the title, the axis labels and tick labels of up to
+#: about eight characters, and a legend beside the axes (a layout engine, ``tight_layout``,
+#: measured every text twice and took a third of the plotting time).
+MARGINS: dict[str, float] = {"left": 0.09, "right": 0.74, "bottom": 0.13, "top": 0.9, "wspace": 0.3}
+#: Pixels per inch of the PNG files.
+DPI = 110
 
 
-@dataclass(frozen=True)
-class Plot:
-    """A written plot: file, what it shows, and the paper figure it reproduces (for captions)."""
-
-    path: Path
-    caption: str
-    paper_figure: str | None = None
-
-
-def decimated(x: np.ndarray, *ys: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray, ...]:
-    """Every ``k``-th row (and the last) so that at most about ``max_points`` remain."""
-    n = len(x)
-    if n <= max_points:
-        return (x, *ys)
-    idx = np.unique(np.append(np.arange(0, n, int(np.ceil(n / max_points))), n - 1))
-    return (x[idx], *(y[idx] for y in ys))
+def thin(y: np.ndarray, buckets: int = MAX_LINE_POINTS) -> np.ndarray:
+    """Indices of ``y`` (1-D) that draw the same line at a resolution of ``buckets`` columns: in
+    each of ``buckets`` equal runs of samples its first, lowest, highest and last one (in order)."""
+    n = len(y)
+    if n <= 4 * buckets:
+        return np.arange(n)
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    starts, ends = edges[:-1], edges[1:] - 1
+    width = int(np.max(ends - starts + 1))
+    # pad every run to the widest with its own last value, then take argmin/argmax per row
+    cols = np.minimum(starts[:, None] + np.arange(width)[None, :], ends[:, None])
+    block = y[cols]
+    lo = cols[np.arange(buckets), np.argmin(block, axis=1)]
+    hi = cols[np.arange(buckets), np.argmax(block, axis=1)]
+    return np.unique(np.concatenate([starts, lo, hi, ends]))
 
 
 def running_max(values: np.ndarray) -> np.ndarray:
@@ -53,125 +71,181 @@ def running_max(values: np.ndarray) -> np.ndarray:
     return np.maximum.accumulate(values) if len(values) else values
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    return path
+def _line(ax: Axes, x: np.ndarray, y: np.ndarray, *args: object, **kwargs: object) -> Any:
+    """``ax.plot`` of the :func:`thin` points of ``y`` against ``x``."""
+    keep = thin(y)
+    return ax.plot(x[keep], y[keep], *args, **kwargs)[0]
 
 
-def _finish(ax: plt.Axes, title: str, xlabel: str, ylabel: str, *, outside: bool = False) -> None:
-    ax.set_title(title, fontsize=11)
+def _style(ax: Axes, title: str, xlabel: str, ylabel: str, *, outside: bool = True) -> None:
+    ax.set_title(title, fontsize=10)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3, which="both")
     if outside:  # the legend beside the axes, off the data
-        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     else:
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
 
 
-class _Plotter:
-    def __init__(self, result: RunResult, folder: Path) -> None:
-        self.r, self.folder = result, folder
+@dataclass(frozen=True)
+class Panel:
+    """One PNG of a run: its name, its size in inches, what draws it on a sub-figure, and its caption."""
+
+    name: str
+    size: tuple[float, float]
+    draw: Callable[[SubFigure], None]
+    caption: str
+    margins: dict[str, float] | None = None  #: default :data:`MARGINS`
+
+
+@dataclass(frozen=True)
+class Plot:
+    """A written plot: its file, what it shows, and the paper figure it reproduces (for captions)."""
+
+    path: Path
+    caption: str
+    paper_figure: str | None = None
+
+
+class _Panels:
+    """The plots of one run, each a :class:`Panel`."""
+
+    def __init__(self, result: RunResult) -> None:
+        self.r = result
         self.exp = result.prepared.experiment.name
         self.names = {label: side.name for label, side in result.prepared.sides.items()}
-        self.figures = result.prepared.experiment.paper_figures
+        self.joints = list(result.prepared.sides["system1"].joints.names)
 
-    def plot(self, name: str, caption: str, fig: plt.Figure) -> Plot:
-        return Plot(_save(fig, self.folder / f"{name}.png"), caption, self.figures.get(name))
-
-    def overlay(self, name: str, channel: str, quantity: str, ylabel: str, components: list[str]) -> Plot:
+    def overlay(self, name: str, channel: str, quantity: str, ylabel: str, components: list[str]) -> Panel:
         nd1, nd2 = self.r.nondimensional["system1"], self.r.nondimensional["system2"]
         scale = self.r.comparison.errors[channel].scale if channel in self.r.comparison.errors else 1.0
         relative = channel == "torque" and scale > 0 and not READABLE[0] <= scale <= READABLE[1]
         k = 1.0 / scale if relative else 1.0
-        if relative:
-            ylabel = f"{ylabel} / {scale:.3g} (its scale)"
-        fig, ax = plt.subplots(figsize=(8.5, 4.2))
-        x1, y1 = decimated(nd1["tau"], nd1[channel])
-        x2, y2 = decimated(nd2["tau"], nd2[channel])
-        for c, comp in enumerate(components):
-            (line,) = ax.plot(x1, k * y1[:, c], lw=3, alpha=0.45, label=f"{comp}: {self.names['system1']}")
-            ax.plot(x2, k * y2[:, c], "--", color=line.get_color(), lw=1.1, label=f"{comp}: {self.names['system2']}")
-        _finish(ax, f"{self.exp}: {quantity}", _TAU, ylabel, outside=True)
-        what = f"{quantity} of both systems against tau (system 1 wide, system 2 dashed on top)"
-        return self.plot(name, what + (f", relative to the channel's scale {scale:.3g}" if relative else ""), fig)
+        label = f"{ylabel} / {scale:.3g} (its scale)" if relative else ylabel
 
-    def error(self) -> Plot:
+        def draw(fig: SubFigure) -> None:
+            ax = fig.subplots()
+            for c, comp in enumerate(components):
+                line = _line(ax, nd1["tau"], k * nd1[channel][:, c], lw=3, alpha=0.45, label=f"{comp}: {self.names['system1']}")
+                _line(ax, nd2["tau"], k * nd2[channel][:, c], "--", color=line.get_color(), lw=1.1, label=f"{comp}: {self.names['system2']}")
+            _style(ax, f"{self.exp}: {quantity}", TAU, label)
+
+        caption = f"{quantity} of both systems against tau (system 1 wide, system 2 dashed on top)"
+        if relative:
+            caption += f", relative to the channel's scale {scale:.3g}"
+        return Panel(name, (9, 4.2), draw, caption)
+
+    def error(self) -> Panel:
         """Each channel's running maximum of |system 2 - system 1| / scale, with its tolerance."""
         comp, nd1 = self.r.comparison, self.r.nondimensional["system1"]
         keep = np.isin(nd1["tau"], comp.tau) if len(nd1["tau"]) != len(comp.tau) else slice(None)
-        fig, ax = plt.subplots(figsize=(8.5, 4.2))
-        colors: dict[str, str] = {}
-        for channel, verdict in self.r.verdict.channels.items():
-            v2, v1 = comp.system2_on_grid[channel], nd1[channel][keep]
-            err = np.max(np.abs(v2 - v1).reshape(len(comp.tau), -1), axis=1) / max(verdict.scale, 1e-300)
-            tau, env = decimated(comp.tau, np.maximum(running_max(err), FLOOR))
-            (line,) = ax.semilogy(tau, env, lw=1.8, label=f"{CHANNEL_LABELS[channel]} (max {verdict.relative:.1e})")
-            colors[channel] = line.get_color()
-        by_tolerance: dict[float, list[str]] = {}
-        for channel, verdict in self.r.verdict.channels.items():
-            by_tolerance.setdefault(verdict.tolerance, []).append(channel)
-        for tol, channels in by_tolerance.items():
-            color = colors[channels[0]] if len(channels) == 1 else "0.25"
-            which = CHANNEL_LABELS[channels[0]] if len(channels) == 1 else "every channel"
-            ax.axhline(tol, color=color, ls=":", lw=1.3)
-            ax.annotate(f"tolerance of {which}: {tol:g}", xy=(0.01, tol), xycoords=("axes fraction", "data"), xytext=(0, 3),
-                        textcoords="offset points", fontsize=8, color=color, va="bottom")  # fmt: skip
-        top = max(by_tolerance)
-        ax.set_ylim(top=max(ax.get_ylim()[1], 30 * top))
-        verdict = "EQUIVALENT" if self.r.equivalent else "NOT EQUIVALENT"
-        _finish(ax, f"{self.exp}: largest error so far, relative to each channel's scale ({verdict})", _TAU,
-                "running max |x2 - x1| / scale", outside=True)  # fmt: skip
-        return self.plot("error", "each channel's running maximum of |system 2 - system 1| relative to its scale, with its tolerance (dotted)", fig)
+        channels = self.r.verdict.channels
 
-    def dimensional_torques(self) -> Plot:
+        def draw(fig: SubFigure) -> None:
+            ax = fig.subplots()
+            colors: dict[str, Any] = {}
+            for channel, verdict in channels.items():
+                v2, v1 = comp.system2_on_grid[channel], nd1[channel][keep]
+                err = np.max(np.abs(v2 - v1).reshape(len(comp.tau), -1), axis=1) / max(verdict.scale, 1e-300)
+                env = np.maximum(running_max(err), FLOOR)
+                colors[channel] = _line(ax, comp.tau, env, lw=1.8, label=f"{CHANNEL_LABELS[channel]} (max {verdict.relative:.1e})").get_color()
+            ax.set_yscale("log")
+            ax.yaxis.set_major_formatter(LogFormatter(labelOnlyBase=True))  # 1e-16: plain text (mathtext labels cost 0.08 s a plot)
+            by_tolerance: dict[float, list[str]] = {}
+            for channel, verdict in channels.items():
+                by_tolerance.setdefault(verdict.tolerance, []).append(channel)
+            for tol, chans in by_tolerance.items():
+                color = colors[chans[0]] if len(chans) == 1 else "0.25"
+                which = CHANNEL_LABELS[chans[0]] if len(chans) == 1 else "every channel"
+                ax.axhline(tol, color=color, ls=":", lw=1.3)
+                ax.annotate(f"tolerance of {which}: {tol:g}", xy=(0.01, tol), xycoords=("axes fraction", "data"), xytext=(0, 3),
+                            textcoords="offset points", fontsize=7, color=color, va="bottom")  # fmt: skip
+            ax.set_ylim(top=max(ax.get_ylim()[1], 30 * max(by_tolerance)))
+            verdict = "EQUIVALENT" if self.r.equivalent else "NOT EQUIVALENT"
+            _style(ax, f"{self.exp}: largest error so far, relative to each channel's scale ({verdict})", TAU, "running max |x2 - x1| / scale")
+
+        return Panel("error", (9, 4.2), draw, "each channel's running maximum of |system 2 - system 1| relative to its scale, with its tolerance (dotted)")
+
+    def dimensional_torques(self) -> Panel:
         """Each system's torque against its own time, in its own units."""
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-        for ax, label in zip(axes, ("system1", "system2"), strict=True):
-            tr = self.r.trajectories[label]
-            t, u = decimated(tr.t, tr.u)
-            joints = self.r.prepared.sides[label].joints.names
-            for c in range(u.shape[1]):
-                ax.plot(t, u[:, c], label=joints[c])
-            side = self.r.prepared.sides[label]
-            _finish(ax, f"{self.names[label]} (g = {side.gravity:.4g} m/s$^2$)", "time, s", "actuator torque, N m")
-        fig.suptitle(f"{self.exp}: actuator torques, each system in its own units", fontsize=11)
-        return self.plot("torques_dimensional", "actuator torques of each system against its own time, in N m", fig)
 
-    def compensation(self) -> Plot | None:
+        def draw(fig: SubFigure) -> None:
+            axes = fig.subplots(1, 2)
+            for ax, label in zip(axes, ("system1", "system2"), strict=True):
+                tr = self.r.trajectories[label]
+                for c in range(tr.u.shape[1]):
+                    _line(ax, tr.t, tr.u[:, c], label=self.joints[c])
+                side = self.r.prepared.sides[label]
+                _style(ax, f"{self.exp}: {self.names[label]} (g = {side.gravity:.4g} m/s²)", "time, s", "actuator torque, N m", outside=False)
+
+        return Panel("torques_dimensional", (11, 4), draw, "actuator torques of each system against its own time, in N m",
+                     {**MARGINS, "left": 0.07, "right": 0.98})  # fmt: skip
+
+    def compensation(self) -> Panel | None:
         """The compensation torques F_x = F - w of each compensated system (Eq. 26)."""
         labels = [label for label, tr in self.r.trajectories.items() if "compensation" in tr.extra]
         if not labels:
             return None
-        fig, axes = plt.subplots(1, len(labels), figsize=(8.5 * len(labels), 4), squeeze=False)
-        for ax, label in zip(axes[0], labels, strict=True):
-            tr = self.r.trajectories[label]
-            t, fx, w = decimated(tr.t, tr.extra["compensation"], tr.extra["inner"])
-            for c in range(fx.shape[1]):
-                ax.plot(t, fx[:, c], label=f"joint {c + 1}: $F_x$ (compensation)")
-                ax.plot(t, w[:, c], ":", label=f"joint {c + 1}: $w$ (controller)")
-            _finish(ax, f"{self.names[label]}: compensation torques (Eq. 26)", "time, s", "torque, N m")
-        fig.suptitle(f"{self.exp}: compensation effort", fontsize=11)
-        return self.plot("compensation", "the compensation torque F_x = F - w (Eq. 26) beside the controller's command w", fig)
+
+        def draw(fig: SubFigure) -> None:
+            axes = fig.subplots(1, len(labels), squeeze=False)
+            for ax, label in zip(axes[0], labels, strict=True):
+                tr = self.r.trajectories[label]
+                for c in range(tr.u.shape[1]):
+                    _line(ax, tr.t, tr.extra["compensation"][:, c], label=f"{self.joints[c]}: Fx (compensation)")
+                    _line(ax, tr.t, tr.extra["inner"][:, c], ":", label=f"{self.joints[c]}: w (controller)")
+                _style(ax, f"{self.exp}: {self.names[label]}, compensation torques (Eq. 26)", "time, s", "torque, N m")
+
+        return Panel("compensation", (9 * len(labels), 4), draw, "the compensation torque F_x = F - w (Eq. 26) beside the controller's command w")
 
 
-def write_plots(result: RunResult, folder: Path) -> list[Plot]:
-    """All plots of a run, written into ``folder``."""
-    p = _Plotter(result, folder)
-    joints = list(result.prepared.sides["system1"].joints.names)
+def panels(result: RunResult) -> list[Panel]:
+    """The plots of a run, in order: what every run shows, then the compensation and tip signals it has."""
+    p = _Panels(result)
     kind = result.prepared.sides["system1"].nominal.kind if result.prepared.sides["system1"].nominal is not None else "mjcf"
-    torque_ref = {"rigid_arm": r"$m_1 k_1^2 \Omega^2$", "flexible_link": r"$m l^2 \Omega^2$"}.get(kind, r"$M L^2 \Omega^2$")
-    plots = [
-        p.overlay("angles", "q", "joint angles", r"joint angle $\hat q$, rad", joints),
-        p.overlay("torques", "torque", "actuator torques, nondimensional", rf"torque $\hat H = H$ / {torque_ref}", joints),
+    torque_ref = {"rigid_arm": "m1 k1² Ω²", "flexible_link": "m l² Ω²"}.get(kind, "M L² Ω²")
+    out = [
+        p.overlay("angles", "q", "joint angles", "joint angle q, rad", p.joints),
+        p.overlay("torques", "torque", "actuator torques, nondimensional", f"torque H / ({torque_ref})", p.joints),
         p.dimensional_torques(),
         p.error(),
     ]
     comp = p.compensation()
     if comp is not None:
-        plots.append(comp)
+        out.append(comp)
     if "deflection" in result.nondimensional["system1"]:
-        plots.append(p.overlay("tip_deflection", "deflection", "tip deflection in the hub frame", "tip deflection / l", ["axial", "horizontal", "vertical"]))
-        plots.append(p.overlay("tip_position", "tip", "tip position", "tip position / l", ["x", "y", "z"]))
-    return plots
+        out.append(p.overlay("tip_deflection", "deflection", "tip deflection in the hub frame", "tip deflection / l", ["axial", "horizontal", "vertical"]))
+        out.append(p.overlay("tip_position", "tip", "tip position", "tip position / l", ["x", "y", "z"]))
+    return out
+
+
+def draw_panels(items: list[Panel], folder: Path) -> list[Path]:
+    """Draw ``items`` stacked on one figure, render it once, and write each panel's pixels as ``<name>.png``."""
+    width = max(p.size[0] for p in items)
+    fig = Figure(figsize=(width, sum(p.size[1] for p in items)), dpi=DPI)
+    rows = fig.subfigures(len(items), 1, height_ratios=[p.size[1] for p in items], squeeze=False)[:, 0]
+    regions: list[SubFigure] = []
+    for p, row in zip(items, rows, strict=True):
+        region = row if p.size[0] == width else row.subfigures(1, 2, width_ratios=[p.size[0], width - p.size[0]])[0]
+        p.draw(region)
+        region.subplots_adjust(**(p.margins or MARGINS))
+        regions.append(region)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    pixels = np.asarray(canvas.buffer_rgba())
+    height = pixels.shape[0]
+    paths = []
+    for p, region in zip(items, regions, strict=True):
+        x0, y0, x1, y1 = (round(v) for v in region.bbox.extents)  # display pixels, origin bottom left
+        path = folder / f"{p.name}.png"
+        Image.fromarray(pixels[height - y1 : height - y0, x0:x1, :3]).save(path)
+        paths.append(path)
+    return paths
+
+
+def write_plots(result: RunResult, folder: Path) -> list[Plot]:
+    """All plots of a run (:func:`panels`), written into ``folder``."""
+    items = panels(result)
+    figures = result.prepared.experiment.paper_figures
+    return [Plot(path, p.caption, figures.get(p.name)) for p, path in zip(items, draw_panels(items, folder), strict=True)]
