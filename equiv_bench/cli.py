@@ -52,6 +52,9 @@ COMMANDS: dict[str, Command] = {
     "scale": Command("scaling_cli", "write the dynamically equivalent model of an MJCF file (any three of --length/--mass/--time/--gravity)"),
     "check-scaled": Command("scaling_cli", "excite a model and its scaled version from the same nondimensional state and report the deviation"),
     "examples": Command("examples", "write the shipped systems, designs, experiments and models into a folder", mujoco=False),
+    "make-log": Command("identify", "a realistic prototype log from a simulated as-built arm (a log recipe: docs/identify.md)"),
+    "identify": Command("identify", "the as-built parameters of a prototype from its logs (mujoco.sysid), with intervals"),
+    "predict": Command("identify", "the flight arm's motion predicted from a prototype log, with a bound, judged as run judges"),
 }
 # fmt: on
 
