@@ -46,7 +46,7 @@ COMMANDS: dict[str, Command] = {
     "build": Command("models", "write the MJCF model of a system file"),
     "run": Command("run", "run an experiment: both systems in MuJoCo, nondimensional comparison, verdict"),
     "modes": Command("modes", "natural frequencies of a model at rest (and the analytic hub-beam values of a flexible link)"),
-    "render": Command("render", "render a run folder's systems side by side, in step in tau, to video.mp4 and key frames"),
+    "render": Command("render", "render a run folder's video, system 2 as a ghost over system 1 (or side by side) in step in tau, to video.mp4 and key frames"),
     "sensitivity": Command("tolerances", "sensitivity of the nondimensional trajectory to every pi group, ranked, with allowed tolerances"),
     "sweep": Command("tolerances", "Monte Carlo sweep of the experiment's manufacturing tolerances: deviation distribution and yield"),
     "scale": Command("scaling_cli", "write the dynamically equivalent model of an MJCF file (any three of --length/--mass/--time/--gravity)"),
