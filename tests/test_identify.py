@@ -196,3 +196,29 @@ def test_a_payload_is_identified_and_its_inertia_flagged_with_the_link_s() -> No
     assert not est["Jp"].identifiable and "J2yy" in est["Jp"].note and "Jp" in est["J2yy"].note
     together = est["J2yy"].value + est["Jp"].value
     assert abs(together - (syn.truth.value("J2yy") + syn.truth.value("Jp"))) <= est["J2yy"].interval
+
+
+# ------------------------------------------------------------------ the pages (issue 16)
+@pytest.fixture(scope="module")
+def browser() -> object:
+    from pages import browser_fixture
+
+    yield from browser_fixture()
+
+
+@pytest.mark.browser
+def test_identify_and_predict_pages_render(browser: object, identified: tuple[Path, dict], prediction: tuple[Prediction, Synthetic], tmp_path: Path) -> None:
+    """Each folder's report.html in Chromium: the headline, the unidentifiable flag, images loaded, no JS error, 1280 px."""
+    from pages import assert_rendered, open_page
+
+    from equiv_bench.identify.output import write_prediction
+
+    folder, _ = identified
+    r = open_page(browser, folder / "report.html")
+    assert_rendered(r, words=["IDENTIFIED", "unidentifiable", "Pi_m2", "Compensation (Eq. 25)"])
+    assert all((folder / link).is_file() for link in r.links), r.links
+    pred_folder = write_prediction(prediction[0], tmp_path)
+    r = open_page(browser, pred_folder / "report.html")
+    assert_rendered(r, words=["PREDICTION WITHIN ITS BOUND", "max error / bound", "NOT EQUIVALENT"])
+    index = open_page(browser, tmp_path / "index.html")
+    assert "predict" in index.text and index.errors == []

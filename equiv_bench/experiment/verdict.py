@@ -147,6 +147,18 @@ def _explain(channels: dict[str, ChannelVerdict], model_based: bool, compensated
     return text + (f"; within tolerance: {', '.join(passing)}" if passing else "")
 
 
+def signed(x: float) -> str:
+    """``+1.25%`` for a relative difference of at least 1e-4, else ``-2.1e-06``."""
+    return f"{x:+.2%}" if abs(x) >= 1e-4 else f"{x:+.1e}"
+
+
+def pi_difference(m: PiMismatch) -> str:
+    """``Pi_l2 -5.00%``; a group that is 0 in system 1 by its values (``Pi_cv1 0 -> 452.2``)."""
+    if m.value1 == 0:
+        return f"Pi_{m.name} 0 -> {m.value2:.4g}"
+    return f"Pi_{m.name} {signed(m.relative)}"
+
+
 def decide(prepared: Prepared, comparison: Comparison, differing: list[PiMismatch]) -> Verdict:
     """Every verdict channel against its tolerance; the causes when they do not all agree."""
     exp = prepared.experiment
@@ -161,8 +173,8 @@ def decide(prepared: Prepared, comparison: Comparison, differing: list[PiMismatc
     compensated = any(s.compensate for s in prepared.sides.values())
     command = comparison.errors["command"].relative if "command" in comparison.errors else None
     explanation = _explain(channels, model_based, compensated, command)
-    causes: list[str] = [f"Pi_{m.name} {m.relative:+.2%}" for m in differing]
-    causes += [f"{m.label} {m.relative:+.2%}" for m in prepared.mismatches[:8]]
+    causes: list[str] = [pi_difference(m) for m in differing]
+    causes += [f"{m.label} {signed(m.relative)}" if m.expected != 0 else f"{m.label} 0 -> {m.actual:.4g}" for m in prepared.mismatches[:8]]
     if len(prepared.mismatches) > 8:
         causes.append(f"and {len(prepared.mismatches) - 8} more model fields")
     if not equivalent and not causes:

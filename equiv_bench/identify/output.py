@@ -19,6 +19,7 @@ import numpy as np
 
 from equiv_bench.identify.identify import Identification, optimize_result
 from equiv_bench.identify.predict import Prediction
+from equiv_bench.output.html import write_index, write_summary
 from equiv_bench.output.report import package_versions, staged_run_dir
 
 PLOTLY_FILE = "plotly.min.js"
@@ -55,6 +56,11 @@ def write_identification(ident: Identification, results_root: Path, flight: dict
         (tmp / "identification.json").write_text(json.dumps(_clean(data), indent=2) + "\n")
         write_fit_plot(ident, tmp / "fit.png")
         write_sysid_report(ident, tmp, flight)
+        clean = _clean(data)
+        flagged = sum(1 for p in clean["parameters"] if not p.get("identifiable", True))
+        write_summary(tmp, identification_page(clean, tmp), kind="identify", experiment=ident.design.name,
+                      headline=f"identified{f', {flagged} unidentifiable' if flagged else ''}", css="warn" if flagged else "ok")  # fmt: skip
+    write_index(results_root)
     return final
 
 
@@ -62,7 +68,11 @@ def _series(ident: Identification, log: int, which: str) -> tuple[np.ndarray, np
     """One log's windows stitched: sample times and ``which`` (measured, identified, design) angles."""
     idx = [i for i, w in enumerate(ident.problem.windows) if w.log == log]
     t = np.concatenate([ident.problem.windows[i].t for i in idx])
-    source = {"measured": [ident.problem.windows[i].q for i in idx], "identified": [ident.predicted[i] for i in idx], "design": [ident.predicted_design[i] for i in idx]}
+    source = {
+        "measured": [ident.problem.windows[i].q for i in idx],
+        "identified": [ident.predicted[i] for i in idx],
+        "design": [ident.predicted_design[i] for i in idx],
+    }
     return t, np.concatenate(source[which])
 
 
@@ -174,7 +184,15 @@ def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, An
     rb = ReportBuilder(f"Identification of {ident.design.name} as built")
     rb.add_section(Notes(items))
     rb.add_section(ParametersTable("Parameters (identified; nominal = design)", opt, init, anchor="parameters"))
-    rb.add_section(ParameterDistribution("Parameters within their bounds, with their intervals (95% together)", opt, init, confidence_intervals=intervals, anchor="distribution"))
+    rb.add_section(
+        ParameterDistribution(
+            "Parameters within their bounds, with their intervals (95% together)",
+            opt,
+            init,
+            confidence_intervals=intervals,
+            anchor="distribution",
+        )
+    )
     names = [e.unknown.name for e in ident.identified]
     order = [ident.free.index(nm) for nm in names]
     rb.add_section(Covariance("Covariance and correlation (statistical)", ident.covariance[np.ix_(order, order)], opt, anchor="covariance"))
@@ -187,7 +205,15 @@ def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, An
         rb.add_section(SignalReport(f"Angles: {Path(lg.source).name}", None, ts_dict=ts, max_datapoints=3000))  # type: ignore[arg-type]
     res = optimize_result(ident)
     if res.extras.get("objective"):
-        rb.add_section(OptimizationTrace("Optimization trace (last fit)", res.extras["objective"], res.extras["candidate"], opt.get_bounds(), opt.get_non_frozen_parameter_names()))
+        rb.add_section(
+            OptimizationTrace(
+                "Optimization trace (last fit)",
+                res.extras["objective"],
+                res.extras["candidate"],
+                opt.get_bounds(),
+                opt.get_non_frozen_parameter_names(),
+            )
+        )
     html = rb.build().replace(plotly_script_tag(), f'<script src="{PLOTLY_FILE}"></script>')
     (folder / PLOTLY_FILE).write_text(offline.get_plotlyjs())
     path = folder / SYSID_REPORT
@@ -204,6 +230,12 @@ def write_prediction(pred: Prediction, results_root: Path) -> Path:
         (tmp / "prediction.json").write_text(json.dumps(_clean(data), indent=2) + "\n")
         write_prediction_csv(pred, tmp / "prediction.csv")
         write_prediction_plot(pred, tmp / "prediction.png")
+        clean = _clean(data)
+        ok = clean["prediction"]["within_bound"]
+        write_summary(tmp, prediction_page(clean, tmp), kind="predict", experiment=exp.name,
+                      headline="within its bound" if ok else "OUTSIDE its bound", css="ok" if ok else "bad",
+                      figures=", ".join(f"{c} {v['max_error_over_bound']:.2f} of bound" for c, v in clean["prediction"]["channels"].items()))  # fmt: skip
+    write_index(results_root)
     return final
 
 
@@ -248,7 +280,9 @@ def write_prediction_plot(pred: Prediction, path: Path) -> Path:
     for j in range(n):
         ax = axes[0, j]
         sim = nd1["q"][keep][:, j]
-        ax.fill_between(tau, sim - pred.bound["q"][:, j], sim + pred.bound["q"][:, j], color="#c44e52", alpha=0.2, label="flight simulation +- bound")
+        ax.fill_between(
+            tau, sim - pred.bound["q"][:, j], sim + pred.bound["q"][:, j], color="#c44e52", alpha=0.2, label="flight simulation +- bound"
+        )
         ax.plot(tau, sim, color="#c44e52", lw=1, label="flight arm, simulated")
         ax.plot(tau, comp.system2_on_grid["q"][:, j], color="k", lw=0.8, label="predicted from the prototype log")
         ax.set_ylabel(rf"$\hat q_{j + 1}$ (rad)")
@@ -269,3 +303,144 @@ def write_prediction_plot(pred: Prediction, path: Path) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+# ------------------------------------------------------------------ pages (report.html, issue 16)
+def _fmt(x: Any, spec: str = ".6g") -> str:
+    return "-" if x is None else format(x, spec) if isinstance(x, (int, float)) else str(x)
+
+
+def identification_page(data: dict[str, Any], folder: Path) -> str:
+    """The self-contained page of an identify folder: parameters identified vs design with their
+    intervals (unidentifiable ones flagged), what planar motion cannot see, the pi groups against
+    the flight arm ranked by effect, the compensation check, the fit plot, links to sysid's report."""
+    from equiv_bench.output import html
+
+    params = data["parameters"]
+    flagged = [p for p in params if not p.get("identifiable", True)]
+    fit = data["fit"]
+    lines = [
+        f"{sum(1 for p in params if p.get('identifiable', True))} parameters identified from {len(data['logs'])} log(s), "
+        f"{len(flagged)} flagged unidentifiable and held at the design value; RMS residual "
+        + ", ".join(f"{k} {v:.3g} rad" for k, v in fit["residual_rms_rad"].items()),
+        f"Intervals: {fit['confidence_meaning']}.",
+    ]
+    rows, marks = [], []
+    for p in params:
+        ident = p.get("identified")
+        rows.append([
+            p["parameter"], p.get("unit", ""), p.get("design"), ident if ident is not None else "unidentifiable",
+            p.get("interval") if ident is not None else None,
+            f"{100 * p['relative_change']:+.3f}%" if p.get("relative_change") is not None else ("new" if ident is not None else "-"),
+            p.get("note", ""),
+        ])  # fmt: skip
+        marks.append(
+            ident is None or (p.get("relative_change") is not None and abs(p["relative_change"]) > (p.get("relative_interval") or 0))
+        )
+    sections = [
+        html.section(
+            "Parameters: identified against the design",
+            note="Highlighted: unidentifiable, or changed by more than its interval.",
+            **html.table(["parameter", "unit", "design", "identified", "± interval", "change", "note"], rows, highlight=marks),
+        ),
+        html.section("Not seen by the motion", pairs=sorted(data.get("not_identifiable_from_planar_motion", {}).items())),
+    ]
+    flight = data.get("flight")
+    if flight:
+        groups = flight["pi_groups"]
+        sections.append(
+            html.section(
+                f"Pi groups of the as-built prototype against the flight arm {flight['flight_arm']}",
+                note="Ranked by their first-order effect on the nondimensional joint angles (Sec. IV.A sensitivity times the deviation).",
+                **html.table(
+                    ["rank", "group", "form", "flight", "as built", "deviation", "± interval", "effect on q_hat (rad)"],
+                    [
+                        [
+                            g.get("rank"),
+                            g["group"],
+                            g["form"],
+                            g["flight"],
+                            g["as_built"],
+                            g["deviation"],
+                            g.get("interval"),
+                            g.get("effect_q_hat_rad"),
+                        ]
+                        for g in groups
+                    ],
+                    highlight=[g.get("rank") == 1 for g in groups],
+                ),
+            )
+        )
+        comp = flight.get("compensation")
+        if comp:
+            sections.append(html.section("Compensation (Eq. 25) from the identified model",
+                                         pairs=[(k.replace("_", " "), v["verdict"] if isinstance(v, dict) and "verdict" in v else v) for k, v in comp.items()]))  # fmt: skip
+    sections.append(
+        html.section(
+            "Fit",
+            pairs=[
+                (k.replace("_", " "), _fmt(v) if not isinstance(v, dict) else ", ".join(f"{a} {_fmt(b, '.3g')}" for a, b in v.items()))
+                for k, v in fit.items()
+            ],
+            figures=[(folder / "fit.png", "measured angles, the design and the identified model, and the residual")],
+            links=[
+                (SYSID_REPORT, "mujoco.sysid's report of the fit (interactive; beside this page)"),
+                ("as_built.yaml", "the as-built system file"),
+                ("design.yaml", "the design it started from"),
+            ],
+        )
+    )
+    head = "IDENTIFIED" + (f", {len(flagged)} UNIDENTIFIABLE" if flagged else "")
+    return html.summary_page(f"Identification: {data['as_built_name']}", f"from {', '.join(Path(lg['source']).name for lg in data['logs'])}",
+                             head, "warn" if flagged else "ok", lines, sections)  # fmt: skip
+
+
+def prediction_page(data: dict[str, Any], folder: Path) -> str:
+    """The self-contained page of a predict folder: the bound against the error per channel, the
+    verdict of the measured prototype against the flight arm's simulation, the plot."""
+    from equiv_bench.output import html
+
+    pred = data["prediction"]
+    ok = pred["within_bound"]
+    chans = pred["channels"]
+    lines = [
+        f"The flight arm {pred['flight_arm']} predicted from {Path(data['log']['source']).name}: time x{pred['time_scale_flight_over_prototype']:.6g}, "
+        f"torque x{pred['torque_scale_flight_over_prototype']:.6g}.",
+        "Measured prototype against the flight arm's own simulation: " + data["verdict"]["text"],
+    ]
+    sections = [
+        html.section(
+            "Prediction error against its bound",
+            note=f"Bound: {pred['bound']} ({pred['monte_carlo_samples']} Monte Carlo prototypes).",
+            **html.table(
+                ["channel", "max |predicted - simulated|", "max bound", "first order", "Monte Carlo", "max error / bound", "within"],
+                [
+                    [
+                        c,
+                        v["max_error"],
+                        v["max_bound"],
+                        v["max_first_order_bound"],
+                        v["max_monte_carlo_bound"],
+                        v["max_error_over_bound"],
+                        v["within_bound"],
+                    ]
+                    for c, v in chans.items()
+                ],
+                highlight=[not v["within_bound"] for v in chans.values()],
+            ),
+        ),
+        html.section(
+            "Plot",
+            figures=[
+                (
+                    folder / "prediction.png",
+                    "the flight arm simulated with its bound, the prediction from the prototype's log, and the error against the bound",
+                )
+            ],
+            links=[("prediction.csv", "the prediction in the flight arm's units, with its bound and the simulation")],
+        ),
+    ]
+    head = "PREDICTION WITHIN ITS BOUND" if ok else "PREDICTION OUTSIDE ITS BOUND"
+    return html.summary_page(
+        f"Prediction: {data['experiment']}", f"from {Path(data['log']['source']).name}", head, "ok" if ok else "bad", lines, sections
+    )

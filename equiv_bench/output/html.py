@@ -71,7 +71,10 @@ def _settings(report: Mapping[str, Any]) -> list[tuple[str, str]]:
     s = _compact(report["settings"])
     ctrl = report["controller"]
     rows = [
-        ("controller", f"{ctrl['kind']}, designed on {ctrl['designed_on']}" + (", with compensation (Eq. 25)" if ctrl["compensation"] else "")),
+        (
+            "controller",
+            f"{ctrl['kind']}, designed on {ctrl['designed_on']}" + (", with compensation (Eq. 25)" if ctrl["compensation"] else ""),
+        ),
         ("reference", json.dumps(s["reference"])),
         ("duration", json.dumps(s["duration"])),
         ("tolerance", ", ".join(f"{k} {v:g}" for k, v in report["tolerance"].items())),
@@ -80,7 +83,12 @@ def _settings(report: Mapping[str, Any]) -> list[tuple[str, str]]:
         side = report["systems"][label]
         gains = ", ".join(f"{k} = {', '.join(f'{x:.6g}' for x in v)} {side['gain_units'][k]}" for k, v in side["gains"].items())
         rows.append((f"{label}: gains", gains or "none"))
-        rows.append((f"{label}: step, hold, steps", f"{side['timestep_s']:.6g} s, {side['sample_steps']} step(s), {side['steps']} steps ({side['loop']}, {side['integrator']})"))
+        rows.append(
+            (
+                f"{label}: step, hold, steps",
+                f"{side['timestep_s']:.6g} s, {side['sample_steps']} step(s), {side['steps']} steps ({side['loop']}, {side['integrator']})",
+            )
+        )
     return rows
 
 
@@ -134,34 +142,62 @@ def run_page(report: Mapping[str, Any], folder: Path) -> str:
         if (folder / p["file"]).is_file()
     ]
     video = folder / "video.mp4"
+    info = json.loads((folder / "video.json").read_text()) if (folder / "video.json").is_file() else {}
     sc = report["scale_factors"]
     files = sorted((p.name, human_size(p.stat().st_size)) for p in folder.iterdir() if p.is_file() and not p.name.startswith("."))
     settings = report["settings"]
-    return environment().get_template("run.html").render(
-        exp={"name": report["experiment"], "description": settings.get("description", "")},
-        source=Path(report["source"]).name,
-        verdict=verdict,
-        banner=banner(verdict["equivalent"], verdict["motion_equivalent"]),
-        expectation=report["expectation_met"],
-        expected=report["expect_equivalent"],
-        channels=judged,
-        other_channels=other,
-        plots=plots,
-        video=video.name if video.exists() else None,
-        keyframes=[{"src": data_uri(k)} for k in sorted(folder.glob("keyframe_*.png"))],
-        settings=_settings(report),
-        names={label: report["systems"][label]["name"] for label in ("system1", "system2")},
-        parameters=_parameters(report),
-        pi_groups=_pi_groups(report),
-        fields=[
-            {"label": f"{m['element']} {m['field'].split('_', 1)[1]}[{m['index']}]", **m} | {"relative": m["relative_difference"]}
-            for m in report.get("differing_model_fields", [])
-        ],
-        scales=[(k, sc["system2_over_system1"][k], sc["system1_over_system2"][k]) for k in sc["system2_over_system1"]],
-        files=files,
-        version=report["versions"].get("equiv-bench", ""),
-        created=report["created"],
+    return (
+        environment()
+        .get_template("run.html")
+        .render(
+            exp={"name": report["experiment"], "description": settings.get("description", "")},
+            source=Path(report["source"]).name,
+            verdict=verdict,
+            banner=banner(verdict["equivalent"], verdict["motion_equivalent"]),
+            expectation=report["expectation_met"],
+            expected=report["expect_equivalent"],
+            channels=judged,
+            other_channels=other,
+            plots=plots,
+            video=video.name if video.exists() else None,
+            video_notes=_video_notes(info),
+            keyframes=[{"src": data_uri(k)} for k in sorted(folder.glob("keyframe_*.png"))],
+            settings=_settings(report),
+            names={label: report["systems"][label]["name"] for label in ("system1", "system2")},
+            parameters=_parameters(report),
+            pi_groups=_pi_groups(report),
+            fields=[
+                {"label": f"{m['element']} {m['field'].split('_', 1)[1]}[{m['index']}]", **m} | {"relative": m["relative_difference"]}
+                for m in report.get("differing_model_fields", [])
+            ],
+            scales=[(k, sc["system2_over_system1"][k], sc["system1_over_system2"][k]) for k in sc["system2_over_system1"]],
+            files=files,
+            version=report["versions"].get("equiv-bench", ""),
+            created=report["created"],
+        )
     )
+
+
+def _video_notes(info: Mapping[str, Any]) -> list[str]:
+    """What the video's ``video.json`` says a reader should know: the layout, the magnification, how far the two systems' pictures differ."""
+    if not info:
+        return []
+    notes = []
+    if info.get("layout"):
+        notes.append(
+            f"Layout: {info['layout']}"
+            + (" (system 2 a blue ghost over system 1 in amber: grey where they coincide)" if info["layout"] == "overlay" else "")
+        )
+    magnification = info.get("magnification") or {}
+    if magnification.get("caption"):
+        notes.append(str(magnification["caption"]))
+    diff = info.get("difference") or {}
+    if "arm_pixels_one_system_only" in diff:
+        notes.append(
+            f"Pixels of the arms covered by only one system: {100 * diff['arm_pixels_one_system_only']:.3g}% over the clip, "
+            f"{100 * diff['worst_frame_arm_pixels_one_system_only']:.3g}% in the worst frame (mean difference {diff['mean_abs_diff']:.2g} of 255)"
+        )
+    return notes
 
 
 def write_run_page(folder: Path) -> Path:
@@ -195,21 +231,25 @@ def _index_row(folder: Path, root: Path) -> dict[str, str] | None:
                 "verdict": text["head"],
                 "css": text["css"],
                 "figures": figures,
-                "href": (folder / PAGE).relative_to(root).as_posix() if (folder / PAGE).exists() else (folder / name).relative_to(root).as_posix(),
+                "href": (folder / PAGE).relative_to(root).as_posix()
+                if (folder / PAGE).exists()
+                else (folder / name).relative_to(root).as_posix(),
                 "run_id": folder.name,
             }
         kind = str(data.get("kind", folder.name.split("-", 1)[0]))
         page = folder / PAGE
         return {
-            "created": str(data.get("created", ""))[:19].replace("T", " "),
-            "order": float(data.get("created_unix", 0.0)),
-            "experiment": str(data.get("experiment", folder.parent.name)),
-            "kind": kind,
-            "verdict": str(data.get("headline", "")),
-            "css": "",
-            "figures": str(data.get("figures", "")),
-            "href": (page if page.exists() else path).relative_to(root).as_posix(),
-            "run_id": folder.name,
+            "css": str(data.get("css", "")),
+            **{
+                "created": str(data.get("created", ""))[:19].replace("T", " "),
+                "order": float(data.get("created_unix", 0.0)),
+                "experiment": str(data.get("experiment", folder.parent.name)),
+                "kind": kind,
+                "verdict": str(data.get("headline", "")),
+                "figures": str(data.get("figures", "")),
+                "href": (page if page.exists() else path).relative_to(root).as_posix(),
+                "run_id": folder.name,
+            },
         }
     return None
 
@@ -240,7 +280,9 @@ def cell(value: Any, fmt: str = ".4g") -> dict[str, Any]:
     return {"text": str(value), "num": False}
 
 
-def table(headers: list[str], rows: Iterable[Iterable[Any]], *, highlight: Iterable[bool] | None = None, fmt: str = ".4g") -> dict[str, Any]:
+def table(
+    headers: list[str], rows: Iterable[Iterable[Any]], *, highlight: Iterable[bool] | None = None, fmt: str = ".4g"
+) -> dict[str, Any]:
     """A section's table: ``rows`` of values (see :func:`cell`), rows flagged in ``highlight`` shown as differing."""
     flags = list(highlight) if highlight is not None else None
     out = []
@@ -267,11 +309,25 @@ def summary_page(title: str, subtitle: str, head: str, css: str, lines: Iterable
     """A self-contained page of a sweep, a sensitivity study, an identification or a prediction."""
     from equiv_bench import __version__
 
-    return environment().get_template("summary.html").render(
-        title=title,
-        subtitle=subtitle,
-        banner={"head": head, "css": css, "lines": list(lines)},
-        sections=list(sections),
-        version=__version__,
-        created=None,
+    return (
+        environment()
+        .get_template("summary.html")
+        .render(
+            title=title,
+            subtitle=subtitle,
+            banner={"head": head, "css": css, "lines": list(lines)},
+            sections=list(sections),
+            version=__version__,
+            created=None,
+        )
     )
+
+
+def write_summary(folder: Path, page: str, *, kind: str, experiment: str, headline: str, css: str = "", figures: str = "") -> Path:
+    """Write a summary folder's ``report.html`` and the ``summary.json`` the index lists it by."""
+    import time
+
+    write_text(folder / PAGE, page)
+    descriptor = {"kind": kind, "experiment": experiment, "headline": headline, "css": css, "figures": figures,
+                  "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "created_unix": time.time()}  # fmt: skip
+    return write_text(folder / "summary.json", json.dumps(descriptor, indent=2) + "\n")
