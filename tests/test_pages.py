@@ -83,7 +83,7 @@ def test_index_lists_every_run_newest_first(browser: object, results: tuple[Path
 def test_the_report_says_what_was_written(results: tuple[Path, dict[str, Path]]) -> None:
     folder = results[1]["rigid_arm_sliding_mode"]
     report = json.loads((folder / "report.json").read_text())
-    assert {p["file"] for p in report["plots"]} >= {"angles.png", "torques.png", "error.png"}
+    assert {p["file"] for p in report["plots"]} >= {"angles.svg", "torques.svg", "error.svg"}
     html = (folder / "report.html").read_text()
     for p in report["plots"]:
         assert p["file"] in html

@@ -90,7 +90,7 @@ def test_run_folder_contents_and_no_overwrite(results: dict[str, RunResult], tmp
     assert {g["name"] for g in report["pi_groups"]["system1"]} >= {"Pi_g", "Pi_M2"}
     assert "mujoco" in report["versions"]
     assert report["systems"]["system2"]["gain_units"] == {"lambda": "s^-1", "K": "s^-2", "Delta": "s^-1"}
-    for f in ("trajectories.npz", "angles.png", "torques.png", "torques_dimensional.png", "error.png", "system1.xml", "system2.xml"):
+    for f in ("trajectories.npz", "angles.svg", "torques.svg", "torques_dimensional.svg", "error.svg", "system1.xml", "system2.xml"):
         assert (first / f).is_file(), f
     assert not list(first.glob("*.csv")), "CSV files are opt-in (output.csv or run --csv)"
     on_disk = {p.name: p.stat().st_size for p in first.iterdir() if p.name != "report.json"}

@@ -39,8 +39,13 @@ def environment() -> jinja2.Environment:
     )
 
 
-def data_uri(path: Path, mime: str = "image/png") -> str:
+#: The media type of each kind of embedded file.
+MIME = {".png": "image/png", ".svg": "image/svg+xml", ".jpg": "image/jpeg"}
+
+
+def data_uri(path: Path, mime: str | None = None) -> str:
     """A file as a ``data:`` URI, so the page needs nothing beside it."""
+    mime = mime or MIME.get(Path(path).suffix.lower(), "application/octet-stream")
     return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
 
 

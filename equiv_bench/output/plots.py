@@ -1,4 +1,4 @@
-"""Plots of a run (PNG): the nondimensional overlays, each system in its own units, and the error.
+"""Plots of a run (SVG): the nondimensional overlays, each system in its own units, and the error.
 
 System 1 is drawn as a wide translucent line, system 2 as a thin dashed line of the same colour on
 top: equivalent systems show one curve. Titles name the experiment and the quantity; a paper's
@@ -8,10 +8,9 @@ scale, with the channel's tolerance as a labelled line inside the axes and the l
 the data; a nondimensional torque whose scale is far from 1 is drawn relative to that scale.
 
 What a run's plots cost is mostly text (tick labels, titles, legends), so they are drawn the
-cheap way, as measured (benchmarks/front_door.py): every plot of a run is a panel of one
-matplotlib figure, drawn once by Agg and cut into one PNG per panel; margins are fixed (a
-layout engine measures every text a second time); labels are plain Unicode text, not mathtext;
-and a line is drawn through at most about :data:`MAX_LINE_POINTS` of its points
+cheap way, as measured (benchmarks/front_door.py): SVG with the text kept as text (no glyph
+rasterised; half the cost of PNG, and vector graphics for a paper); margins are fixed (a layout
+engine measures every text a second time); labels are plain Unicode text, not mathtext; and a line is drawn through at most about :data:`MAX_LINE_POINTS` of its points
 (:func:`thin`): in each of that many equal runs of samples, the first, the lowest, the highest
 and the last, which is what a line some 700 pixels wide can show of a 20,000-row run (the full
 resolution is in ``trajectories.npz``).
@@ -26,10 +25,9 @@ from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.backends.backend_svg import FigureCanvasSVG
 from matplotlib.figure import Figure, SubFigure
 from matplotlib.ticker import LogFormatter
-from PIL import Image
 
 from equiv_bench.experiment.runner import RunResult
 from equiv_bench.experiment.verdict import CHANNEL_LABELS
@@ -101,7 +99,7 @@ class Panel:
 
 @dataclass(frozen=True)
 class Plot:
-    """A written plot: its file, what it shows, and the paper figure it reproduces (for captions)."""
+    """A written plot (SVG): its file, what it shows, and the paper figure it reproduces (for captions)."""
 
     path: Path
     caption: str
@@ -221,26 +219,22 @@ def panels(result: RunResult) -> list[Panel]:
 
 
 def draw_panels(items: list[Panel], folder: Path) -> list[Path]:
-    """Draw ``items`` stacked on one figure, render it once, and write each panel's pixels as ``<name>.png``."""
-    width = max(p.size[0] for p in items)
-    fig = Figure(figsize=(width, sum(p.size[1] for p in items)), dpi=DPI)
-    rows = fig.subfigures(len(items), 1, height_ratios=[p.size[1] for p in items], squeeze=False)[:, 0]
-    regions: list[SubFigure] = []
-    for p, row in zip(items, rows, strict=True):
-        region = row if p.size[0] == width else row.subfigures(1, 2, width_ratios=[p.size[0], width - p.size[0]])[0]
-        p.draw(region)
-        region.subplots_adjust(**(p.margins or MARGINS))
-        regions.append(region)
-    canvas = FigureCanvasAgg(fig)
-    canvas.draw()
-    pixels = np.asarray(canvas.buffer_rgba())
-    height = pixels.shape[0]
+    """Draw each panel on a figure of its own and write it as ``<name>.svg``.
+
+    SVG with text kept as text (``svg.fonttype: none``): no glyph is rasterised, so a plot costs
+    half of a PNG (benchmarks/front_door.py), stays sharp at any size in a paper, and a browser
+    shows it as it is (the HTML page embeds it)."""
+    import matplotlib
+
     paths = []
-    for p, region in zip(items, regions, strict=True):
-        x0, y0, x1, y1 = (round(v) for v in region.bbox.extents)  # display pixels, origin bottom left
-        path = folder / f"{p.name}.png"
-        Image.fromarray(pixels[height - y1 : height - y0, x0:x1, :3]).save(path)
-        paths.append(path)
+    with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": "equiv-bench"}):
+        for p in items:
+            fig = Figure(figsize=p.size, dpi=DPI)
+            p.draw(fig)
+            fig.subplots_adjust(**(p.margins or MARGINS))
+            path = folder / f"{p.name}.svg"
+            FigureCanvasSVG(fig).print_svg(path, metadata={"Date": None})
+            paths.append(path)
     return paths
 
 
