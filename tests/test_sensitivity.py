@@ -17,8 +17,8 @@ from equiv_bench.experiment.files import Experiment, load_experiment
 from equiv_bench.experiment.runner import load_side, prepare
 from equiv_bench.models import build_xml
 from equiv_bench.tolerances.executors import open_executor
+from equiv_bench.tolerances.runs import RunContext, run_path, run_plants
 from equiv_bench.tolerances.sensitivity import SensitivityResult, sensitivity
-from equiv_bench.tolerances.sweep import RunContext, run_plants, uses_native_pd
 
 SHIPPED = EXPERIMENTS / "rigid_arm_pd_tolerances.yaml"
 
@@ -54,7 +54,7 @@ def _direct(exp: Experiment, errors: dict[str, float]) -> np.ndarray:
     prepared = prepare(exp)
     plant = load_side(exp.system2.model_copy(update={"errors": errors}), exp, "system2")[1]
     with open_executor("serial") as plan:
-        return run_plants(RunContext(prepared, "system2", uses_native_pd(prepared, "system2")), [plant], plan)[0].q  # type: ignore[return-value]
+        return run_plants(RunContext(prepared, "system2", run_path(prepared, "system2")), [plant], plan)[0].q  # type: ignore[return-value]
 
 
 def test_linear_prediction_matches_1pct_runs_of_the_top_three_groups(short: Experiment, result: SensitivityResult) -> None:
@@ -153,7 +153,7 @@ def test_cli_writes_the_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     "argv",
     [
         ["--budget", "-1"],
-        ["--executor", "dask"],
+        ["--executor", "dask", "--scheduler", "nonsense://x"],
         ["--scheduler", "tcp://127.0.0.1:1"],
     ],
 )

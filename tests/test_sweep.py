@@ -18,7 +18,8 @@ from equiv_bench.experiment.files import Experiment, load_experiment
 from equiv_bench.experiment.runner import load_side, prepare
 from equiv_bench.models import build_spec, build_xml
 from equiv_bench.similitude.system import System
-from equiv_bench.tolerances.sweep import Chunk, RunContext, as_built, draw_values, run_chunk, sweep, tolerance_specs, uses_native_pd
+from equiv_bench.tolerances.runs import BATCH, LOOP, NATIVE, Chunk, RunContext, run_chunk, run_path, uses_native_pd
+from equiv_bench.tolerances.sweep import as_built, draw_values, sweep, tolerance_specs
 
 TOLERANCES = {
     "system": "system2",
@@ -124,8 +125,8 @@ def _native_vs_loop(exp: Experiment, plants: dict[str, list[System]] | None = No
         assert uses_native_pd(prepared, label)
         side = prepared.sides[label]
         ps = tuple((plants or {}).get(label, [side.plant]))
-        fast = run_chunk(Chunk(RunContext(prepared, label, True), ps, 2))
-        loop = run_chunk(Chunk(RunContext(prepared, label, False), ps, 1))
+        fast = run_chunk(Chunk(RunContext(prepared, label, NATIVE), ps, 2))
+        loop = run_chunk(Chunk(RunContext(prepared, label, LOOP), ps, 1))
         for a, b in zip(fast, loop, strict=True):
             assert np.array_equal(a.tau, b.tau)  # type: ignore[arg-type]
             worst = max(worst, float(np.max(np.abs(a.q - b.q))))  # type: ignore[operator]
@@ -133,7 +134,7 @@ def _native_vs_loop(exp: Experiment, plants: dict[str, list[System]] | None = No
 
 
 def test_native_pd_path_equals_the_python_loop(short: Experiment, folder: Path) -> None:
-    """The PD law as MuJoCo actuators (mujoco.rollout) reproduces runner.simulate_side to 1e-12 rad."""
+    """The PD law as MuJoCo actuators (on mujoco.batch) reproduces runner.simulate_side to 1e-12 rad."""
     sub = folder / "full"
     sub.mkdir(exist_ok=True)
     full = load_experiment(trimmed_yaml(sub, duration={"system2": "5 s"}))
@@ -163,10 +164,11 @@ def test_native_pd_on_the_flexible_link(folder: Path) -> None:
     assert _native_vs_loop(exp) <= 1e-12
 
 
-def test_python_loop_controllers_do_not_take_the_native_path() -> None:
-    for name in ("rigid_arm_sliding_mode.yaml", "rigid_arm_pid.yaml", "rigid_arm_friction_compensated.yaml"):
-        prepared = prepare(load_experiment(EXPERIMENTS / name))
-        assert not uses_native_pd(prepared, "system2"), name
+@pytest.mark.parametrize("name", ["rigid_arm_sliding_mode.yaml", "rigid_arm_pid.yaml", "rigid_arm_friction_compensated.yaml"])
+def test_other_shipped_laws_run_vectorised_on_the_batch(name: str) -> None:
+    prepared = prepare(load_experiment(EXPERIMENTS / name))
+    assert not uses_native_pd(prepared, "system2")
+    assert run_path(prepared, "system2") == BATCH
 
 
 def test_cli_writes_samples_summary_histogram(short: Experiment, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -215,7 +217,7 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert "Omega" in err
     err = _sweep_error(tmp_path, capsys, tolerances=tol(m2={"relative": 0.01, "absolute": "1 g"}))
     assert "relative or absolute" in err
-    err = _sweep_error(tmp_path, capsys, ("--executor", "dask"))
-    assert "--scheduler" in err
+    err = _sweep_error(tmp_path, capsys, ("--scheduler", "tcp://127.0.0.1:1"))
+    assert "--scheduler" in err and "--executor dask" in err
     err = _sweep_error(tmp_path, capsys, ("--samples", "0"))
     assert "--samples" in err

@@ -18,7 +18,11 @@ def _executor_options(p: argparse.ArgumentParser) -> None:
         default="local",
         help="where the runs execute: local (every core, the faster way measured), process (process pool), serial, dask",
     )
-    p.add_argument("--scheduler", metavar="ADDRESS", help="the dask scheduler, e.g. tcp://10.0.0.5:8786 (with --executor dask)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="the dask scheduler, e.g. tcp://10.0.0.5:8786 (with --executor dask; without it, a local cluster of every core)",
+    )
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -52,10 +56,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _check_scheduler(args: argparse.Namespace) -> None:
     from equiv_bench.errors import InputError
 
-    if args.executor == "dask" and not args.scheduler:
-        raise InputError(
-            "<argument>", "--scheduler", None, "the address of a dask scheduler with --executor dask, e.g. tcp://10.0.0.5:8786"
-        )
     if args.executor != "dask" and args.scheduler:
         raise InputError("<argument>", "--scheduler", args.scheduler, "no --scheduler unless --executor dask")
 

@@ -8,6 +8,11 @@ no hand-written conversion: ``phi_2 = phi_1 * prod_k r_k^e_k`` for ``phi`` of di
 To add a controller of your own, subclass :class:`Controller`, declare ``PARAMS`` and write
 :meth:`Controller.torque`; name it in an experiment as ``kind: "package.module:ClassName"``
 (or register it in :data:`equiv_bench.control.CONTROLLERS`).
+
+Sweeps and sensitivity analyses run many as-built plants at once on ``mujoco.batch``; a law
+takes part by also writing :meth:`Controller.torque_batch` (the same law on ``(nsim, n)``
+arrays, in numpy) and, if it keeps state or needs model terms, :meth:`Controller.reset_batch`.
+A law without ``torque_batch`` keeps the per-sample Python loop, with the same results.
 """
 
 from __future__ import annotations
@@ -15,13 +20,16 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import mujoco
 import numpy as np
 
 from equiv_bench.similitude.scaling import ScaleFactors
 from equiv_bench.similitude.units import TORQUE, Dimension
+
+if TYPE_CHECKING:
+    from equiv_bench.control.batch import BatchContext
 
 
 @dataclass(frozen=True)
@@ -80,6 +88,38 @@ class Controller(ABC):
         if self._tau_max is not None:
             u = np.clip(u, -self._tau_max, self._tau_max)
         return u
+
+    # ------------------------------------------------------------ many runs at once (optional)
+    def reset_batch(self, context: BatchContext) -> None:  # noqa: B027 - stateless, model-free laws need nothing
+        """Prepare to drive ``context.nsim`` runs at once (before every batched run).
+
+        Allocate per-run state here as ``(context.nsim, n_joints)`` arrays (a PID's integral),
+        and ask ``context`` for the model terms the law needs: ``context.dynamics(self.design_model)``
+        gives ``M(q)`` and ``C(q, qd) = qfrc_bias - qfrc_passive`` of the design model at every
+        run's state, by one ``mujoco.batch`` call per evaluation (:mod:`equiv_bench.control.batch`).
+        """
+
+    def torque_batch(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        """Joint torques of ``nsim`` runs at once, ``(nsim, n_joints)`` N m: the law of :meth:`torque`, vectorised.
+
+        ``q`` and ``qd`` are ``(nsim, n_joints)`` read-only views of the runs' states, valid during
+        the call only; ``t``, ``dt`` and ``target`` (``(n_joints,)`` arrays) are common to every
+        run. The result must equal :meth:`torque` run by run to rounding (the sweeps' tests check
+        every shipped law). Not implemented by default: such a law runs per sample.
+        """
+        raise NotImplementedError(f"{type(self).__name__} has no vectorised law (torque_batch)")
+
+    def call_batch(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        """:meth:`torque_batch` clipped to ``tau_max``, as :meth:`__call__` clips :meth:`torque`."""
+        u = self.torque_batch(t, q, qd, target, dt)
+        if self._tau_max is not None:
+            u = np.minimum(np.maximum(u, -self._tau_max), self._tau_max)
+        return u
+
+    @classmethod
+    def vectorised(cls) -> bool:
+        """Whether the law runs on a batch (it defines :meth:`torque_batch`)."""
+        return cls.torque_batch is not Controller.torque_batch
 
 
 def scale_gains(cls: type[Controller], gains: Mapping[str, np.ndarray], scales: ScaleFactors) -> dict[str, np.ndarray]:

@@ -12,16 +12,25 @@ come from MuJoCo models at the current state. The extra effort is
 
 Compensation is exact in discrete time only if the plant's damping is integrated explicitly,
 like the compensation computed at the start of the step (see ``simulation.integrator``).
+
+Vectorised (``torque_batch``, when the inner law is): ``M``, ``C`` of the desired (design)
+model and ``Mbar``, ``Cbar`` of each run's as-built plant come from batches of those models
+(:mod:`equiv_bench.control.batch`), and ``np.linalg.solve`` solves every run's system at once
+(the same LAPACK call per run as the per-sample law).
 """
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import mujoco
 import numpy as np
 
 from equiv_bench.control.base import Controller, Target
+from equiv_bench.control.sliding_mode import matvec
+
+if TYPE_CHECKING:
+    from equiv_bench.control.batch import BatchContext
 
 
 class _Dynamics:
@@ -62,5 +71,20 @@ class Compensated(Controller):
         M, C = self.desired(q, qd)
         Mbar, Cbar = self.built(q, qd)
         F = Mbar @ np.linalg.solve(M, w - C) + Cbar
+        self.last = {"compensation": F - w, "inner": w}
+        return F
+
+    def reset_batch(self, context: BatchContext) -> None:
+        if not self.inner.vectorised():
+            raise ValueError(f"{type(self.inner).__name__} has no vectorised law (torque_batch)")
+        self.inner.reset_batch(context)
+        self._desired_batch = context.dynamics(self.desired.model)
+        self._built_batch = context.plant_dynamics()
+
+    def torque_batch(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        w = self.inner.call_batch(t, q, qd, target, dt)
+        M, C = self._desired_batch(q, qd)
+        Mbar, Cbar = self._built_batch(q, qd)
+        F = matvec(Mbar, np.linalg.solve(M, (w - C)[:, :, None])[:, :, 0]) + Cbar
         self.last = {"compensation": F - w, "inner": w}
         return F

@@ -109,3 +109,6 @@ class NativePDCommand(Controller):
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
         return target.q + self._ratio * target.qd
+
+    def torque_batch(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        return target.q + self._ratio * target.qd  # the same command for every run (broadcast to (nsim, n))

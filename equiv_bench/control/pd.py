@@ -1,13 +1,20 @@
-"""PD and PID joint controllers (Eq. 32 and its PID extension)."""
+"""PD and PID joint controllers (Eq. 32 and its PID extension), per sample and vectorised.
+
+The vectorised laws (``torque_batch``) are the same expressions on ``(nsim, n)`` arrays,
+elementwise, so each run's torque is computed by the same operations in the same order.
+"""
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from equiv_bench.control.base import Controller, Target
 from equiv_bench.similitude.units import Dimension
+
+if TYPE_CHECKING:
+    from equiv_bench.control.batch import BatchContext
 
 #: ``K_P [M L^2 T^-2]``, ``K_D [M L^2 T^-1]`` (Eq. 32), ``K_I [M L^2 T^-3]``.
 KP_DIM = Dimension.of(M=1, L=2, T=-2)
@@ -23,6 +30,9 @@ class PD(Controller):
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
         return self.gains["Kp"] * (target.q - q) + self.gains["Kd"] * (target.qd - qd)
 
+    def torque_batch(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        return self.gains["Kp"] * (target.q - q) + self.gains["Kd"] * (target.qd - qd)
+
 
 class PID(Controller):
     """``u = K_P e + K_I int e dt + K_D de/dt`` with ``e = q_ref - q`` (integral by the rectangle rule).
@@ -36,6 +46,14 @@ class PID(Controller):
         self._integral = np.zeros(self.n_joints)
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        e = target.q - q
+        self._integral += e * dt
+        return self.gains["Kp"] * e + self.gains["Ki"] * self._integral + self.gains["Kd"] * (target.qd - qd)
+
+    def reset_batch(self, context: BatchContext) -> None:
+        self._integral = np.zeros((context.nsim, self.n_joints))
+
+    def torque_batch(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
         e = target.q - q
         self._integral += e * dt
         return self.gains["Kp"] * e + self.gains["Ki"] * self._integral + self.gains["Kd"] * (target.qd - qd)

@@ -10,17 +10,25 @@ With ``x = (q, qd)``, ``xdot = f(x) + B u``, ``f = (qd, M^-1 (qfrc_passive - qfr
 gives ``sigma_dot = -K sat(sigma/Delta)`` on the design model. ``lambda [T^-1]``,
 ``K [T^-2]``, ``Delta [T^-1]``: their pi groups are ``lambda/Omega``, ``K/Omega^2``,
 ``Delta/Omega`` (Eq. 31). ``M`` and the bias forces come from the *design model*.
+
+Vectorised (``torque_batch``), ``M`` and ``C`` of the design model come from one
+velocity-stage ``forward`` of a batch of it at every run's state
+(:class:`equiv_bench.control.batch.BatchDynamics`), and ``M acc`` is summed over the columns
+in order (the per-sample ``M @ acc`` may round differently in the last bit).
 """
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import mujoco
 import numpy as np
 
 from equiv_bench.control.base import Controller, Target
 from equiv_bench.similitude.units import Dimension
+
+if TYPE_CHECKING:
+    from equiv_bench.control.batch import BatchContext
 
 
 def sat(x: np.ndarray) -> np.ndarray:
@@ -64,3 +72,24 @@ class SlidingMode(Controller):
         sigma = lam * (q - target.q) + qd_err  # sliding_variable(), sharing qd - qd_ref with acc
         acc = target.qdd - lam * qd_err - self.gains["K"] * sat(sigma / self.gains["Delta"])
         return (self._bias - self._passive) + self._Mn @ acc
+
+    def reset_batch(self, context: BatchContext) -> None:
+        if self.design_model is None:
+            raise ValueError("SlidingMode needs the design model of the system it runs on")
+        self._design = context.dynamics(self.design_model)
+
+    def torque_batch(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        M, C = self._design(q, qd)
+        lam = self.gains["lambda"]
+        qd_err = qd - target.qd
+        sigma = lam * (q - target.q) + qd_err
+        acc = target.qdd - lam * qd_err - self.gains["K"] * sat(sigma / self.gains["Delta"])
+        return C + matvec(M, acc)
+
+
+def matvec(M: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``M x`` for stacked ``(nsim, n, n)`` and ``(nsim, n)``: the columns summed in order, elementwise."""
+    out = M[:, :, 0] * x[:, 0:1]
+    for j in range(1, x.shape[1]):
+        out += M[:, :, j] * x[:, j : j + 1]
+    return out

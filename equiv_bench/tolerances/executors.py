@@ -4,16 +4,19 @@ Sweeps and sensitivity analyses split their runs into chunks and call ``executor
 the chunks, so results come back in submission order whatever the executor and whatever
 the scheduling. A chunk computes the same function of its samples wherever it runs: the
 executor decides only *where*, never *what* (which simulation path a run takes is decided
-by the experiment, see :func:`equiv_bench.tolerances.sweep.uses_native_pd`).
+by the experiment, see :func:`equiv_bench.tolerances.runs.run_path`), and a run's result does
+not depend on which chunk it is in (each run of a ``mujoco.batch`` is bit-identical to a run
+of its own, and the vectorised laws are elementwise).
 
 Kinds (``--executor``):
 
 ``local`` (default)
-    Every core of this machine, by the faster of the two ways measured in
-    ``benchmarks/sweep_throughput.py`` (docs/tolerances.md): for a sweep that runs in
-    MuJoCo's C loop (a PD law as native actuators, ``mujoco.rollout``), the chunks run in this
-    process, each rollout on ``os.cpu_count()`` threads; for a Python-loop controller
-    (PID, sliding mode, your own) a process pool of ``os.cpu_count()`` workers.
+    Every core of this machine, by the faster way measured in
+    ``benchmarks/sweep_throughput.py`` (docs/tolerances.md): for runs that step together on
+    ``mujoco.batch`` (a native PD law, or any law with a vectorised form), chunks of up to
+    :data:`BATCH_CHUNK` runs in this process, each batch on ``os.cpu_count()`` threads; for a
+    Python-loop controller (your own, without ``torque_batch``) a process pool of
+    ``os.cpu_count()`` workers.
 ``process``
     A :class:`~concurrent.futures.ProcessPoolExecutor` of ``os.cpu_count()`` workers, one
     thread per chunk.
@@ -21,7 +24,9 @@ Kinds (``--executor``):
     One chunk after another in this process, one thread: the reference.
 ``dask``
     A dask.distributed cluster at ``--scheduler ADDRESS`` (``Client(address).get_executor()``),
-    one thread per chunk.
+    one thread per chunk; without ``--scheduler``, a local cluster of ``os.cpu_count()``
+    single-threaded worker processes started for the run and closed after it. The chunks
+    (a batch of plants each) are what travel to the workers.
 """
 
 from __future__ import annotations
@@ -38,8 +43,9 @@ from typing import Any
 from equiv_bench.errors import InputError
 
 EXECUTOR_KINDS: tuple[str, ...] = ("local", "process", "serial", "dask")
-#: Most samples in one native-PD chunk (its rollout holds every step's state in memory).
-MAX_CHUNK = 16
+#: Most runs in one batched chunk: large enough that a batch's Python work per step is small
+#: against its stepping (docs/tolerances.md, scaling), small enough for progress and memory.
+BATCH_CHUNK = 1024
 
 
 class SerialExecutor(Executor):
@@ -64,17 +70,17 @@ class ExecutorPlan:
     name: str  #: what ran the sweep, for summaries (e.g. ``local: this process, 2 threads per rollout``)
     executor: Executor
     workers: int  #: chunks that run at once
-    threads_per_chunk: int  #: threads each native-PD rollout uses inside one chunk
+    threads_per_chunk: int  #: threads each batched chunk's ``mujoco.batch`` uses
 
-    def chunk_sizes(self, n: int, *, native: bool) -> list[int]:
+    def chunk_sizes(self, n: int, *, threaded: bool) -> list[int]:
         """How many of ``n`` runs each chunk gets: about four chunks per worker, at most
-        :data:`MAX_CHUNK` runs per native-PD chunk; chunk sizes never change results."""
+        :data:`BATCH_CHUNK` runs per batched chunk; chunk sizes never change results."""
         if n <= 0:
             return []
         chunks = max(1, 4 * self.workers) if self.threads_per_chunk == 1 else 1
         size = math.ceil(n / chunks)
-        if native:
-            size = min(size, MAX_CHUNK)
+        if threaded:
+            size = min(size, BATCH_CHUNK)
         size = max(size, 1)
         return [min(size, n - start) for start in range(0, n, size)]
 
@@ -86,20 +92,28 @@ def cpu_count() -> int:
 def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
     """A process pool whose workers fork from a clean server process (no threads inherited)."""
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["equiv_bench.tolerances.sweep"])
+    ctx.set_forkserver_preload(["equiv_bench.tolerances.runs"])
     return ProcessPoolExecutor(max_workers=workers or cpu_count(), mp_context=ctx)
 
 
-def dask_client(scheduler: str | None) -> Any:
-    """A ``distributed.Client`` connected to ``scheduler``; InputError if dask is missing or unreachable."""
-    if not scheduler:
-        raise InputError(
-            "<argument>", "--scheduler", scheduler, "the address of a dask scheduler with --executor dask, e.g. tcp://10.0.0.5:8786"
-        )
+def _distributed() -> Any:
     try:
         import distributed
     except ImportError:
         raise InputError("<argument>", "--executor", "dask", "dask.distributed installed (pip install 'equiv-bench[dask]')") from None
+    return distributed
+
+
+def dask_client(scheduler: str) -> Any:
+    """A ``distributed.Client`` connected to ``scheduler``; InputError if dask is missing or unreachable."""
+    distributed = _distributed()
+    from distributed.comm import parse_address
+    from distributed.comm.registry import get_backend
+
+    try:  # an unknown scheme before a Client exists (a failed Client stalls for 20 s as it is collected)
+        get_backend(parse_address(scheduler)[0])
+    except ValueError as exc:
+        raise InputError("<argument>", "--scheduler", scheduler, f"a dask scheduler address such as tcp://10.0.0.5:8786 ({exc})") from None
     try:
         return distributed.Client(scheduler, timeout="10s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
@@ -107,10 +121,23 @@ def dask_client(scheduler: str | None) -> Any:
 
 
 @contextmanager
-def open_executor(kind: str | Executor = "local", *, native: bool = False, scheduler: str | None = None) -> Iterator[ExecutorPlan]:
+def local_dask(workers: int | None = None) -> Iterator[Any]:
+    """A ``distributed.LocalCluster`` of single-threaded worker processes and its client, closed at exit."""
+    distributed = _distributed()
+    with (
+        distributed.LocalCluster(
+            n_workers=workers or cpu_count(), threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
+        ) as cluster,
+        distributed.Client(cluster, set_as_default=False) as client,
+    ):
+        yield client
+
+
+@contextmanager
+def open_executor(kind: str | Executor = "local", *, threaded: bool = False, scheduler: str | None = None) -> Iterator[ExecutorPlan]:
     """The executor of ``kind`` (one of :data:`EXECUTOR_KINDS`, or any Executor instance), closed at exit.
 
-    ``native``: whether the runs take the native-PD path (decides what ``local`` means).
+    ``threaded``: whether a chunk's runs step together on ``mujoco.batch`` threads (decides what ``local`` means).
     """
     if isinstance(kind, Executor):
         workers = getattr(kind, "_max_workers", None) or 1
@@ -123,15 +150,18 @@ def open_executor(kind: str | Executor = "local", *, native: bool = False, sched
     n = cpu_count()
     if kind == "serial" or (kind == "local" and n == 1):
         yield ExecutorPlan("serial: this process, 1 thread", SerialExecutor(), 1, 1)
-    elif kind == "local" and native:
-        yield ExecutorPlan(f"local: this process, mujoco.rollout on {n} threads", SerialExecutor(), 1, n)
+    elif kind == "local" and threaded:
+        yield ExecutorPlan(f"local: this process, mujoco.batch on {n} threads", SerialExecutor(), 1, n)
     elif kind in ("local", "process"):
         with process_pool(n) as pool:
             yield ExecutorPlan(f"{kind}: process pool of {n} workers", pool, n, 1)
-    else:
+    elif scheduler:
         client = dask_client(scheduler)
         try:
             threads = sum(client.nthreads().values()) or 1
             yield ExecutorPlan(f"dask: {scheduler} ({threads} worker threads)", client.get_executor(pure=False), threads, 1)
         finally:
             client.close()
+    else:
+        with local_dask(n) as client:
+            yield ExecutorPlan(f"dask: local cluster of {n} worker processes", client.get_executor(pure=False), n, 1)

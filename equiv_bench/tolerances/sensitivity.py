@@ -49,7 +49,8 @@ from equiv_bench.similitude.pi_groups import pi_groups, system_base
 from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import format_si
 from equiv_bench.tolerances.executors import open_executor
-from equiv_bench.tolerances.sweep import RunContext, _progress_bar, run_plants, uses_native_pd
+from equiv_bench.tolerances.runs import RunContext, run_path, run_plants
+from equiv_bench.tolerances.sweep import _progress_bar
 
 STEP = 1e-3  #: first relative step
 MIN_PHYSICAL_STEP = 1e-6  #: smallest step tried when larger ones give a non-physical plant
@@ -249,12 +250,12 @@ def sensitivity(
         roles[name] = f"base variable {name}" if name in base.names else f"sets base variable {', '.join(moved)}"
         candidates.append((name, kind, delta, plus, minus))
 
-    native = uses_native_pd(prepared, system)
-    context = RunContext(prepared, system, native)
+    path = run_path(prepared, system)
+    context = RunContext(prepared, system, path)
     runs = 0
     start = time.perf_counter()
     with (
-        open_executor(executor, native=native, scheduler=scheduler) as plan,
+        open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan,
         _progress_bar(1 + 2 * len(candidates), f"sensitivity {exp.name}", progress) as bar,
     ):
         plants = [plant] + [p for c in candidates for p in c[3:]]
@@ -313,7 +314,7 @@ def sensitivity(
         skipped=skipped,
         budget=budget if budget is not None else exp.tolerance,
         executor=name_of_plan,
-        path="native PD (mujoco.rollout)" if native else "python loop (runner.simulate_side)",
+        path=path,
         runs=runs,
         wall_seconds=wall,
     )

@@ -21,16 +21,14 @@ sweep a distribution other than the one written.
 
 Each sample is the experiment's as-built plant of that system with the drawn values, on the
 nominal step and log grid, under the unchanged controller (designed on the nominal
-system). Its metric is the largest nondimensional joint-angle deviation from the *other*
-system's trajectory (run once), on the common tau grid: exactly what ``run`` compares. The
-yield is the fraction of samples within the experiment's ``tolerance``.
+system). Its metric (:func:`equiv_bench.tolerances.metric.deviation`) is the largest
+nondimensional joint-angle deviation from the *other* system's trajectory (run once), on the
+common tau grid: exactly what ``run`` compares; the velocity and torque deviations are
+measured and written too. The yield is the fraction of samples within the experiment's
+``tolerance``.
 
-How a run is computed depends on the experiment only (never on the executor):
-
-* **native PD** (:func:`uses_native_pd`): a plain PD law applied every step runs as MuJoCo
-  actuators (:mod:`equiv_bench.control.native_pd`, as ``run`` runs it), a chunk of arms per
-  ``mujoco.rollout`` call. It reproduces the Python loop to rounding (1e-15 rad, tested).
-* **python loop**: anything else, :func:`equiv_bench.experiment.runner.simulate_side` per run, the law in Python.
+How a run is computed (native PD actuators or a vectorised law on ``mujoco.batch``, or the
+per-sample Python loop) depends on the experiment only: :mod:`equiv_bench.tolerances.runs`.
 """
 
 from __future__ import annotations
@@ -40,190 +38,24 @@ import json
 import math
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import mujoco
-import mujoco.rollout
 import numpy as np
 
-from equiv_bench.control.native_pd import NativePDCommand, make_native
-from equiv_bench.errors import InputError, SimulationError
-from equiv_bench.experiment.compare import References, compare, nondimensionalize
+from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import Experiment, ToleranceSpec
-from equiv_bench.experiment.runner import LABELS, Prepared, SideSetup, apply_integrator, native_pd_reason, prepare, simulate_side
-from equiv_bench.models import build_spec, build_xml
-from equiv_bench.models.timestep import disable_autoreset
+from equiv_bench.experiment.runner import prepare
 from equiv_bench.similitude.parameters import find_spec
 from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
-from equiv_bench.tolerances.executors import ExecutorPlan, open_executor
+from equiv_bench.tolerances.executors import open_executor
+from equiv_bench.tolerances.metric import CHANNELS
+from equiv_bench.tolerances.runs import Chunk, RunContext, reference_of, run_chunk, run_path, run_plants
 
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95, 0.99)
-_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
-
-
-# ================================================================== one run, in a worker
-@dataclass(frozen=True)
-class RunContext:
-    """What every run of one system shares (pickled to the workers with each chunk)."""
-
-    prepared: Prepared
-    label: str
-    native: bool  #: the native-PD path (see the module docstring)
-    reference: dict[str, np.ndarray] | None = None
-    """The other system's ``{tau, q}``: runs return their deviation from it. ``None``: runs return ``q_hat``."""
-
-    @property
-    def side(self) -> SideSetup:
-        return self.prepared.sides[self.label]
-
-
-@dataclass(frozen=True)
-class Chunk:
-    context: RunContext
-    plants: tuple[System, ...]
-    threads: int = 1  #: threads of the chunk's rollout (native path only)
-
-
-@dataclass(frozen=True)
-class RunOutput:
-    """One run: its nondimensional joint angles, or its deviation from the other system."""
-
-    q: np.ndarray | None = None  #: ``(N, n)`` q_hat on the nominal tau grid
-    tau: np.ndarray | None = None  #: ``(N,)`` that grid
-    deviation: float | None = None  #: max over tau and joints of |q_hat - q_hat_other|
-    per_joint: tuple[float, ...] = ()
-
-
-def side_for(context: RunContext, plant: System) -> SideSetup:
-    """The context's side with ``plant`` as built: nominal step, grid, gains and design model."""
-    side = context.side
-    if plant is side.plant:
-        return side
-    compensate = context.prepared.experiment.controller.compensation
-    return replace(side, plant=plant, xml=build_xml(plant), compensate=compensate)
-
-
-def uses_native_pd(prepared: Prepared, label: str) -> bool:
-    """Whether the runs of ``label`` go through MuJoCo's C loop (decided by the experiment alone)."""
-    return native_pd_reason(prepared, prepared.sides[label]) is None
-
-
-def native_pd_model(side: SideSetup, plant: System) -> mujoco.MjModel:
-    """The model of ``plant`` with its motors turned into the PD law of ``side.gains``.
-
-    Compiled straight from the plant's MjSpec: the same model as compiling its MJCF text
-    (every numeric field equal, tested), without writing and parsing the text."""
-    model = build_spec(plant).compile()
-    model.opt.timestep = side.timestep
-    apply_integrator(model, side.integrator)
-    disable_autoreset(model)
-    make_native(model, side.gains, side.nominal.n_joints)
-    return model
-
-
-def native_pd_control(prepared: Prepared, side: SideSetup, nstep: int) -> np.ndarray:
-    """The command at each step's time (MuJoCo's accumulated ``d.time``), ``(1, nstep, n)``."""
-    ref = prepared.reference
-    command = NativePDCommand(side.gains, side.nominal.n_joints)
-    if ref.move_tau <= 0:
-        return command(0.0, ref.start, ref.start, ref.target(0.0, side.Omega), side.timestep).reshape(1, 1, -1)
-    times = np.concatenate([[0.0], np.cumsum(np.full(nstep - 1, side.timestep))]) if nstep > 0 else np.zeros(0)
-    ctrl = np.empty((1, nstep, len(ref.goal)))
-    for k, t in enumerate(times):
-        ctrl[0, k] = command(float(t), ref.start, ref.start, ref.target(float(t), side.Omega), side.timestep)
-    return ctrl
-
-
-def _log_steps(n_steps: int, stride: int) -> np.ndarray:
-    """The steps the Python loop logs: every ``stride``-th, and the last."""
-    ks = np.arange(0, n_steps + 1, stride)
-    return ks if ks[-1] == n_steps else np.append(ks, n_steps)
-
-
-def _native_q_hat(chunk: Chunk) -> list[dict[str, np.ndarray]]:
-    ctx = chunk.context
-    side = ctx.side
-    n = side.nominal.n_joints
-    models = [native_pd_model(side, plant) for plant in chunk.plants]
-    nstep = round(side.duration / side.timestep)
-    m0 = models[0]
-    data = mujoco.MjData(m0)
-    data.qpos[:n] = ctx.prepared.reference.start
-    mujoco.mj_forward(m0, data)
-    x0 = np.empty(mujoco.mj_stateSize(m0, _STATE))
-    mujoco.mj_getState(m0, data, x0, _STATE)
-    control = native_pd_control(ctx.prepared, side, nstep)
-    threads = max(1, min(chunk.threads, len(models)))
-    with mujoco.rollout.Rollout(nthread=threads if threads > 1 else 0) as pool:
-        datas = [mujoco.MjData(m0) for _ in range(threads)]
-        states, _ = pool.rollout(models, datas, x0[None], control, nstep=nstep)
-    i_qpos = mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_TIME)
-    ks = _log_steps(nstep, side.log_stride)
-    refs = References.of(side.nominal)
-    out = []
-    for i, plant in enumerate(chunk.plants):
-        traj = np.vstack([x0[None], states[i]])[ks]
-        if not np.isfinite(traj).all():
-            where = f"{ctx.prepared.experiment.source}: {side.label} ({plant.name})"
-            raise SimulationError(f"{where}: simulation diverged (non-finite state) with timestep {side.timestep:.3g} s")
-        out.append({"tau": traj[:, 0] * refs.Omega, "q": traj[:, i_qpos : i_qpos + n].copy()})
-    return out
-
-
-def _loop_q_hat(chunk: Chunk) -> list[dict[str, np.ndarray]]:
-    ctx = chunk.context
-    out = []
-    for plant in chunk.plants:
-        side = side_for(ctx, plant)
-        nd = nondimensionalize(simulate_side(ctx.prepared, side, loop="python"), References.of(side.nominal))
-        out.append({"tau": nd["tau"], "q": nd["q"]})
-    return out
-
-
-def run_chunk(chunk: Chunk) -> list[RunOutput]:
-    """Run every plant of the chunk closed loop (in a worker): q_hat, or its deviation from the reference."""
-    results = _native_q_hat(chunk) if chunk.context.native else _loop_q_hat(chunk)
-    ref = chunk.context.reference
-    if ref is None:
-        return [RunOutput(q=r["q"], tau=r["tau"]) for r in results]
-    out = []
-    for r in results:
-        c = compare(ref, r) if chunk.context.label == "system2" else compare(r, ref)
-        err = c.errors["q"]
-        out.append(RunOutput(deviation=err.max_abs, per_joint=tuple(err.per_component_max)))
-    return out
-
-
-def run_plants(
-    context: RunContext,
-    plants: Sequence[System],
-    plan: ExecutorPlan,
-    *,
-    progress: Callable[[int], object] | None = None,
-) -> list[RunOutput]:
-    """Run ``plants`` on the executor in chunks (``executor.map``: results in the order given)."""
-    chunks, start = [], 0
-    for size in plan.chunk_sizes(len(plants), native=context.native):
-        chunks.append(Chunk(context, tuple(plants[start : start + size]), plan.threads_per_chunk))
-        start += size
-    out: list[RunOutput] = []
-    for chunk, result in zip(chunks, plan.executor.map(run_chunk, chunks), strict=True):
-        out.extend(result)
-        if progress is not None:
-            progress(len(chunk.plants))
-    return out
-
-
-def reference_of(prepared: Prepared, label: str) -> dict[str, np.ndarray]:
-    """The other system's ``{tau, q}`` as the experiment builds it (one Python-loop run)."""
-    other = next(k for k in LABELS if k != label)
-    side = prepared.sides[other]
-    nd = nondimensionalize(simulate_side(prepared, side), References.of(side.nominal))
-    return {"tau": nd["tau"], "q": nd["q"]}
 
 
 # ================================================================== drawing the samples
@@ -352,10 +184,11 @@ class SweepResult:
     deviation: np.ndarray  #: (N,) max nondimensional joint-angle deviation from the other system
     per_joint: np.ndarray  #: (N, n) the same per joint
     nominal_deviation: float  #: the undrawn as-built plant's deviation (rounding for an equivalent pair)
-    path: str  #: "native PD (mujoco.rollout)" or "python loop (runner.simulate_side)"
+    path: str  #: one of :data:`equiv_bench.tolerances.runs.PATHS`
     executor: str
     steps_per_run: int
     wall_seconds: float  #: the N runs, from the first chunk submitted to the last result
+    channels: dict[str, np.ndarray] = field(default_factory=dict)  #: (N, n) per channel of CHANNELS: max |x_hat - x_hat_other|
     created: str = field(default_factory=lambda: time.strftime("%Y-%m-%dT%H:%M:%S%z"))
 
     @property
@@ -399,6 +232,10 @@ class SweepResult:
                 "quantiles": {f"{q:g}": float(np.quantile(d, q)) for q in QUANTILES},
             },
             "nominal_deviation": self.nominal_deviation,
+            "channels": {
+                c: {"max": float(v.max()), "median": float(np.median(v.max(axis=1))), "q95": float(np.quantile(v.max(axis=1), 0.95))}
+                for c, v in self.channels.items()
+            },
             "path": self.path,
             "executor": self.executor,
             "steps_per_run": self.steps_per_run,
@@ -414,7 +251,11 @@ class SweepResult:
 def _progress_bar(total: int, desc: str, enabled: bool) -> Any:
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=desc, unit="run", file=sys.stderr, disable=not enabled, dynamic_ncols=True)
+    return tqdm(total=total, desc=desc, unit="run", file=sys.stderr, disable=not enabled, dynamic_ncols=True, bar_format=_BAR_FORMAT)
+
+
+#: tqdm's default bar with the run count rounded (batched runs report fractions as they advance).
+_BAR_FORMAT = "{l_bar}{bar}| {n:.0f}/{total_fmt} [{elapsed}<{remaining}, {rate_fmt}{postfix}]"
 
 
 def sweep(
@@ -440,9 +281,9 @@ def sweep(
     values = draw_values(params, n, s)
     check_physical(exp, side.plant, params, values)
     plants = [as_built(side.plant, side.nominal, {p.name: float(v) for p, v in zip(params, row, strict=True)}) for row in values]
-    native = uses_native_pd(prepared, label)
-    context = RunContext(prepared, label, native, reference_of(prepared, label))
-    with open_executor(executor, native=native, scheduler=scheduler) as plan:
+    path = run_path(prepared, label)
+    context = RunContext(prepared, label, path, reference_of(prepared, label))
+    with open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan:
         nominal = run_chunk(Chunk(context, (side.plant,), 1))[0]
         with _progress_bar(n, f"sweep {exp.name}", progress) as bar:
             start = time.perf_counter()
@@ -457,16 +298,19 @@ def sweep(
         deviation=np.array([o.deviation for o in outputs], dtype=float),
         per_joint=np.array([o.per_joint for o in outputs], dtype=float),
         nominal_deviation=float(nominal.deviation),  # type: ignore[arg-type]
-        path="native PD (mujoco.rollout)" if native else "python loop (runner.simulate_side)",
+        path=path,
         executor=plan.name,
         steps_per_run=round(side.duration / side.timestep),
         wall_seconds=wall,
+        channels={c: np.array([o.channels[c] for o in outputs], dtype=float) for c in CHANNELS},
     )
 
 
 # ================================================================== writing
 def write_samples_csv(result: SweepResult, path: Path) -> Path:
+    """One row per sample: the drawn values, the deviation (per joint), every other channel's, the verdict."""
     n_joints = result.per_joint.shape[1]
+    extra = [c for c in result.channels if c != "q"]
     with path.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(
@@ -474,6 +318,7 @@ def write_samples_csv(result: SweepResult, path: Path) -> Path:
             + [f"{p.name} [{p.unit}]" if p.unit else p.name for p in result.parameters]
             + ["deviation"]
             + [f"deviation_joint{j + 1}" for j in range(n_joints)]
+            + [f"deviation_{c}_joint{j + 1}" for c in extra for j in range(n_joints)]
             + ["within_tolerance"]
         )
         for i in range(len(result.deviation)):
@@ -482,6 +327,7 @@ def write_samples_csv(result: SweepResult, path: Path) -> Path:
                 + [repr(float(v)) for v in result.values[i]]
                 + [repr(float(result.deviation[i]))]
                 + [repr(float(v)) for v in result.per_joint[i]]
+                + [repr(float(v)) for c in extra for v in result.channels[c][i]]
                 + [bool(result.within[i])]
             )
     return path

@@ -1,0 +1,129 @@
+"""The deviation of a sampled run from the other system: the one metric of sweeps, Sobol indices and allocation.
+
+A run's channels are made dimensionless as ``run`` makes them (:func:`~equiv_bench.experiment.compare.nondimensionalize`:
+``tau = Omega t``, ``q``, ``qd / Omega``, ``torque / (m k^2 Omega^2)``, the *nominal* system's
+references) and compared with the other system's on the common tau grid exactly as
+:func:`~equiv_bench.experiment.compare.compare` compares them (system 1's grid; system 2
+interpolated onto it where the grids differ). Every channel of :data:`CHANNELS` gets its
+largest absolute difference per joint; :func:`deviation` turns those into the one number a
+sample is judged by (today the joint angles' largest, what ``run`` decides equivalence on).
+
+Runs on ``mujoco.batch`` hand their rows over in blocks as they are logged
+(:class:`DeviationMeter`), so a sweep of any length holds one block, not every trajectory; the
+result equals :func:`compare` on the whole trajectories bit for bit (a maximum does not depend on
+how the rows are grouped, and linear interpolation at a point reads only its two neighbours;
+tested).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from equiv_bench.experiment.compare import References
+
+#: The channels every sampled run is compared on (the verdict reads :func:`deviation`).
+CHANNELS: tuple[str, ...] = ("q", "qd", "torque")
+#: compare()'s tolerance for taking two tau grids as one.
+_SAME_GRID = 1e-12
+
+
+def deviation(errors: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The sweep's metric from per-channel, per-joint maxima ``(..., n)``: the largest joint-angle one.
+
+    The one place a sample's verdict is decided; a per-channel verdict (velocities, torques,
+    each with its own tolerance) replaces this function and reads the other channels.
+    """
+    return np.max(errors["q"], axis=-1)
+
+
+def nondimensional_rows(t: np.ndarray, channels: Mapping[str, np.ndarray], refs: References) -> dict[str, np.ndarray]:
+    """``tau`` and the channels of logged rows made dimensionless, as ``nondimensionalize`` makes a trajectory's."""
+    scale = {"q": None, "qd": refs.Omega, "torque": refs.torque}
+    out = {"tau": t * refs.Omega}
+    for name, values in channels.items():
+        out[name] = values if scale[name] is None else values / scale[name]
+    return out
+
+
+class DeviationMeter:
+    """Per-channel, per-joint ``max |run - other|`` of ``nsim`` runs, fed their rows in order.
+
+    Parameters
+    ----------
+    reference
+        The other system's nondimensional ``tau`` and channels (:func:`reference_of`'s).
+    label
+        The runs' system: ``system2`` compares on the reference's grid, ``system1`` on the runs'.
+    tau
+        The runs' tau grid (their logged rows; compared against the reference grid once, as compare() does).
+    nsim
+        Runs fed at once (each block's channels are ``(rows, nsim, n)``).
+    """
+
+    def __init__(self, reference: Mapping[str, np.ndarray], label: str, tau: np.ndarray, nsim: int) -> None:
+        self.reference, self.label, self.nsim = reference, label, nsim
+        tau_ref = reference["tau"]
+        grid1, grid2 = (tau_ref, tau) if label == "system2" else (tau, tau_ref)
+        self.same = grid1.shape == grid2.shape and bool(np.allclose(grid1, grid2, rtol=_SAME_GRID, atol=_SAME_GRID))
+        self._tau = tau
+        self._lo, self._hi = grid2[0] - _SAME_GRID, grid2[-1] + _SAME_GRID  # compare()'s overlap, on grid 1
+        if label == "system2" and not self.same:
+            keep = (tau_ref >= self._lo) & (tau_ref <= self._hi)
+            self._x = tau_ref[keep]  # where the runs are interpolated
+            self._at = {c: reference[c][keep] for c in reference if c != "tau"}
+            self._done = 0  # points of _x measured so far
+            self._last: dict[str, np.ndarray] | None = None  # the previous block's last row
+        self.max: dict[str, np.ndarray] = {}
+        self.rows = 0
+
+    def add(self, rows: Mapping[str, np.ndarray], *, final: bool = False) -> None:
+        """Rows ``self.rows ..`` of every run: ``tau`` ``(rows,)`` and channels ``(rows, nsim, n)``, nondimensional."""
+        tau = rows["tau"]
+        start, self.rows = self.rows, self.rows + len(tau)
+        if not np.array_equal(tau, self._tau[start : self.rows]):
+            raise ValueError(f"rows {start}..{self.rows} are not on the grid the meter was made for")
+        channels = [c for c in rows if c != "tau" and c in self.reference]
+        if self.same:
+            for c in channels:
+                self._update(c, np.abs(rows[c] - self.reference[c][start : self.rows, None]))
+        elif self.label == "system1":  # the reference interpolated onto the runs' rows
+            keep = (tau >= self._lo) & (tau <= self._hi)
+            for c in channels:
+                ref = self.reference[c]
+                on = np.stack([np.interp(tau[keep], self.reference["tau"], ref[:, j]) for j in range(ref.shape[1])], axis=1)
+                self._update(c, np.abs(on[:, None] - rows[c][keep]))
+        else:  # the runs interpolated onto the reference's rows, from the rows around each point
+            self._interpolate(rows, channels, final)
+
+    def _interpolate(self, rows: Mapping[str, np.ndarray], channels: list[str], final: bool) -> None:
+        tau = rows["tau"]
+        if self._last is not None:
+            tau = np.concatenate([self._last["tau"], tau])
+            rows = {c: np.concatenate([self._last[c], rows[c]]) for c in ["tau", *channels]}
+        end = len(self._x) if final else int(np.searchsorted(self._x, tau[-1], side="right"))
+        x = self._x[self._done : end]
+        if len(x):
+            for c in channels:
+                values = rows[c]  # (rows, nsim, n)
+                flat = values.reshape(len(tau), -1)
+                on = np.stack([np.interp(x, tau, flat[:, i]) for i in range(flat.shape[1])], axis=1).reshape(len(x), *values.shape[1:])
+                self._update(c, np.abs(on - self._at[c][self._done : end, None]))
+        self._done = end
+        self._last = {c: rows[c][-1:] for c in ["tau", *channels]}
+
+    def _update(self, channel: str, diff: np.ndarray) -> None:
+        if not len(diff):
+            return
+        worst = np.max(diff, axis=0)
+        if channel in self.max:
+            np.maximum(self.max[channel], worst, out=self.max[channel])
+        else:
+            self.max[channel] = worst
+
+    def errors(self) -> dict[str, np.ndarray]:
+        """``{channel: (nsim, n)}`` the largest absolute difference per run and joint."""
+        if self.rows != len(self._tau):
+            raise ValueError(f"{self.rows} rows fed of {len(self._tau)}")
+        return self.max

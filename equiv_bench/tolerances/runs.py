@@ -1,0 +1,295 @@
+"""The runs of sweeps and sensitivity analyses: many as-built plants of one system, each closed loop.
+
+How a run is computed depends on the experiment only (never on the executor, nor on how the
+runs are cut into chunks), by :func:`run_path`:
+
+* **native PD**: a plain PD law applied every step runs as MuJoCo actuators
+  (:mod:`equiv_bench.control.native_pd`, as ``run`` runs it); a chunk's plants step together on
+  ``mujoco.batch``, Python writing only the command while the reference moves.
+* **batch**: any law with a vectorised form (``Controller.torque_batch``: PD, PID, sliding mode,
+  each with a zero-order hold, and the compensation of Eq. 25 around any of them) computes its
+  torque for the whole chunk at once in numpy, between ``mujoco.batch`` steps
+  (:func:`equiv_bench.experiment.batched.simulate_batch`).
+* **python loop**: anything else (a law of your own without ``torque_batch``, or
+  ``simulation.loop: python``), :func:`equiv_bench.experiment.runner.simulate_side` per run.
+
+All three reproduce the per-sample Python loop to rounding (tested for every shipped law).
+A run returns either its nondimensional trajectory (sensitivity) or its deviation from the
+other system on every channel (:mod:`equiv_bench.tolerances.metric`; sweeps), which batched
+runs measure block by block as their rows are logged.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from equiv_bench.control.native_pd import NativePDCommand, make_native
+from equiv_bench.experiment.batched import RowBlock, simulate_batch
+from equiv_bench.experiment.compare import References, nondimensionalize
+from equiv_bench.experiment.runner import LABELS, Prepared, SideSetup, apply_integrator, make_controller, native_pd_reason, simulate_side
+from equiv_bench.models import build_spec, build_xml
+from equiv_bench.models.timestep import disable_autoreset
+from equiv_bench.similitude.system import System
+from equiv_bench.tolerances.executors import ExecutorPlan, SerialExecutor
+from equiv_bench.tolerances.metric import CHANNELS, DeviationMeter, deviation, nondimensional_rows
+
+NATIVE = "native PD (mujoco.batch)"
+BATCH = "batch (mujoco.batch, vectorised law)"
+LOOP = "python loop (runner.simulate_side)"
+PATHS: tuple[str, ...] = (NATIVE, BATCH, LOOP)
+
+
+# ================================================================== which path
+def batch_reason(prepared: Prepared) -> str | None:
+    """Why the experiment's law cannot run on a batch, or ``None``."""
+    exp = prepared.experiment
+    if exp.simulation.loop != "auto":
+        return f"simulation.loop is {exp.simulation.loop}"
+    if not prepared.controller_cls.vectorised():
+        return f"controller {exp.controller.kind} has no vectorised law (torque_batch)"
+    return None
+
+
+def run_path(prepared: Prepared, label: str) -> str:
+    """The path of every run of ``label`` (decided by the experiment alone): :data:`NATIVE`, :data:`BATCH` or :data:`LOOP`."""
+    if native_pd_reason(prepared, prepared.sides[label]) is None:
+        return NATIVE
+    return BATCH if batch_reason(prepared) is None else LOOP
+
+
+def uses_native_pd(prepared: Prepared, label: str) -> bool:
+    """Whether the runs of ``label`` carry the PD law in MuJoCo's actuators."""
+    return run_path(prepared, label) == NATIVE
+
+
+# ================================================================== what travels to a worker
+@dataclass(frozen=True)
+class RunContext:
+    """What every run of one system shares (pickled to the workers with each chunk)."""
+
+    prepared: Prepared
+    label: str
+    path: str  #: one of :data:`PATHS` (see :func:`run_path`)
+    reference: dict[str, np.ndarray] | None = None
+    """The other system's nondimensional ``tau`` and channels: runs return their deviation from it. ``None``: runs return their trajectory."""
+
+    @property
+    def side(self) -> SideSetup:
+        return self.prepared.sides[self.label]
+
+    @property
+    def threaded(self) -> bool:
+        """Whether a chunk's runs step together on threads of one process (``mujoco.batch``)."""
+        return self.path != LOOP
+
+
+@dataclass(frozen=True)
+class Chunk:
+    context: RunContext
+    plants: tuple[System, ...]
+    threads: int = 1  #: threads of the chunk's batch (native and batch paths)
+    first: int = 0  #: the run number of the chunk's first plant (for error messages)
+
+
+@dataclass(frozen=True)
+class RunOutput:
+    """One run: its nondimensional trajectory, or its deviation from the other system."""
+
+    q: np.ndarray | None = None  #: ``(N, n)`` q_hat on the nominal tau grid
+    tau: np.ndarray | None = None  #: ``(N,)`` that grid
+    deviation: float | None = None  #: :func:`~equiv_bench.tolerances.metric.deviation` of the channels below
+    per_joint: tuple[float, ...] = ()  #: max over tau of |q_hat - q_hat_other|, per joint
+    channels: dict[str, tuple[float, ...]] = field(default_factory=dict)  #: the same for every channel of CHANNELS
+    trajectory: dict[str, np.ndarray] | None = None  #: every nondimensional channel (with ``q`` and ``tau``)
+
+
+# ================================================================== building a chunk's runs
+def side_for(context: RunContext, plant: System) -> SideSetup:
+    """The context's side with ``plant`` as built: nominal step, grid, gains and design model."""
+    side = context.side
+    if plant is side.plant:
+        return side
+    compensate = context.prepared.experiment.controller.compensation
+    return replace(side, plant=plant, xml=build_xml(plant), compensate=compensate)
+
+
+def compensates(context: RunContext, plant: System) -> bool:
+    """Whether ``plant``'s run wraps the law in Eq. 25 (as :func:`side_for` decides, without its MJCF)."""
+    side = context.side
+    return side.compensate if plant is side.plant else context.prepared.experiment.controller.compensation
+
+
+def batch_model(side: SideSetup, plant: System) -> mujoco.MjModel:
+    """``plant`` compiled from its MjSpec (equal to its MJCF, tested) with the side's step and integrator."""
+    model = build_spec(plant).compile()
+    model.opt.timestep = side.timestep
+    apply_integrator(model, side.integrator)
+    disable_autoreset(model)
+    return model
+
+
+def native_pd_model(side: SideSetup, plant: System) -> mujoco.MjModel:
+    """The model of ``plant`` with its motors turned into the PD law of ``side.gains``."""
+    model = batch_model(side, plant)
+    make_native(model, side.gains, side.nominal.n_joints)
+    return model
+
+
+def log_steps(n_steps: int, stride: int) -> np.ndarray:
+    """The steps the loops log: every ``stride``-th, and the last."""
+    ks = np.arange(0, n_steps + 1, stride)
+    return ks if ks[-1] == n_steps else np.append(ks, n_steps)
+
+
+def tau_grid(side: SideSetup) -> np.ndarray:
+    """The logged tau of every run of ``side``: ``Omega`` times MuJoCo's time, ``h`` added once per step."""
+    n_steps = round(side.duration / side.timestep)
+    t = np.concatenate([[0.0], np.cumsum(np.full(n_steps, side.timestep))])  # sequential sums, as d.time += h
+    return t[log_steps(n_steps, side.log_stride)] * side.Omega
+
+
+# ================================================================== running a chunk
+def _outputs_of(context: RunContext, errors: dict[str, np.ndarray]) -> list[RunOutput]:
+    out = []
+    for i in range(len(errors["q"])):
+        channels = {c: tuple(float(x) for x in errors[c][i]) for c in errors}
+        out.append(RunOutput(deviation=float(deviation({c: errors[c][i] for c in errors})), per_joint=channels["q"], channels=channels))
+    return out
+
+
+def _trajectory_outputs(nd: dict[str, np.ndarray]) -> list[RunOutput]:
+    """Runs of a batch (channels ``(rows, nsim, n)``) as trajectories."""
+    nsim = nd["q"].shape[1]
+    out = []
+    for i in range(nsim):
+        traj = {"tau": nd["tau"]} | {c: np.ascontiguousarray(nd[c][:, i]) for c in CHANNELS}
+        out.append(RunOutput(q=traj["q"], tau=traj["tau"], trajectory=traj))
+    return out
+
+
+def _batch_group(
+    context: RunContext, plants: Sequence[System], threads: int, first: int, progress: Callable[[float], object] | None
+) -> list[RunOutput]:
+    """One batch: ``plants`` (runs ``first ..``) that share whether they compensate."""
+    prepared, side = context.prepared, context.side
+    refs = References.of(side.nominal)
+    reference = prepared.reference
+    if context.path == NATIVE:
+        models = [native_pd_model(side, p) for p in plants]
+        controller: Any = NativePDCommand(side.gains, side.nominal.n_joints)
+        constant_after = max(reference.move_tau, 0.0) / side.Omega * (1 + 1e-12)
+    else:
+        models = [batch_model(side, p) for p in plants]
+        controller = make_controller(prepared, replace(side, compensate=compensates(context, plants[0])))
+        constant_after = None
+    grid = tau_grid(side)
+    meter = DeviationMeter(context.reference, context.label, grid, len(plants)) if context.reference is not None else None
+
+    def on_rows(block: RowBlock) -> None:
+        rows = nondimensional_rows(block.t, {"q": block.q, "qd": block.qd, "torque": block.u}, refs)
+        meter.add(rows, final=block.start + len(block.t) == len(grid))  # type: ignore[union-attr]
+        if progress is not None:
+            progress(len(plants) * len(block.t) / len(grid))
+
+    run = simulate_batch(
+        models,
+        controller,
+        lambda t: reference.target(t, side.Omega),
+        reference.start,
+        side.duration,
+        sample_steps=side.sample_steps,
+        log_stride=side.log_stride,
+        nthread=threads,
+        where=f"{prepared.experiment.source}: {side.label}",
+        names=[f"run {first + i} ({p.name})" for i, p in enumerate(plants)],
+        on_rows=on_rows if meter is not None else None,
+        constant_after=constant_after,
+    )
+    if meter is not None:
+        return _outputs_of(context, meter.errors())
+    block = run.block
+    assert block is not None
+    if progress is not None:
+        progress(len(plants))
+    return _trajectory_outputs(nondimensional_rows(block.t, {"q": block.q, "qd": block.qd, "torque": block.u}, refs))
+
+
+def _batch_runs(chunk: Chunk, progress: Callable[[float], object] | None) -> list[RunOutput]:
+    """The chunk's plants on ``mujoco.batch``, grouped (in order) by whether they compensate."""
+    ctx = chunk.context
+    out: list[RunOutput] = []
+    start = 0
+    plants = chunk.plants
+    while start < len(plants):
+        flag = compensates(ctx, plants[start])
+        stop = start + 1
+        while stop < len(plants) and compensates(ctx, plants[stop]) == flag:
+            stop += 1
+        out.extend(_batch_group(ctx, plants[start:stop], chunk.threads, chunk.first + start, progress))
+        start = stop
+    return out
+
+
+def _loop_runs(chunk: Chunk, progress: Callable[[float], object] | None) -> list[RunOutput]:
+    ctx = chunk.context
+    refs = References.of(ctx.side.nominal)
+    out = []
+    for plant in chunk.plants:
+        nd = nondimensionalize(simulate_side(ctx.prepared, side_for(ctx, plant), loop="python"), refs)
+        traj = {"tau": nd["tau"]} | {c: nd[c] for c in CHANNELS}
+        if ctx.reference is None:
+            out.append(RunOutput(q=traj["q"], tau=traj["tau"], trajectory=traj))
+        else:
+            meter = DeviationMeter(ctx.reference, ctx.label, traj["tau"], 1)
+            meter.add({"tau": traj["tau"]} | {c: traj[c][:, None] for c in CHANNELS}, final=True)
+            out.extend(_outputs_of(ctx, meter.errors()))
+        if progress is not None:
+            progress(1)
+    return out
+
+
+def run_chunk(chunk: Chunk, progress: Callable[[float], object] | None = None) -> list[RunOutput]:
+    """Run every plant of the chunk closed loop (in a worker): its trajectory, or its deviation from the reference.
+
+    ``progress(runs)`` is told the (fractional) runs done as they advance, in this process.
+    """
+    if chunk.context.path == LOOP:
+        return _loop_runs(chunk, progress)
+    return _batch_runs(chunk, progress)
+
+
+def run_plants(
+    context: RunContext,
+    plants: Sequence[System],
+    plan: ExecutorPlan,
+    *,
+    progress: Callable[[float], object] | None = None,
+) -> list[RunOutput]:
+    """Run ``plants`` on the executor in chunks (``executor.map``: results in the order given)."""
+    chunks, start = [], 0
+    for size in plan.chunk_sizes(len(plants), threaded=context.threaded):
+        chunks.append(Chunk(context, tuple(plants[start : start + size]), plan.threads_per_chunk, start))
+        start += size
+    out: list[RunOutput] = []
+    if isinstance(plan.executor, SerialExecutor):  # in this process: progress within each chunk
+        for chunk in chunks:
+            out.extend(run_chunk(chunk, progress))
+        return out
+    for chunk, result in zip(chunks, plan.executor.map(run_chunk, chunks), strict=True):
+        out.extend(result)
+        if progress is not None:
+            progress(len(chunk.plants))
+    return out
+
+
+def reference_of(prepared: Prepared, label: str) -> dict[str, np.ndarray]:
+    """The other system's nondimensional ``tau`` and :data:`CHANNELS`, as the experiment builds it (one Python-loop run)."""
+    other = next(k for k in LABELS if k != label)
+    side = prepared.sides[other]
+    nd = nondimensionalize(simulate_side(prepared, side), References.of(side.nominal))
+    return {"tau": nd["tau"]} | {c: nd[c] for c in CHANNELS}
