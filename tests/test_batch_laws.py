@@ -14,7 +14,7 @@ from test_sensitivity import trimmed_yaml
 from equiv_bench.control import PD, SlidingMode
 from equiv_bench.control.base import Controller, Target
 from equiv_bench.control.batch import BatchDynamics
-from equiv_bench.experiment.batched import plant_terms_free, simulate_batch
+from equiv_bench.experiment.batched import simulate_batch
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.experiment.runner import Prepared, prepare
 from equiv_bench.similitude.system import System
@@ -163,38 +163,41 @@ def test_negative_control_a_gain_off_by_1e_6_is_caught(folder: Path) -> None:
     assert worst["q"] > 1e3 * ROUNDING
 
 
-def test_the_plant_batch_gives_the_same_terms_as_a_batch_of_the_plants(folder: Path) -> None:
-    """The compensation's Mbar, Cbar from the persistent plant batch's velocity stage equal a separate batch's, bit for bit."""
+def test_the_dynamics_batch_gives_each_models_terms_bit_for_bit(folder: Path) -> None:
+    """M and qfrc_bias - qfrc_passive of the (lean) batch equal mj_forward and mj_fullM on each model's own MjData."""
+    import mujoco
+
+    from equiv_bench.control.batch import terms_model
+
     sub = folder / "terms"
     sub.mkdir()
     prepared, label = _experiment(sub, "compensated_pid")
     side = prepared.sides[label]
     models = [batch_model(side, p) for p in _plants(prepared, label)]
-    assert plant_terms_free(models[0], 2)
+    assert terms_model(models[0], 2) is not models[0]  # the lean copy passed its check
     rng = np.random.default_rng(0)
     q, qd = rng.uniform(-2, 2, (3, 2)), rng.uniform(-3, 3, (3, 2))
     M, C = BatchDynamics(models, 3, 2)(q, qd)
-    import mujoco.batch
+    for i, model in enumerate(models):
+        d = mujoco.MjData(model)
+        d.qpos[:], d.qvel[:] = q[i], qd[i]
+        mujoco.mj_forward(model, d)
+        full = np.zeros((2, 2))
+        mujoco.mj_fullM(model, d, full)
+        assert np.array_equal(M[i], full) and np.array_equal(C[i], d.qfrc_bias - d.qfrc_passive)
 
-    plant = mujoco.batch.Batch(models[0], 3, 1, persistent=True)
-    plant.set_models(models)
-    for name in ("M", "qfrc_bias", "qfrc_passive"):
-        plant.bind(name)
-    plant.bind("qpos")[:] = q
-    plant.bind("qvel")[:] = qd
-    plant.forward()
-    from equiv_bench.control.batch import PlantDynamics
 
-    M2, C2 = PlantDynamics(plant, models[0], 2)(q, qd)
-    assert np.array_equal(M, M2) and np.array_equal(C, C2)
+def test_the_lean_copy_is_refused_when_its_terms_differ(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Negative control of the check: a copy that also drops gravity changes the bias forces, so the model is kept."""
     import mujoco
 
-    d = mujoco.MjData(models[1])
-    d.qpos[:], d.qvel[:] = q[1], qd[1]
-    mujoco.mj_forward(models[1], d)
-    full = np.zeros((2, 2))
-    mujoco.mj_fullM(models[1], d, full)
-    assert np.array_equal(M[1], full) and np.array_equal(C[1], d.qfrc_bias - d.qfrc_passive)
+    from equiv_bench.control import batch
+
+    xml = "<mujoco><worldbody><body><joint axis='0 1 0'/><geom size='.1' pos='.5 0 0' mass='1'/></body></worldbody></mujoco>"
+    model = mujoco.MjModel.from_xml_string(xml)
+    assert batch.terms_model(model, 1) is not model
+    monkeypatch.setattr(batch, "_TERMS_ONLY", batch._TERMS_ONLY | mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+    assert batch.terms_model(model, 1) is model
 
 
 class _Mine(Controller):
@@ -218,3 +221,44 @@ def test_a_law_without_torque_batch_keeps_the_per_sample_loop(folder: Path) -> N
         simulate_batch(
             [batch_model(side, side.plant)], _Mine(side.gains, 2), lambda t: prepared.reference.target(t, 1.0), np.zeros(2), 0.01
         )
+
+
+@pytest.mark.parametrize("name", ["pd", "flexible_pd_hold"])
+def test_expanded_fields_run_exactly_the_compiled_models(folder: Path, name: str) -> None:
+    """load_models' per-simulation fields give bit-identical steps to set_models of the compiled plants."""
+    import mujoco.batch
+
+    from equiv_bench.control.batch import load_models
+
+    sub = folder / f"expand_{name}"
+    sub.mkdir()
+    prepared, label = _experiment(sub, name)
+    side = prepared.sides[label]
+    models = [batch_model(side, p) for p in _plants(prepared, label)]
+    states = []
+    for how in ("expand", "set_models"):
+        b = mujoco.batch.Batch(models[0], 3, 2)
+        if how == "expand":
+            assert load_models(b, models).startswith("expand")
+        else:
+            b.set_models(models)
+        b.bind("qpos")[:, :2] = [0.3, -0.2]
+        b.forward()
+        for _ in range(50):
+            b.bind("ctrl")[:] = np.sin(b.bind("qpos")[:, :2])
+            b.step()
+        states.append(b.state.copy())
+    assert np.array_equal(states[0], states[1])
+
+
+def test_models_that_can_meet_a_constraint_are_not_expanded() -> None:
+    """A joint limit (or a contact) would read MjModel.stat, which cannot be expanded: set_models instead."""
+    import mujoco
+    import mujoco.batch
+
+    from equiv_bench.control.batch import load_models
+
+    xml = "<mujoco><worldbody><body><joint name='j' range='-1 1' limited='{}'/><geom size='.1' mass='{}'/></body></worldbody></mujoco>"
+    for limited, how in (("false", "expand"), ("true", "set_models")):
+        models = [mujoco.MjModel.from_xml_string(xml.format(limited, m)) for m in (1.0, 2.0)]
+        assert load_models(mujoco.batch.Batch(models[0], 2, 1), models).startswith(how)

@@ -15,23 +15,93 @@ exactly what the per-sample laws compute with ``mj_forward`` and ``mj_fullM`` on
 only the actuated joints are set; every other coordinate stays at the model's ``qpos0`` and
 rests (a flexible link's design model is evaluated with the beam straight).
 
-Where the plant's own terms are the ones wanted (the compensation of Eq. 25 needs the as-built
-plant's ``Mbar``, ``Cbar``) and the plant has no coordinate other than the actuated joints, the
-runner can hand over the plant batch's own velocity stage, computed at the end of each step of
-a persistent batch at no extra cost (:meth:`BatchContext.plant_dynamics`).
+A law that needs each run's as-built plant terms (the compensation of Eq. 25: ``Mbar``,
+``Cbar``) gets them from a batch of the plants. (A persistent plant batch stepped with
+``stage=mjSTAGE_VEL`` would give them at no extra forward, but its one ``MjData`` per run made
+every step 30-90% dearer than the forward it saves, on the rigid arm at 1,024 runs: measured
+2026-12-14, docs/tolerances.md.)
+
+The batch evaluates a copy of the model with constraints, contacts and sensors switched off
+(none of them enters ``M``, the bias or the passive forces; a fifth of a forward's cost on the
+rigid arm), after checking that the copy gives the model's terms bit for bit at random states;
+a model for which it does not (a fluid model, say) is evaluated as it is.
 """
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 import mujoco
 import mujoco.batch
 import numpy as np
 
 _VEL = mujoco.mjtStage.mjSTAGE_VEL
+#: Switched off in the copy that evaluates the terms: what only constraint rows and sensors need.
+_TERMS_ONLY = (
+    mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    | mujoco.mjtDisableBit.mjDSBL_CONTACT
+    | mujoco.mjtDisableBit.mjDSBL_SENSOR
+    | mujoco.mjtDisableBit.mjDSBL_MIDPHASE
+)
+#: Random states at which the lean copy is checked against the model.
+_CHECK_STATES = 8
+#: Model arrays that only name things (never read by the physics).
+_METADATA = ("name_", "text_", "names", "paths", "numeric_")
+
+
+def _constraint_free(model: mujoco.MjModel) -> bool:
+    """Whether no step of ``model`` can ever have a constraint row (so the solver, and ``stat``, are never used).
+
+    Conservative: no equality, limit, friction loss, flex or contact pair, and no two geoms
+    of different bodies whose ``contype``/``conaffinity`` let them collide.
+    """
+    off = model.opt.disableflags
+    if off & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT:
+        return True
+    if model.neq or model.npair or model.nflex or model.jnt_limited.any() or model.tendon_limited.any():
+        return False
+    if (model.dof_frictionloss > 0).any() or (model.tendon_frictionloss > 0).any():
+        return False
+    if off & mujoco.mjtDisableBit.mjDSBL_CONTACT:
+        return True
+    collides = (model.geom_contype[:, None] & model.geom_conaffinity[None, :]) | (model.geom_conaffinity[:, None] & model.geom_contype[None, :])
+    same_body = model.geom_bodyid[:, None] == model.geom_bodyid[None, :]
+    return not (collides.astype(bool) & ~same_body).any()
+
+
+def load_models(batch: mujoco.batch.Batch, models: Sequence[mujoco.MjModel]) -> str:
+    """Run simulation ``i`` of ``batch`` (made on ``models[0]``) on ``models[i]``; say how.
+
+    ``expand``: every model array that differs from ``models[0]`` becomes a per-simulation field
+    holding each model's values, so every simulation runs on an exact copy of its model that
+    shares everything else with the batch's (much faster than ``set_models`` for many models:
+    one model in cache instead of ``nsim``). Used when the models have one layout, every differing
+    array can be expanded, and no constraint can arise (``MjModel.stat``, which cannot be
+    expanded, then never enters the physics). Otherwise ``set_models``, the models themselves.
+    """
+    base = models[0]
+    if len(models) == 1 or all(m is base for m in models):
+        return "one model"
+    names = [f for f in dir(base) if not f.startswith(("_", *_METADATA)) and isinstance(getattr(base, f, None), np.ndarray)]
+    differing: dict[str, np.ndarray] = {}
+    expandable = _constraint_free(base)
+    for name in names:
+        ref = getattr(base, name)
+        values = [getattr(m, name) for m in models]
+        if any(v.shape != ref.shape for v in values):
+            expandable = False
+            break
+        stacked = np.stack(values)
+        if not np.array_equal(stacked, np.broadcast_to(ref, stacked.shape), equal_nan=True):
+            differing[name] = stacked
+    if expandable and all(name in mujoco.batch.MODEL_FIELDS for name in differing):
+        for name, stacked in differing.items():
+            batch.expand(name)[:] = stacked
+        return f"expand ({len(differing)} fields)"
+    batch.set_models(list(models))
+    return "set_models"
 
 
 def dense_index(model: mujoco.MjModel, n: int) -> np.ndarray:
@@ -48,6 +118,34 @@ def dense_index(model: mujoco.MjModel, n: int) -> np.ndarray:
             if j < n:
                 idx[i, j] = idx[j, i] = start + a
     return idx
+
+
+def _terms_of(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, ...]:
+    n = len(q)
+    mujoco.mj_resetData(model, data)
+    data.qpos[:n], data.qvel[:n] = q, qd
+    mujoco.mj_forward(model, data)
+    return data.M.copy(), data.qfrc_bias.copy(), data.qfrc_passive.copy()
+
+
+def terms_model(model: mujoco.MjModel, n: int) -> mujoco.MjModel:
+    """A copy of ``model`` with constraints, contacts and sensors off, if it gives the same ``M``, bias and passive forces.
+
+    Checked bit for bit at :data:`_CHECK_STATES` random states of the ``n`` actuated joints
+    (angles in +-pi, rates of a few rad/s); otherwise ``model`` itself.
+    """
+    lean = copy.copy(model)
+    lean.opt.disableflags |= _TERMS_ONLY
+    if lean.opt.disableflags == model.opt.disableflags:
+        return model
+    rng = np.random.default_rng(0)
+    d_model, d_lean = mujoco.MjData(model), mujoco.MjData(lean)
+    for _ in range(_CHECK_STATES):
+        q, qd = rng.uniform(-np.pi, np.pi, n), rng.normal(0.0, 3.0, n)
+        a, b = _terms_of(model, d_model, q, qd), _terms_of(lean, d_lean, q, qd)
+        if not all(np.array_equal(x, y) for x, y in zip(a, b, strict=True)):
+            return model
+    return lean
 
 
 class BatchDynamics:
@@ -68,11 +166,11 @@ class BatchDynamics:
         per_run = not isinstance(models, mujoco.MjModel)
         first = models[0] if per_run else models  # type: ignore[index]
         self.n, self.nsim = n, nsim
-        self.batch = mujoco.batch.Batch(first, nsim, nthread)
+        self.batch = mujoco.batch.Batch(terms_model(first, n), nsim, nthread)  # per-run models: their fields on it
         if per_run:
             if len(models) != nsim:  # type: ignore[arg-type]
                 raise ValueError(f"{len(models)} models for {nsim} runs")  # type: ignore[arg-type]
-            self.batch.set_models(list(models))  # type: ignore[arg-type]
+            load_models(self.batch, models)  # type: ignore[arg-type]
         self.batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)  # qpos0, at rest: as a new MjData
         self._qpos, self._qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
         self._M, self._bias, self._passive = self.batch.bind("M"), self.batch.bind("qfrc_bias"), self.batch.bind("qfrc_passive")
@@ -94,25 +192,6 @@ class BatchDynamics:
         return M, self._bias[:, :n] - self._passive[:, :n]
 
 
-class PlantDynamics(BatchDynamics):
-    """The plant batch's own ``M`` and ``C``, from the velocity stage it computed at the end of its last step.
-
-    Equal to a :class:`BatchDynamics` of the plants when the plant has no coordinate but the
-    actuated joints (tested); the runner checks that the states it is called with are the
-    plant's own.
-    """
-
-    def __init__(self, plant: mujoco.batch.Batch, model: mujoco.MjModel, n: int) -> None:
-        self.n, self.nsim, self.batch = n, plant.nsim, plant
-        self._qpos, self._qvel = plant.bind("qpos"), plant.bind("qvel")
-        self._M, self._bias, self._passive = plant.bind("M"), plant.bind("qfrc_bias"), plant.bind("qfrc_passive")
-        self._flat = dense_index(model, n).ravel()
-        self._padded = np.zeros((plant.nsim, model.nM + 1))
-
-    def __call__(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self._terms()
-
-
 @dataclass
 class BatchContext:
     """The runs a vectorised law is about to drive: handed to ``Controller.reset_batch``.
@@ -124,10 +203,6 @@ class BatchContext:
     plants: Sequence[mujoco.MjModel]
     n_joints: int
     nthread: int = 1
-    #: Whether the plant batch can give its own terms (no coordinate but the actuated joints; set by the runner).
-    plant_terms_free: bool = False
-    wants_plant_terms: bool = field(default=False, init=False)
-    _plant_batch: Any = field(default=None, init=False, repr=False)
 
     @property
     def nsim(self) -> int:
@@ -139,21 +214,4 @@ class BatchContext:
 
     def plant_dynamics(self) -> BatchDynamics:
         """``M`` and ``C`` of each run's as-built plant at its state (what Eq. 25 calls ``Mbar``, ``Cbar``)."""
-        if not self.plant_terms_free:
-            return self.dynamics(self.plants)
-        self.wants_plant_terms = True
-        return _Deferred(self)  # type: ignore[return-value]
-
-
-class _Deferred:
-    """The plant's own terms, bound once the runner has made the (persistent) plant batch."""
-
-    def __init__(self, context: BatchContext) -> None:
-        self._context = context
-        self._dynamics: PlantDynamics | None = None
-
-    def __call__(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if self._dynamics is None:
-            ctx = self._context
-            self._dynamics = PlantDynamics(ctx._plant_batch, ctx.plants[0], ctx.n_joints)
-        return self._dynamics(q, qd)
+        return self.dynamics(self.plants)

@@ -10,11 +10,8 @@ step ``k`` and the actuator force applied over that step (the force of the step'
 pass; the final row's from a forward at the final state).
 
 Every run must share the time step (the nominal one: a sweep's plants do), so the law sees one
-time ``t`` and one reference for all of them. A law that needs its plant's own ``M`` and ``C``
-(the compensation of Eq. 25) gets them from the plant batch itself when the plant has no
-coordinate but the actuated joints: the batch is then persistent and computes the velocity
-stage at the end of each step, which its next step reuses (MuJoCo's ``mj_step1``/``mj_step2``
-split), so the terms cost nothing extra.
+time ``t`` and one reference for all of them. The runs' models are loaded into the batch as
+per-simulation fields where possible (:func:`~equiv_bench.control.batch.load_models`).
 
 Rows go to ``on_rows`` in blocks (a sweep reduces them to deviations as they come, so memory does
 not grow with the run's length), or are kept and returned whole.
@@ -30,15 +27,16 @@ import mujoco.batch
 import numpy as np
 
 from equiv_bench.control.base import Controller, Target
-from equiv_bench.control.batch import BatchContext
+from equiv_bench.control.batch import BatchContext, load_models
 from equiv_bench.errors import SimulationError
 from equiv_bench.experiment.simulate import _CHECK_EVERY_STEPS
 from equiv_bench.models.timestep import _BAD_WARNINGS, check_healthy, disable_autoreset, warnings_mark
 
 #: Logged rows handed to ``on_rows`` at once.
 BLOCK_ROWS = 512
-_VEL = mujoco.mjtStage.mjSTAGE_VEL.value
-_NONE = mujoco.mjtStage.mjSTAGE_NONE.value
+#: Most memory a span's rollout records into (every substep's state and force, for every run).
+_SPAN_BYTES = 64 * 2**20
+_TIME = int(mujoco.mjtState.mjSTATE_TIME)
 
 
 @dataclass
@@ -58,17 +56,8 @@ class BatchRun:
 
     rows: int
     steps: int
+    models: str  #: how the batch holds the runs' models (:func:`~equiv_bench.control.batch.load_models`)
     block: RowBlock | None = None  #: all rows, when they were kept
-
-
-def plant_terms_free(model: mujoco.MjModel, n: int) -> bool:
-    """Whether the plant batch's own velocity stage gives each run's ``M``, ``C`` at the law's state.
-
-    True when the actuated joints are all the plant has (the law's state is the whole state)
-    and the integrator is split into ``mj_step1``/``mj_step2`` (not RK4, which evaluates the
-    forces at intermediate states).
-    """
-    return model.nq == n and model.nv == n and model.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4
 
 
 def simulate_batch(
@@ -108,18 +97,12 @@ def simulate_batch(
         disable_autoreset(m)
     names = list(names) if names is not None else [f"run {i}" for i in range(nsim)]
     mark = warnings_mark()
-    context = BatchContext(models, n, nthread, plant_terms_free=plant_terms_free(m0, n))
-    controller.reset_batch(context)
-    persistent = context.wants_plant_terms
-    batch = mujoco.batch.Batch(m0, nsim, nthread, persistent)
-    batch.set_models(list(models))
-    context._plant_batch = batch
-    if persistent:  # bound before the first call, so the first forward fills them
-        batch.bind("M"), batch.bind("qfrc_bias"), batch.bind("qfrc_passive")
+    batch = mujoco.batch.Batch(m0, nsim, nthread)
+    loaded = load_models(batch, models)
+    controller.reset_batch(BatchContext(models, n, nthread))
     qpos, qvel, ctrl, clock = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl"), batch.bind("time")
     force = batch.bind("actuator_force")
     q_view, qd_view = qpos[:, :n], qvel[:, :n]
-    stage = _VEL if persistent else _NONE
 
     def call(fn: Callable[..., None], *args: object, **kwargs: object) -> None:
         try:
@@ -133,16 +116,38 @@ def simulate_batch(
     n_steps = round(duration / h)
     n_log = n_steps // log_stride + 2
     keep = on_rows is None
-    cap = n_log if keep else min(block_rows, n_log)
+    cap = n_log if keep else max(min(block_rows, n_log), 1)
     buf = RowBlock(0, np.empty(cap), np.empty((cap, nsim, n)), np.empty((cap, nsim, n)), np.empty((cap, nsim, n)))
     dt = sample_steps * h
+    r = 0  # rows in the buffer
 
-    def flush(rows: int) -> None:
-        if rows and on_rows is not None:
-            on_rows(RowBlock(buf.start, buf.t[:rows], buf.q[:rows], buf.qd[:rows], buf.u[:rows]))
-            buf.start += rows
+    def flush() -> None:
+        nonlocal r
+        if r and on_rows is not None:
+            on_rows(RowBlock(buf.start, buf.t[:r], buf.q[:r], buf.qd[:r], buf.u[:r]))
+            buf.start += r
+            r = 0
 
-    j = r = k = next_sample = next_log = 0  # j: rows logged, r: rows in the buffer
+    def add(t: np.ndarray, q: np.ndarray, qd: np.ndarray, u: np.ndarray) -> None:
+        """Rows ``(c,)``, ``(c, nsim, n)``..., through the buffer."""
+        nonlocal r
+        done = 0
+        while done < len(t):
+            if r == cap:
+                flush()
+            c = min(cap - r, len(t) - done)
+            buf.t[r : r + c], buf.q[r : r + c], buf.qd[r : r + c], buf.u[r : r + c] = (
+                t[done : done + c], q[done : done + c], qd[done : done + c], u[done : done + c],
+            )  # fmt: skip
+            r += c
+            done += c
+
+    # A span runs to the next sample instant in one call; its rows come from the rollout's records
+    # (the state after each substep, the force of each substep's forward pass).
+    span_max = max(1, _SPAN_BYTES // (8 * nsim * (m0.nq + m0.nv + m0.nu + 1)))
+    records: dict[int, dict[str | int, np.ndarray]] = {}
+    warned = 0
+    k = next_sample = 0
     next_check = _CHECK_EVERY_STEPS
     while True:
         if k == next_sample:
@@ -151,36 +156,59 @@ def simulate_batch(
             next_sample += sample_steps
             if constant_after is not None and t >= constant_after:
                 next_sample = n_steps + 1  # held from here to the end
-        if k == next_log or k == n_steps:
-            buf.t[r] = clock[0]
-            buf.q[r] = q_view
-            buf.qd[r] = qd_view
-            if k < n_steps:
-                call(batch.step, nstep=1, stage=stage)  # its forward pass computes the force at state k
-            else:
-                call(batch.forward)
-            buf.u[r] = force[:, :n]
-            j += 1
-            r += 1
-            if k == n_steps:
-                break
-            if r == cap and not keep:
-                flush(r)
-                r = 0
-            if k >= next_check:
-                _check(batch, models, names, where, mark)
-                next_check = k + _CHECK_EVERY_STEPS
-            next_log += log_stride
-            k += 1
+        if k == n_steps:  # the final row: the force of a forward at the final state
+            t_k, q_k, qd_k = clock[:1].copy(), q_view[None].copy(), qd_view[None].copy()
+            call(batch.forward)
+            add(t_k, q_k, qd_k, force[None, :, :n])
+            break
+        stop = min(next_sample, n_steps, k + span_max)
+        first = -(-k // log_stride) * log_stride  # the first logged step at or after k
+        if first >= stop:  # no row in the span
+            call(batch.step, nstep=stop - k)
+        elif stop == k + 1:  # one step, whose row is k
+            t_k, q_k, qd_k = clock[:1].copy(), q_view[None].copy(), qd_view[None].copy()
+            call(batch.step, nstep=1)  # its forward pass computes the force at state k
+            add(t_k, q_k, qd_k, force[None, :, :n])
         else:
-            stop = min(next_sample, next_log, n_steps)
-            call(batch.step, nstep=stop - k, stage=stage)
-            k = stop
+            m = stop - k
+            rows = np.arange(first, stop, log_stride) - k  # offsets of the span's rows
+            now = (clock[:1].copy(), q_view[None].copy(), qd_view[None].copy()) if rows[0] == 0 else None
+            rec = records.get(m)
+            if rec is None:
+                rec = records[m] = {
+                    _TIME: np.empty((nsim, m, 1)), "qpos": np.empty((nsim, m, m0.nq)),
+                    "qvel": np.empty((nsim, m, m0.nv)), "actuator_force": np.empty((nsim, m, m0.nu)),
+                }  # fmt: skip
+            call(batch.rollout, m, record=tuple(rec), out=rec)
+            warned = _check_rollout(batch, models, names, where, mark, warned)
+            later = rows[rows > 0] - 1  # rows after k: the state after substep (row - 1)
+            t_r = rec[_TIME][0, later, 0]
+            q_r = rec["qpos"][:, later, :n].transpose(1, 0, 2)
+            qd_r = rec["qvel"][:, later, :n].transpose(1, 0, 2)
+            if now is not None:
+                t_r, q_r, qd_r = np.concatenate([now[0], t_r]), np.concatenate([now[1], q_r]), np.concatenate([now[2], qd_r])
+            add(t_r, q_r, qd_r, rec["actuator_force"][:, rows, :n].transpose(1, 0, 2))
+        k = stop
+        if k >= next_check:
+            _check(batch, models, names, where, mark)
+            next_check = k + _CHECK_EVERY_STEPS
     _check(batch, models, names, where, mark)
+    rows_logged = buf.start + r
     if keep:
-        return BatchRun(j, n_steps, RowBlock(0, buf.t[:j], buf.q[:j], buf.qd[:j], buf.u[:j]))
-    flush(r)
-    return BatchRun(j, n_steps)
+        return BatchRun(rows_logged, n_steps, loaded, RowBlock(0, buf.t[:r], buf.q[:r], buf.qd[:r], buf.u[:r]))
+    flush()
+    return BatchRun(rows_logged, n_steps, loaded)
+
+
+def _check_rollout(batch: mujoco.batch.Batch, models: Sequence[mujoco.MjModel], names: Sequence[str], where: str, mark: int, before: int) -> int:
+    """After a rollout: a run that warned stopped stepping there (``Batch.rollout``), unlike the per-sample loop; say so."""
+    total = int(batch.warning[:, :, 1].sum())
+    if total == before:
+        return total
+    _check(batch, models, names, where, mark)  # a divergence: its own message
+    i = int(np.argmax(batch.warning[:, :, 1].sum(axis=1) > 0))
+    kinds = [mujoco.mjtWarning(w).name for w in range(batch.warning.shape[1]) if batch.warning[i, w, 1] > 0]
+    raise SimulationError(f"{where}: {names[i]}: MuJoCo warned ({', '.join(kinds)}); a batched run stops at a warning, so it cannot go on")
 
 
 def _check(batch: mujoco.batch.Batch, models: Sequence[mujoco.MjModel], names: Sequence[str], where: str, mark: int) -> None:
