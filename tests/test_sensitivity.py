@@ -179,3 +179,23 @@ def test_equivalent_systems_have_the_same_nondimensional_sensitivities(short: Ex
         m = moon.row(r.parameter)
         assert m.step == r.step
         np.testing.assert_allclose(m.normalised, r.normalised, rtol=0, atol=1e-9)
+
+
+def test_cli_adds_sobol_indices(short: Experiment, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--sobol N: the global method over the file's tolerance ranges, with its run count and confidences, in the same folder."""
+    path = trimmed_yaml(
+        tmp_path,
+        duration={"tau": 1.0},
+        tolerances={"system": "system2", "samples": 10, "seed": 2, "parameters": {"m2": {"relative": 0.01}, "l1": {"absolute": "1 mm"}}},
+    )
+    argv = ["sensitivity", str(path), "--results", str(tmp_path / "r"), "--executor", "serial", "--no-progress", "--sobol", "4", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["sobol"]["runs"] == 4 * (2 + 2) and out["sobol"]["base_samples"] == 4
+    assert {r["parameter"] for r in out["sobol"]["indices"]} == {"m2", "l1"}
+    assert all("ST_conf" in r for r in out["sobol"]["indices"])
+    run_dir = Path(out["run_dir"])
+    assert (run_dir / "sobol.csv").exists() and (run_dir / "sobol.png").stat().st_size > 0
+    assert json.loads((run_dir / "sensitivity.json").read_text())["sobol"]["runs"] == 16
+    assert main([*argv[:-3], "--sobol", "6"]) == 2
+    assert "power of 2" in capsys.readouterr().err

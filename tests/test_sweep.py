@@ -45,12 +45,25 @@ def short(folder: Path) -> Experiment:
     return load_experiment(trimmed_yaml(folder, duration={"tau": 1.5}, tolerance=1e-4))
 
 
-def test_200_samples_identical_on_every_executor(short: Experiment) -> None:
-    """Must-show: a 200-sample sweep gives identical arrays on serial, the local default, a process pool and dask."""
+@pytest.fixture(scope="module")
+def short_sliding(folder: Path) -> Experiment:
+    """The sliding-mode tolerance experiment (a vectorised law on the batch) cut to tau = 1.5."""
+    sub = folder / "sliding"
+    sub.mkdir(exist_ok=True)
+    return load_experiment(trimmed_yaml(sub, "rigid_arm_sliding_mode_tolerances.yaml", duration={"tau": 1.5}, tolerance=1e-4))
+
+
+@pytest.mark.parametrize("which", ["pd", pytest.param("sliding_mode", marks=pytest.mark.slow)])
+def test_200_samples_identical_on_every_executor(short: Experiment, short_sliding: Experiment, which: str) -> None:
+    """Must-show: a 200-sample sweep gives identical arrays on serial, the local default, a process pool, dask at a
+    scheduler and dask with no scheduler (a local cluster): for the native PD path and a vectorised law."""
     distributed = pytest.importorskip("distributed")
-    results = {kind: sweep(short, executor=kind, progress=False) for kind in ("serial", "local", "process")}
+    exp = short if which == "pd" else short_sliding
+    results = {kind: sweep(exp, samples=200, executor=kind, progress=False) for kind in ("serial", "local", "process")}
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        results["dask"] = sweep(short, executor="dask", scheduler=cluster.scheduler_address, progress=False)
+        results["dask"] = sweep(exp, samples=200, executor="dask", scheduler=cluster.scheduler_address, progress=False)
+    if which == "sliding_mode":
+        results["dask, local cluster"] = sweep(exp, samples=200, executor="dask", progress=False)
     ref = results["serial"]
     assert len(ref.deviation) == 200
     assert 0 < ref.yield_fraction < 1
@@ -58,10 +71,14 @@ def test_200_samples_identical_on_every_executor(short: Experiment) -> None:
         assert np.array_equal(r.values, ref.values), kind
         assert np.array_equal(r.deviation, ref.deviation), kind
         assert np.array_equal(r.per_joint, ref.per_joint), kind
+        for c in ("q", "qd", "torque"):
+            assert np.array_equal(r.channels[c], ref.channels[c]), (kind, c)
         assert r.nominal_deviation == ref.nominal_deviation
     assert results["dask"].executor.startswith("dask")
-    assert results["local"].executor.startswith("local")
-    assert ref.path.startswith("native PD")
+    assert results["local"].executor.startswith("local: this process, mujoco.batch")
+    assert ref.path == (NATIVE if which == "pd" else BATCH)
+    if which == "sliding_mode":
+        assert results["dask, local cluster"].executor.startswith("dask: local cluster")
 
 
 def test_any_executor_instance_works(short: Experiment) -> None:
@@ -221,3 +238,14 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert "--scheduler" in err and "--executor dask" in err
     err = _sweep_error(tmp_path, capsys, ("--samples", "0"))
     assert "--samples" in err
+
+
+def test_batched_runs_travel_as_whole_batches() -> None:
+    """Local: up to BATCH_CHUNK runs in one batch on every thread (a sensitivity analysis is one batch); pools: batches per worker."""
+    from equiv_bench.tolerances.executors import BATCH_CHUNK, open_executor
+
+    with open_executor("local", threaded=True) as plan:
+        assert plan.chunk_sizes(35, threaded=True) == [35]
+        assert plan.chunk_sizes(2500, threaded=True) == [BATCH_CHUNK, BATCH_CHUNK, 2500 - 2 * BATCH_CHUNK]
+    with open_executor("serial", threaded=True) as plan:
+        assert plan.chunk_sizes(35, threaded=True) == [9, 9, 9, 8]

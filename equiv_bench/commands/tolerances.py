@@ -1,4 +1,5 @@
-"""``sensitivity`` and ``sweep``: what each pi group does to the trajectory, and what manufacturing tolerances do to the yield."""
+"""``sensitivity``, ``sweep`` and ``allocate``: what each pi group does to the trajectory, what manufacturing
+tolerances do to the yield, and which tolerances buy a target yield."""
 
 from __future__ import annotations
 
@@ -42,6 +43,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="RAD",
         help="joint-angle error budget for the allowed tolerances (default: the experiment's tolerance)",
     )
+    p.add_argument(
+        "--sobol",
+        type=int,
+        metavar="N",
+        help="also Sobol indices of the sweep metric over the file's tolerance ranges, from N (P + 2) runs (N a power of 2)",
+    )
+    p.add_argument("--seed", type=int, metavar="S", help="seed of the Sobol sequence (default: tolerances.seed)")
     _executor_options(p)
     p.set_defaults(func=cmd_sensitivity)
 
@@ -51,13 +59,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: tolerances.seed)")
     _executor_options(p)
     p.set_defaults(func=cmd_sweep)
+    register_allocate(sub)
+
+
+def register_allocate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("allocate", help="manufacturing tolerances that meet a target yield at least cost, verified by a fresh sweep")
+    p.add_argument("experiment", type=Path)
+    p.add_argument("--yield", dest="target", type=float, default=0.95, metavar="Y", help="target yield (default 0.95)")
+    p.add_argument("--budget", type=float, metavar="RAD", help="deviation budget (default: the experiment's tolerance)")
+    p.add_argument("--samples", type=int, default=1000, metavar="N", help="arms in each verifying sweep (default 1000)")
+    p.add_argument("--seed", type=int, metavar="S", help="seed of the verifying sweeps, plus 1 (default: tolerances.seed)")
+    p.add_argument("--rounds", type=int, default=3, metavar="R", help="most verifying sweeps (default 3)")
+    _executor_options(p)
+    p.set_defaults(func=cmd_allocate)
 
 
 def _check_scheduler(args: argparse.Namespace) -> None:
+    """Arguments checked before any work: ``--scheduler`` only with dask, a writable ``--results``."""
     from equiv_bench.errors import InputError
+    from equiv_bench.output.report import check_results_root
 
     if args.executor != "dask" and args.scheduler:
         raise InputError("<argument>", "--scheduler", args.scheduler, "no --scheduler unless --executor dask")
+    check_results_root(args.results)
 
 
 def _fmt(x: float | None, spec: str = ".3g") -> str:
@@ -71,12 +95,24 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
 
     _check_scheduler(args)
     exp = load_experiment(args.experiment)
+    if args.sobol is not None and exp.tolerances is None:
+        from equiv_bench.errors import InputError
+
+        raise InputError(exp.source, "tolerances", None, "a tolerances: section for --sobol (its parameters are the ranges)")
     result = sensitivity(
         exp, system=args.system, budget=args.budget, executor=args.executor, scheduler=args.scheduler, progress=not args.no_progress
     )
-    folder = write_sensitivity(result, args.results)
+    global_ = None
+    if args.sobol is not None:
+        from equiv_bench.tolerances.sobol import sobol
+
+        global_ = sobol(exp, args.sobol, seed=args.seed, executor=args.executor, scheduler=args.scheduler, progress=not args.no_progress)
+    folder = write_sensitivity(result, args.results, global_)
     if args.json:
-        print(json.dumps({"run_dir": str(folder), "ranking": result.to_dict()["ranking"], "skipped": result.skipped}))
+        out = {"run_dir": str(folder), "ranking": result.to_dict()["ranking"], "skipped": result.skipped}
+        if global_ is not None:
+            out["sobol"] = global_.to_dict()
+        print(json.dumps(out))
         return 0
     print(f"{exp.name}: sensitivity of q_hat to the pi groups of {result.label} ({result.runs} runs, {result.path}, {result.executor})")
     print(f"  budget {result.budget:g} rad; S = max |X_j| |Pi_j| (rad per 100% change); allowed = budget / S (parameter alone)")
@@ -90,6 +126,13 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
         )
     if result.skipped:
         print("  not analysed: " + "; ".join(f"{s['parameter']} ({s['reason']})" for s in result.skipped))
+    if global_ is not None:
+        print(
+            f"  Sobol indices of the sweep metric over the tolerance ranges: {global_.runs} runs (N = {global_.base_samples}, "
+            f"{global_.wall_seconds:.1f} s); +- the {100 * 0.95:.0f}% bootstrap half-width"
+        )
+        for row in global_.table():
+            print(f"    {row['parameter']:<10} S1 {row['S1']:7.3f} +- {row['S1_conf']:.3f}   ST {row['ST']:7.3f} +- {row['ST_conf']:.3f}")
     print(f"  written: {folder}")
     return 0
 
@@ -129,3 +172,50 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     )
     print(f"  written: {folder}")
     return 0
+
+
+def cmd_allocate(args: argparse.Namespace) -> int:
+    from equiv_bench.tolerances.allocate import allocate, write_allocation
+
+    _check_scheduler(args)
+    exp = load_experiment(args.experiment)
+    result = allocate(
+        exp,
+        target=args.target,
+        budget=args.budget,
+        samples=args.samples,
+        seed=args.seed,
+        rounds=args.rounds,
+        executor=args.executor,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+    )
+    folder = write_allocation(result, args.results)
+    d = result.to_dict()
+    if args.json:
+        print(
+            json.dumps(
+                {"run_dir": str(folder)}
+                | {k: d[k] for k in ("target_yield", "budget_rad", "allocation", "total_cost", "verification", "met")}
+            )
+        )
+        return 0
+    print(f"{exp.name}: tolerances for yield {result.target:g} within {result.budget:g} rad (cost = sum c log2(file width / width))")
+    print(f"  {'parameter':<10} {'file width':>14} {'allocated':>14} {'tightened':>9} {'cost':>6}")
+    for row in d["allocation"]:
+        unit = "" if row["width_kind"] == "relative" else " " + row["width_kind"].removeprefix("absolute (").removesuffix(")")
+        rel = "rel" if row["width_kind"] == "relative" else ""
+        print(
+            f"  {row['parameter']:<10} {row['file_width']:>10.4g}{unit or ' ' + rel:>4} {row['allocated_width']:>10.4g}{unit or ' ' + rel:>4} "
+            f"{row['tightened_by']:>8.2f}x {row['cost']:>6.2f}"
+        )
+    print(f"  predicted yield (first-order surrogate) {d['surrogate']['predicted_yield']:.3f}; total cost {result.cost:.2f}")
+    for v in d["verification"]:
+        lo, hi = v["interval"]
+        within = "target within" if v["target_within_interval"] else "target outside"
+        print(
+            f"  verifying sweep {v['round']}: {v['samples']} arms (seed {v['seed']}): yield {v['yield']:.3f}, "
+            f"{100 * v['confidence_level']:.0f}% interval [{lo:.3f}, {hi:.3f}] ({within}; {v['wall_seconds']:.0f} s)"
+        )
+    print(f"  {'met' if result.met else 'NOT met'}; written: {folder}")
+    return 0 if result.met else 1

@@ -87,6 +87,9 @@ class Tolerances(_Strict):
     samples: int = Field(default=200, ge=1)
     seed: int = 0
     parameters: dict[str, ToleranceSpec]
+    costs: dict[str, float] = Field(default_factory=dict)
+    """For ``equiv-bench allocate``: the cost of halving a parameter's tolerance, relative to the
+    others' (a parameter not named costs 1)."""
 
 
 class Duration(_Strict):

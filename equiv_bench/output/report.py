@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import platform
 import shutil
 import time
@@ -21,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from equiv_bench.errors import OutputExistsError
+from equiv_bench.errors import InputError, OutputExistsError
 from equiv_bench.experiment.runner import LABELS, RunResult, native_pd_reason
 from equiv_bench.similitude.pi_groups import pi_groups
 from equiv_bench.similitude.units import format_si
@@ -125,12 +126,26 @@ def report_dict(result: RunResult) -> dict[str, Any]:
     }
 
 
+def check_results_root(results_root: Path) -> None:
+    """InputError (``--results``) unless ``results_root`` is, or can be made, a writable folder; checked before long work."""
+    try:
+        results_root.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError("<argument>", "--results", str(results_root), f"a folder results can be written to ({exc.strerror})") from None
+    if not os.access(results_root, os.W_OK):
+        raise InputError("<argument>", "--results", str(results_root), "a folder results can be written to (not writable)")
+
+
 def new_run_dir(results_root: Path, experiment: str, prefix: str = "") -> tuple[Path, Path]:
     """``(temporary dir, final dir)`` for a new run; the final name is never reused.
 
     ``prefix`` starts the run id (``sensitivity-``, ``sweep-``)."""
     parent = results_root / experiment
-    parent.mkdir(parents=True, exist_ok=True)
+    check_results_root(results_root)
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError("<argument>", "--results", str(results_root), f"a folder results can be written to ({exc.strerror})") from None
     stamp = prefix + time.strftime("%Y%m%d-%H%M%S")
     for i in range(1000):
         run_id = stamp if i == 0 else f"{stamp}-{i}"

@@ -217,8 +217,12 @@ def sensitivity(
     scheduler: str | None = None,
     step: float = STEP,
     progress: bool = True,
+    parameters: list[str] | None = None,
 ) -> SensitivityResult:
-    """Sensitivities of ``q_hat`` to every pi group of ``system``'s as-built plant, ranked."""
+    """Sensitivities of ``q_hat`` to every pi group of ``system``'s as-built plant, ranked.
+
+    ``parameters``: analyse only these (default: every parameter of the plant).
+    """
     if system not in LABELS:
         raise InputError("<argument>", "--system", system, "system1 or system2")
     if budget is not None and not budget > 0:
@@ -234,6 +238,8 @@ def sensitivity(
     candidates: list[tuple[str, str, float, System, System]] = []
     roles: dict[str, str] = {}
     for name, q in plant.parameters.items():
+        if parameters is not None and name not in parameters:
+            continue
         if name == "Omega":
             skipped.append({"parameter": name, "reason": "Omega: the time scale of the nondimensionalisation, not a property of the plant"})
             continue
@@ -390,12 +396,19 @@ def write_plots(result: SensitivityResult, folder: Path) -> list[Path]:
     return paths
 
 
-def write_sensitivity(result: SensitivityResult, results_root: Path) -> Path:
-    """``results/<experiment>/sensitivity-<run-id>/``: json, ranked csv, npz of X, plots (written whole, then renamed)."""
+def write_sensitivity(result: SensitivityResult, results_root: Path, sobol: Any = None) -> Path:
+    """``results/<experiment>/sensitivity-<run-id>/``: json, ranked csv, npz of X, plots (written whole, then renamed);
+    with ``sobol`` (a :class:`~equiv_bench.tolerances.sobol.SobolResult`) its indices too."""
     from equiv_bench.output.report import staged_run_dir
 
     with staged_run_dir(results_root, result.experiment.name, prefix="sensitivity-") as (tmp, final):
-        (tmp / "sensitivity.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+        data = result.to_dict()
+        if sobol is not None:
+            from equiv_bench.tolerances.sobol import write_sobol
+
+            data["sobol"] = sobol.to_dict()
+            write_sobol(sobol, tmp)
+        (tmp / "sensitivity.json").write_text(json.dumps(data, indent=2) + "\n")
         write_csv(result, tmp / "sensitivity.csv")
         np.savez_compressed(
             tmp / "sensitivity.npz",

@@ -1,0 +1,342 @@
+"""Tolerance allocation: the manufacturing tolerances that meet a target yield at least cost.
+
+Given the deviation budget ``b`` (rad, default the experiment's ``tolerance``) and a target
+yield ``Y*`` (the fraction of as-built arms whose sweep metric is ``<= b``), find a width
+``w_j`` for every toleranced parameter (its distribution and kind as written in the file) with
+
+    cost = sum_j c_j log2(w0_j / w_j)      minimal,   subject to   yield(w) >= Y*,   w_j <= w0_j
+
+``w0_j`` is the file's width (what the shop makes at base cost, so never widened) and ``c_j``
+the cost of halving parameter ``j``'s tolerance (``tolerances.costs``, 1 if not given): each
+halving costs its parameter's ``c_j``, a common model of machining cost that grows as a
+tolerance tightens.
+
+1. **Surrogate.** The sensitivity of the trajectory to each toleranced parameter (Sec. IV.A,
+   :func:`equiv_bench.tolerances.sensitivity.sensitivity`, one batch) gives, to first order,
+   ``q_hat(sample) - q_hat(other) = d0(tau) + sum_j A_j(tau) e_j`` with ``e_j`` the relative
+   change of ``p_j`` and ``d0`` the undrawn plant's difference. The yield of widths ``w`` is
+   estimated on it from :data:`SURROGATE_DRAWS` fixed draws (common random numbers, so two
+   candidate widths are compared on the same arms).
+2. **Greedy.** From the file's widths, repeatedly tighten by a factor ``2^(-1/4)`` the parameter
+   with the largest predicted yield gained per cost (ties: the most sensitive, largest
+   ``S_j w_j``), until the predicted yield reaches ``Y*``; then loosen back, most expensive
+   first, whatever keeps it there.
+3. **Verification.** A fresh sweep (new seed, ``--samples`` arms) at the allocated widths
+   measures the yield, with its Clopper-Pearson interval at 95%. When ``Y*`` is outside it
+   (the surrogate is first order), the widths are scaled together by ``b / D_(Y*)`` (``D``
+   the sweep's deviations: a deviation scales with the widths to first order) and verified
+   again by another fresh sweep, at most ``--rounds`` times in all.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from equiv_bench.errors import InputError
+from equiv_bench.experiment.files import Experiment
+from equiv_bench.experiment.runner import prepare
+from equiv_bench.tolerances.runs import reference_of
+from equiv_bench.tolerances.sensitivity import sensitivity
+from equiv_bench.tolerances.sweep import ParameterTolerance, SweepResult, sweep, tolerance_specs
+
+STEP = 2 ** (-1 / 4)  #: one tightening: the width times this (a quarter of a halving)
+SURROGATE_DRAWS = 4000
+SURROGATE_ROWS = 2000  #: most tau rows the surrogate evaluates (every k-th, and each sensitivity's peak)
+MAX_STEPS = 400
+CONFIDENCE = 0.95
+
+
+def clopper_pearson(k: int, n: int, level: float = CONFIDENCE) -> tuple[float, float]:
+    """The exact binomial interval of ``k`` successes in ``n``."""
+    from scipy.stats import beta
+
+    a = (1 - level) / 2
+    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
+    return lo, hi
+
+
+@dataclass
+class Surrogate:
+    """``dev(e) = max |d0 + A e|`` over the kept rows, for relative changes ``e``."""
+
+    A: np.ndarray  #: (P, R) d q_hat / d ln p_j on the kept rows and joints
+    d0: np.ndarray  #: (R,)
+    shapes: np.ndarray  #: (M, P) fixed standard draws: uniform(-1, 1) or normal(0, 1)
+    scale: np.ndarray  #: (P,) relative change per unit width (1 for relative widths, 1 / |p_j| for absolute)
+    S: np.ndarray  #: (P,) max |A_j|: rad per 100% change
+
+    def deviations(self, widths: np.ndarray) -> np.ndarray:
+        e = self.shapes * (widths * self.scale)
+        return np.max(np.abs(self.d0 + e @ self.A), axis=1)
+
+    def yield_of(self, widths: np.ndarray, budget: float) -> float:
+        return float(np.mean(self.deviations(widths) <= budget))
+
+
+@dataclass
+class Round:
+    widths: np.ndarray
+    seed: int
+    result: SweepResult
+    interval: tuple[float, float]
+
+    @property
+    def measured(self) -> float:
+        return self.result.yield_fraction
+
+
+@dataclass
+class Allocation:
+    experiment: Experiment
+    target: float
+    budget: float
+    parameters: list[ParameterTolerance]
+    costs: np.ndarray
+    file_widths: np.ndarray
+    widths: np.ndarray  #: the allocated widths (the last round's)
+    predicted: float  #: the surrogate's yield at the greedy's widths
+    steps: list[dict[str, Any]]
+    rounds: list[Round]
+    sensitivity_runs: int
+    created: str = field(default_factory=lambda: time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+
+    @property
+    def final(self) -> Round:
+        return self.rounds[-1]
+
+    @property
+    def met(self) -> bool:
+        lo, hi = self.final.interval
+        return lo <= self.target <= hi or self.final.measured >= self.target
+
+    @property
+    def cost(self) -> float:
+        return float(np.sum(self.costs * np.log2(self.file_widths / self.widths)))
+
+    def tolerances_section(self) -> dict[str, Any]:
+        """The allocated ``tolerances:`` section, in the file's own form (SI units for absolute widths)."""
+        params = {}
+        for p, w in zip(self.parameters, self.widths, strict=True):
+            entry: dict[str, Any] = {"distribution": p.distribution}
+            if p.relative:
+                entry["relative"] = float(f"{w:.4g}")
+            else:
+                entry["absolute"] = f"{w:.4g} {p.unit}".strip()
+            params[p.name] = entry
+        tol = self.experiment.tolerances
+        assert tol is not None
+        return {"system": tol.system, "samples": self.final.result.deviation.size, "seed": self.final.seed, "parameters": params}
+
+    def to_dict(self) -> dict[str, Any]:
+        rows = []
+        for j, p in enumerate(self.parameters):
+            rows.append(
+                {
+                    "parameter": p.name,
+                    "distribution": p.distribution,
+                    "width_kind": "relative" if p.relative else f"absolute ({p.unit})",
+                    "file_width": float(self.file_widths[j]),
+                    "allocated_width": float(self.widths[j]),
+                    "tightened_by": float(self.file_widths[j] / self.widths[j]),
+                    "cost_per_halving": float(self.costs[j]),
+                    "cost": float(self.costs[j] * math.log2(self.file_widths[j] / self.widths[j])),
+                }
+            )
+        return {
+            "experiment": self.experiment.name,
+            "source": self.experiment.source,
+            "target_yield": self.target,
+            "budget_rad": self.budget,
+            "metric": "max over tau and joints of |q_hat(sample) - q_hat(other system)| (the sweep's)",
+            "cost_model": "sum_j c_j log2(file width_j / width_j); c_j from tolerances.costs (default 1); no width above the file's",
+            "allocation": rows,
+            "total_cost": self.cost,
+            "surrogate": {
+                "method": "first-order trajectory sensitivities (Sec. IV.A), Monte Carlo on fixed draws",
+                "draws": SURROGATE_DRAWS,
+                "predicted_yield": self.predicted,
+                "sensitivity_runs": self.sensitivity_runs,
+            },
+            "greedy_steps": self.steps,
+            "verification": [
+                {
+                    "round": i + 1,
+                    "widths": {p.name: float(w) for p, w in zip(self.parameters, r.widths, strict=True)},
+                    "samples": int(r.result.deviation.size),
+                    "seed": r.seed,
+                    "yield": r.measured,
+                    "interval": list(r.interval),
+                    "confidence_level": CONFIDENCE,
+                    "target_within_interval": r.interval[0] <= self.target <= r.interval[1],
+                    "wall_seconds": r.result.wall_seconds,
+                    "path": r.result.path,
+                    "executor": r.result.executor,
+                }
+                for i, r in enumerate(self.rounds)
+            ],
+            "met": self.met,
+            "tolerances": self.tolerances_section(),
+            "created": self.created,
+        }
+
+
+def _costs(exp: Experiment, params: list[ParameterTolerance]) -> np.ndarray:
+    tol = exp.tolerances
+    assert tol is not None
+    names = [p.name for p in params]
+    for name, c in tol.costs.items():
+        if name not in names:
+            raise InputError(exp.source, f"tolerances.costs.{name}", c, f"a toleranced parameter: {', '.join(names)}")
+        if not (c > 0 and math.isfinite(c)):
+            raise InputError(exp.source, f"tolerances.costs.{name}", c, "a cost > 0")
+    return np.array([float(tol.costs.get(n, 1.0)) for n in names])
+
+
+def _with_widths(exp: Experiment, params: list[ParameterTolerance], widths: np.ndarray, seed: int) -> Experiment:
+    tol = exp.tolerances
+    assert tol is not None
+    specs = {}
+    for p, w in zip(params, widths, strict=True):
+        spec = tol.parameters[p.name]
+        if p.relative:
+            specs[p.name] = spec.model_copy(update={"relative": float(w)})
+        else:
+            specs[p.name] = spec.model_copy(update={"absolute": f"{float(w)!r} {p.unit}".strip()})
+    return exp.model_copy(update={"tolerances": tol.model_copy(update={"parameters": specs, "seed": seed})})
+
+
+def surrogate(
+    exp: Experiment, params: list[ParameterTolerance], *, executor: str | Any, scheduler: str | None, progress: bool
+) -> tuple[Surrogate, int]:
+    """The first-order model of the sweep metric from one batch of sensitivity runs."""
+    tol = exp.tolerances
+    assert tol is not None
+    result = sensitivity(
+        exp, system=tol.system, executor=executor, scheduler=scheduler, progress=progress, parameters=[p.name for p in params]
+    )
+    prepared = prepare(exp)
+    ref = reference_of(prepared, tol.system)
+    tau = result.tau
+    other = np.stack([np.interp(tau, ref["tau"], ref["q"][:, j]) for j in range(ref["q"].shape[1])], axis=1)
+    d0 = (result.q - other).ravel()
+    rows = {r.parameter: r.normalised.ravel() for r in result.rows}
+    A = np.stack([rows.get(p.name, np.zeros_like(d0)) for p in params])
+    keep = np.unique(np.concatenate([np.arange(0, A.shape[1], max(1, A.shape[1] // SURROGATE_ROWS)), np.argmax(np.abs(A), axis=1)]))
+    rng = np.random.default_rng(tol.seed)
+    shapes = np.stack(
+        [rng.uniform(-1, 1, SURROGATE_DRAWS) if p.distribution == "uniform" else rng.normal(0, 1, SURROGATE_DRAWS) for p in params], axis=1
+    )
+    scale = np.array([1.0 if p.relative else 1.0 / abs(p.nominal) for p in params])
+    return Surrogate(A[:, keep], d0[keep], shapes, scale, np.max(np.abs(A), axis=1)), result.runs
+
+
+def greedy(
+    model: Surrogate, widths0: np.ndarray, costs: np.ndarray, budget: float, target: float, source: str
+) -> tuple[np.ndarray, float, list[dict[str, Any]]]:
+    """Tighten the best yield per cost (ties: most sensitive) until the predicted yield reaches ``target``; loosen back what is not needed."""
+    w = widths0.copy()
+    y = model.yield_of(w, budget)
+    steps: list[dict[str, Any]] = []
+    while y < target:
+        if len(steps) >= MAX_STEPS:
+            raise InputError(source, "--yield", target, f"a yield reachable by tightening (predicted {y:.3f} after {MAX_STEPS} steps)")
+        gains = []
+        for j in range(len(w)):
+            trial = w.copy()
+            trial[j] *= STEP
+            gains.append((model.yield_of(trial, budget) - y) / (costs[j] * 0.25))
+        gains_a = np.array(gains)
+        best = np.flatnonzero(gains_a == gains_a.max())
+        j = int(best[np.argmax((model.S * w * model.scale)[best])])  # the most sensitive among the best
+        w[j] *= STEP
+        y = model.yield_of(w, budget)
+        steps.append({"tighten": j, "predicted_yield": y})
+    for j in np.argsort(-costs):  # loosen back, most expensive first
+        while w[j] < widths0[j]:
+            trial = w.copy()
+            trial[j] = min(widths0[j], w[j] / STEP)
+            ty = model.yield_of(trial, budget)
+            if ty < target:
+                break
+            w, y = trial, ty
+            steps.append({"loosen": int(j), "predicted_yield": y})
+    return w, y, steps
+
+
+def allocate(
+    exp: Experiment,
+    *,
+    target: float = 0.95,
+    budget: float | None = None,
+    samples: int = 1000,
+    seed: int | None = None,
+    rounds: int = 3,
+    executor: str | Any = "local",
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> Allocation:
+    """Allocate the tolerances of ``exp`` for ``target`` yield within ``budget`` rad, and verify by fresh sweeps."""
+    if not 0 < target < 1:
+        raise InputError("<argument>", "--yield", target, "a target yield strictly between 0 and 1, e.g. 0.95")
+    if budget is not None and not budget > 0:
+        raise InputError("<argument>", "--budget", budget, "a positive deviation budget in rad")
+    if samples < 10:
+        raise InputError("<argument>", "--samples", samples, "at least 10 samples for the verifying sweep")
+    if rounds < 1:
+        raise InputError("<argument>", "--rounds", rounds, "at least 1 verifying sweep")
+    if exp.tolerances is None:
+        raise InputError(
+            exp.source, "tolerances", None, "a tolerances: section (the parameters to allocate, their distributions and widths)"
+        )
+    b = budget if budget is not None else exp.tolerance
+    exp_b = exp.model_copy(update={"tolerance": b})
+    prepared = prepare(exp_b)
+    params = tolerance_specs(exp_b, prepared.sides[exp.tolerances.system].plant)
+    costs = _costs(exp_b, params)
+    widths0 = np.array([p.width for p in params])
+    if np.any(widths0 <= 0):
+        zero = params[int(np.argmax(widths0 <= 0))].name
+        raise InputError(exp.source, f"tolerances.parameters.{zero}", 0, "a width > 0 to allocate from")
+    model, runs = surrogate(exp_b, params, executor=executor, scheduler=scheduler, progress=progress)
+    widths, predicted, steps = greedy(model, widths0, costs, b, target, exp.source)
+    s = (seed if seed is not None else exp.tolerances.seed) + 1  # fresh arms: not the file's draws
+    done: list[Round] = []
+    w = widths
+    for i in range(rounds):
+        result = sweep(_with_widths(exp_b, params, w, s + i), samples=samples, executor=executor, scheduler=scheduler, progress=progress)
+        k = int(result.within.sum())
+        done.append(Round(w.copy(), s + i, result, clopper_pearson(k, samples)))
+        lo, hi = done[-1].interval
+        if lo <= target <= hi or i == rounds - 1:
+            break
+        q = float(np.quantile(result.deviation, target))
+        w = np.minimum(widths0, w * (b / q)) if q > 0 else widths0.copy()
+    return Allocation(exp_b, target, b, params, costs, widths0, done[-1].widths, predicted, steps, done, runs)
+
+
+def write_allocation(result: Allocation, results_root: Path) -> Path:
+    """``results/<experiment>/allocate-<run-id>/``: allocation.json, tolerances.yaml, the verifying sweep's samples and histogram."""
+    import json
+
+    import yaml
+
+    from equiv_bench.output.report import staged_run_dir
+    from equiv_bench.tolerances.sweep import write_histogram, write_samples_csv
+
+    with staged_run_dir(results_root, result.experiment.name, prefix="allocate-") as (tmp, final):
+        (tmp / "allocation.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+        (tmp / "tolerances.yaml").write_text(
+            f"# allocated for yield {result.target:g} within {result.budget:g} rad (equiv-bench allocate)\n"
+            + yaml.safe_dump({"tolerances": result.tolerances_section()}, sort_keys=False)
+        )
+        write_samples_csv(result.final.result, tmp / "samples.csv")
+        (tmp / "summary.json").write_text(json.dumps(result.final.result.summary(), indent=2) + "\n")
+        write_histogram(result.final.result, tmp / "histogram.png")
+    return final
