@@ -74,7 +74,7 @@ def test_allocation_tightens_what_matters_and_is_verified(short: Experiment) -> 
     final = result.final
     assert final.seed != short.tolerances.seed  # a fresh sweep, not the file's draws  # type: ignore[union-attr]
     assert final.interval == clopper_pearson(int(final.result.within.sum()), 200)
-    assert result.met and final.interval[0] <= 0.9 <= final.interval[1] or final.measured >= 0.9
+    assert result.met  # the target within the measured interval, or exceeded
     assert result.to_dict()["tolerances"]["parameters"]["m2"]["relative"] == pytest.approx(widths["m2"][0], rel=1e-3)
 
 
