@@ -22,6 +22,11 @@ central one (curvature too large for the step). Runs whose ``q_hat`` change is b
 are taken as insensitive (no refinement): visual-only groups (``r1``, ``r2``) and inertias about
 axes the planar arm never turns about (``J_xx``, ``J_zz``) give ``X = 0`` exactly.
 
+Every run (the unperturbed plant and each ``+-delta`` plant; then the refined pairs, if any) goes
+to the executor at once (:func:`equiv_bench.tolerances.runs.run_plants`): with the local executor
+and a batched law, all of them are one ``mujoco.batch``. The global counterpart over the file's
+tolerance ranges is :mod:`equiv_bench.tolerances.sobol` (``--sobol N``).
+
 Not analysed: derived quantities (``k1``, ``rho``, ``m``: not parameters), ``Omega`` (the time
 scale of the nondimensionalisation, not a property of the plant) and parameters whose value is 0
 (``Pi = 0``: no relative step, no relative tolerance). Parameters that set a base variable
