@@ -243,9 +243,9 @@ def greedy(
     """Tighten the best yield per cost (ties: most sensitive) until the predicted yield reaches ``target``; loosen back what is not needed."""
     w = widths0.copy()
     y = model.yield_of(w, budget)
-    steps: list[dict[str, Any]] = []
+    steps: list[dict[str, Any]] = [{"start": "the file's widths", "predicted_yield": y}]
     while y < target:
-        if len(steps) >= MAX_STEPS:
+        if len(steps) > MAX_STEPS:
             raise InputError(source, "--yield", target, f"a yield reachable by tightening (predicted {y:.3f} after {MAX_STEPS} steps)")
         gains = []
         for j in range(len(w)):
@@ -306,6 +306,10 @@ def allocate(
         raise InputError(exp.source, f"tolerances.parameters.{zero}", 0, "a width > 0 to allocate from")
     model, runs = surrogate(exp_b, params, executor=executor, scheduler=scheduler, progress=progress)
     widths, predicted, steps = greedy(model, widths0, costs, b, target, exp.source)
+    for step in steps:  # parameters by name in the record
+        for key in ("tighten", "loosen"):
+            if key in step:
+                step[key] = params[step[key]].name
     s = (seed if seed is not None else exp.tolerances.seed) + 1  # fresh arms: not the file's draws
     done: list[Round] = []
     w = widths
