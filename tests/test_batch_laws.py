@@ -87,9 +87,9 @@ def _experiment(folder: Path, name: str, *, tau_max: bool = True) -> tuple[Prepa
 
 
 def _plants(prepared: Prepared, label: str) -> tuple[System, ...]:
-    """The side's plant and two as-built variants of its first two varying parameters (different models in one batch)."""
+    """The side's plant and two as-built variants of three of its parameters (different models in one batch; g an option)."""
     side = prepared.sides[label]
-    names = [n for n in ("m2", "l1", "Ih1", "E", "rho_v") if n in side.plant.parameters][:2]
+    names = [n for n in ("m2", "l1", "g", "Ih1", "E", "rho_v") if n in side.plant.parameters][:3]
     return (
         side.plant,
         *tuple(as_built(side.plant, side.nominal, {n: side.plant.value(n) * (1 + f) for n in names}) for f in (0.01, -0.02)),

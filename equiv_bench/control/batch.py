@@ -71,10 +71,14 @@ def _constraint_free(model: mujoco.MjModel) -> bool:
     return not (collides.astype(bool) & ~same_body).any()
 
 
+def _option_names(model: mujoco.MjModel) -> list[str]:
+    return [n for n in dir(model.opt) if not n.startswith("_") and not callable(getattr(model.opt, n))]
+
+
 def load_models(batch: mujoco.batch.Batch, models: Sequence[mujoco.MjModel]) -> str:
     """Run simulation ``i`` of ``batch`` (made on ``models[0]``) on ``models[i]``; say how.
 
-    ``expand``: every model array that differs from ``models[0]`` becomes a per-simulation field
+    ``expand``: every model array and option (``opt.gravity``, ...) that differs from ``models[0]`` becomes a per-simulation field
     holding each model's values, so every simulation runs on an exact copy of its model that
     shares everything else with the batch's (much faster than ``set_models`` for many models:
     one model in cache instead of ``nsim``). Used when the models have one layout, every differing
@@ -96,6 +100,11 @@ def load_models(batch: mujoco.batch.Batch, models: Sequence[mujoco.MjModel]) -> 
         stacked = np.stack(values)
         if not np.array_equal(stacked, np.broadcast_to(ref, stacked.shape), equal_nan=True):
             differing[name] = stacked
+    for name in _option_names(base) if expandable else ():  # MjOption: gravity, wind, density, ... as 'opt.<name>'
+        ref = np.asarray(getattr(base.opt, name))
+        stacked = np.stack([np.asarray(getattr(m.opt, name)) for m in models])
+        if not np.array_equal(stacked, np.broadcast_to(ref, stacked.shape), equal_nan=True):
+            differing[f"opt.{name}"] = stacked
     if expandable and all(name in mujoco.batch.MODEL_FIELDS for name in differing):
         for name, stacked in differing.items():
             batch.expand(name)[:] = stacked
