@@ -77,7 +77,11 @@ RIGID = (
     (
         Law("PD (native actuators)", None, 0),
         Law("PD, vectorised law", None, 0, batch=True),
-        Law("PD, hold tau 0.01", {"kind": "pd", "designed_on": "system2", "gains": {"Kp": "400 N*m/rad", "Kd": "60 N*m*s/rad"}, "period": {"tau": 0.01}}, 0),
+        Law(
+            "PD, hold tau 0.01",
+            {"kind": "pd", "designed_on": "system2", "gains": {"Kp": "400 N*m/rad", "Kd": "60 N*m*s/rad"}, "period": {"tau": 0.01}},
+            0,
+        ),
         Law("PID, hold tau 0.01", _PID | {"period": {"tau": 0.01}}, 0),
         Law("sliding mode", _SM, 1),
         Law("sliding mode, hold tau 0.01", _SM | {"period": {"tau": 0.01}}, 1),
@@ -90,7 +94,11 @@ FLEX = (
         Law("PD (native actuators)", None, 0),
         Law("PD, vectorised law", None, 0, batch=True),
         Law("sliding mode", _SM_FLEX, 1),
-        Law("compensated PD (Eq. 25)", {"kind": "pd", "designed_on": "system1", "gains": {"Kp": "5 N*m/rad", "Kd": "1 N*m*s/rad"}, "compensation": True}, 2),
+        Law(
+            "compensated PD (Eq. 25)",
+            {"kind": "pd", "designed_on": "system1", "gains": {"Kp": "5 N*m/rad", "Kd": "1 N*m*s/rad"}, "compensation": True},
+            2,
+        ),
     ),
 )
 
@@ -100,7 +108,11 @@ def experiment(folder: Path, shipped: str, law: Law, duration: dict[str, object]
     data = yaml.safe_load((EXPERIMENTS / shipped).read_text())
     for key in ("system1", "system2"):
         ref = data[key]
-        data[key] = str(EXPERIMENTS / ref) if isinstance(ref, str) else {k: (str(EXPERIMENTS / v) if k in ("file", "design") else v) for k, v in ref.items()}
+        data[key] = (
+            str(EXPERIMENTS / ref)
+            if isinstance(ref, str)
+            else {k: (str(EXPERIMENTS / v) if k in ("file", "design") else v) for k, v in ref.items()}
+        )
     if law.controller is not None:
         data["controller"] = law.controller
     if duration is not None:
@@ -213,7 +225,9 @@ def rounds(fns: dict[str, Callable[[], float]], n: int, cpu: dict[str, list[floa
     return out
 
 
-def table(system: str, rows: dict[str, Row], times: dict[str, list[float]], cpu: dict[str, list[float]], threads: int, steps: int, nstep: int) -> list[str]:
+def table(
+    system: str, rows: dict[str, Row], times: dict[str, list[float]], cpu: dict[str, list[float]], threads: int, steps: int, nstep: int
+) -> list[str]:
     """Markdown rows: steps/s (best), core-us per step (CPU, and threads x wall), ratios to open loop and to C work, target."""
     ol, fwd = times["open loop"], times["forward"]
     lines = []
@@ -226,10 +240,14 @@ def table(system: str, rows: dict[str, Row], times: dict[str, list[float]], cpu:
         return f"{r[0]:.0%} ({r[1]:.0%}-{r[2]:.0%})"
 
     ks = sorted({row.law.model_based * row.law_calls for row in rows.values() if row.law.model_based})
-    lines.append(f"| {system} | open loop: mujoco.rollout, no control (yardstick) | C | {steps / min(ol):,.0f} | {min(cpu['open loop']) / steps * 1e6:.2f}, {threads * min(ol) / steps * 1e6:.2f} | 100% | | |")
+    lines.append(
+        f"| {system} | open loop: mujoco.rollout, no control (yardstick) | C | {steps / min(ol):,.0f} | {min(cpu['open loop']) / steps * 1e6:.2f}, {threads * min(ol) / steps * 1e6:.2f} | 100% | | |"
+    )
     for k in ks:
         work = [a + b * k / nstep for a, b in zip(ol, fwd, strict=True)]
-        lines.append(f"| {system} | C work: open loop + {k / nstep:g} velocity-stage forward(s) per step (yardstick) | C | {steps / min(work):,.0f} | | {fmt(ratio(work, ol))} | 100% | |")
+        lines.append(
+            f"| {system} | C work: open loop + {k / nstep:g} velocity-stage forward(s) per step (yardstick) | C | {steps / min(work):,.0f} | | {fmt(ratio(work, ol))} | 100% | |"
+        )
     for name, row in rows.items():
         ts = times[name]
         r_ol = ratio(ts, ol)
@@ -242,11 +260,15 @@ def table(system: str, rows: dict[str, Row], times: dict[str, list[float]], cpu:
         else:
             target = f"70% of open loop: {'met' if r_ol[0] >= 0.70 else '**not met**'}"
             cell = ""
-        lines.append(f"| {system} | {name} | {row.path}, {row.loaded} | {steps / min(ts):,.0f} | {min(cpu[name]) / steps * 1e6:.2f}, {threads * min(ts) / steps * 1e6:.2f} | {fmt(r_ol)} | {cell} | {target} |")
+        lines.append(
+            f"| {system} | {name} | {row.path}, {row.loaded} | {steps / min(ts):,.0f} | {min(cpu[name]) / steps * 1e6:.2f}, {threads * min(ts) / steps * 1e6:.2f} | {fmt(r_ol)} | {cell} | {target} |"
+        )
     return lines
 
 
-def measure_system(spec: tuple[str, tuple[Law, ...]], duration: dict[str, object], samples: int, threads: int, n_rounds: int, folder: Path) -> tuple[list[str], str]:
+def measure_system(
+    spec: tuple[str, tuple[Law, ...]], duration: dict[str, object], samples: int, threads: int, n_rounds: int, folder: Path
+) -> tuple[list[str], str]:
     shipped, laws = spec
     base = experiment(folder, shipped, laws[0], duration)
     plants = sampled_plants(base, samples)
@@ -268,7 +290,10 @@ def scaling(folder: Path, threads: int, sizes: list[int], n_rounds: int, total: 
     """Ratio to open loop against batch size, for a model-free and a model-based law of the rigid arm."""
     shipped, laws = RIGID
     chosen = [law for law in laws if law.name in ("PD, hold tau 0.01", "sliding mode")]
-    lines = ["| runs per batch | steps per run | " + " | ".join(f"{law.name}: steps/s, vs open loop" for law in chosen) + " |", "|---:|---:|" + "---:|" * len(chosen)]
+    lines = [
+        "| runs per batch | steps per run | " + " | ".join(f"{law.name}: steps/s, vs open loop" for law in chosen) + " |",
+        "|---:|---:|" + "---:|" * len(chosen),
+    ]
     for n in sizes:
         probe = experiment(folder, shipped, chosen[0], None)
         side = probe.sides["system2"]
@@ -292,7 +317,10 @@ def scaling(folder: Path, threads: int, sizes: list[int], n_rounds: int, total: 
 
 def whole_sweeps(folder: Path, threads: int, samples: dict[str, int]) -> list[str]:
     """``tolerances.sweep`` end to end (full duration), each against an open loop of the same runs measured next to it."""
-    lines = ["| system | law | samples | path | sweep steps/s | open loop steps/s | ratio | wall s |", "|---|---|---:|---|---:|---:|---:|---:|"]
+    lines = [
+        "| system | law | samples | path | sweep steps/s | open loop steps/s | ratio | wall s |",
+        "|---|---|---:|---|---:|---:|---:|---:|",
+    ]
     for spec, key in ((RIGID, "rigid"), (FLEX, "flex")):
         shipped, laws = spec
         for law in laws:
@@ -330,7 +358,9 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         parts = set(args.parts.split(","))
-        rigid, rigid_what = measure_system(RIGID, {"tau": 2.0}, args.samples, threads, args.rounds, folder) if "rigid" in parts else ([], "")
+        rigid, rigid_what = (
+            measure_system(RIGID, {"tau": 2.0}, args.samples, threads, args.rounds, folder) if "rigid" in parts else ([], "")
+        )
         flex, flex_what = (
             measure_system(FLEX, {"system2": "0.3 s"}, args.flex_samples, threads, args.rounds, folder) if "flex" in parts else ([], "")
         )

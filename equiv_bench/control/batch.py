@@ -66,7 +66,9 @@ def _constraint_free(model: mujoco.MjModel) -> bool:
         return False
     if off & mujoco.mjtDisableBit.mjDSBL_CONTACT:
         return True
-    collides = (model.geom_contype[:, None] & model.geom_conaffinity[None, :]) | (model.geom_conaffinity[:, None] & model.geom_contype[None, :])
+    collides = (model.geom_contype[:, None] & model.geom_conaffinity[None, :]) | (
+        model.geom_conaffinity[:, None] & model.geom_contype[None, :]
+    )
     same_body = model.geom_bodyid[:, None] == model.geom_bodyid[None, :]
     return not (collides.astype(bool) & ~same_body).any()
 

@@ -200,7 +200,9 @@ def simulate_batch(
     return BatchRun(rows_logged, n_steps, loaded)
 
 
-def _check_rollout(batch: mujoco.batch.Batch, models: Sequence[mujoco.MjModel], names: Sequence[str], where: str, mark: int, before: int) -> int:
+def _check_rollout(
+    batch: mujoco.batch.Batch, models: Sequence[mujoco.MjModel], names: Sequence[str], where: str, mark: int, before: int
+) -> int:
     """After a rollout: a run that warned stopped stepping there (``Batch.rollout``), unlike the per-sample loop; say so."""
     total = int(batch.warning[:, :, 1].sum())
     if total == before:
