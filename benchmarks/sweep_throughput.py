@@ -240,13 +240,16 @@ def table(
         return f"{r[0]:.0%} ({r[1]:.0%}-{r[2]:.0%})"
 
     ks = sorted({row.law.model_based * row.law_calls for row in rows.values() if row.law.model_based})
+    cpu_ol, cpu_fwd = min(cpu["open loop"]), min(cpu["forward"])  # CPU seconds: less moved by other work than wall time
     lines.append(
-        f"| {system} | open loop: mujoco.rollout, no control (yardstick) | C | {steps / min(ol):,.0f} | {min(cpu['open loop']) / steps * 1e6:.2f}, {threads * min(ol) / steps * 1e6:.2f} | 100% | | |"
+        f"| {system} | open loop: mujoco.rollout, no control (yardstick) | C | {steps / min(ol):,.0f} | {cpu_ol / steps * 1e6:.2f}, {threads * min(ol) / steps * 1e6:.2f} | 100% | | 100% | |"
     )
     for k in ks:
         work = [a + b * k / nstep for a, b in zip(ol, fwd, strict=True)]
+        cpu_work = cpu_ol + cpu_fwd * k / nstep
         lines.append(
-            f"| {system} | C work: open loop + {k / nstep:g} velocity-stage forward(s) per step (yardstick) | C | {steps / min(work):,.0f} | | {fmt(ratio(work, ol))} | 100% | |"
+            f"| {system} | C work: open loop + {k / nstep:g} velocity-stage forward(s) per step (yardstick) | C | {steps / min(work):,.0f} | "
+            f"{cpu_work / steps * 1e6:.2f}, | {fmt(ratio(work, ol))} | 100% | {cpu_ol / cpu_work:.0%} | |"
         )
     for name, row in rows.items():
         ts = times[name]
@@ -257,11 +260,14 @@ def table(
             r_cw = ratio(ts, work)
             target = f"40% of open loop: {'met' if r_ol[0] >= 0.40 else '**not met**'}; 80% of C work: {'met' if r_cw[0] >= 0.80 else '**not met**'}"
             cell = fmt(r_cw)
+            cpu_cell = f"{cpu_ol / min(cpu[name]):.0%}, {(cpu_ol + cpu_fwd * k / nstep) / min(cpu[name]):.0%}"
         else:
             target = f"70% of open loop: {'met' if r_ol[0] >= 0.70 else '**not met**'}"
             cell = ""
+            cpu_cell = f"{cpu_ol / min(cpu[name]):.0%}"
         lines.append(
-            f"| {system} | {name} | {row.path}, {row.loaded} | {steps / min(ts):,.0f} | {min(cpu[name]) / steps * 1e6:.2f}, {threads * min(ts) / steps * 1e6:.2f} | {fmt(r_ol)} | {cell} | {target} |"
+            f"| {system} | {name} | {row.path}, {row.loaded} | {steps / min(ts):,.0f} | {min(cpu[name]) / steps * 1e6:.2f}, "
+            f"{threads * min(ts) / steps * 1e6:.2f} | {fmt(r_ol)} | {cell} | {cpu_cell} | {target} |"
         )
     return lines
 
@@ -376,8 +382,10 @@ def main() -> int:
     )
     out.append(f"Runs: {rigid_what}; {flex_what}; {threads} threads; {args.rounds} rounds (median ratio, range over rounds, best steps/s).")
     out.append("")
-    out.append("| system | law | path, models | steps/s | core-us per step (CPU, threads x wall) | vs open loop | vs C work | target |")
-    out.append("|---|---|---|---:|---:|---:|---:|---|")
+    out.append(
+        "| system | law | path, models | steps/s | core-us per step (CPU, threads x wall) | vs open loop | vs C work | CPU: vs open loop, vs C work | target |"
+    )
+    out.append("|---|---|---|---:|---:|---:|---:|---:|---|")
     out.extend(rigid + flex)
     out.append("")
     out.append("Scaling with batch size (rigid arm; each ratio against an open loop of the same runs, same round):")

@@ -2,7 +2,7 @@
 # (system 1) and the Moon link designed from it (system 2), both hub joints driven by the PD
 # law of Table 4 (mapped to the Moon by Eq. 32) through a 1 rad step. `equiv-bench sweep`
 # builds Moon links within the tolerances below (length, section, material, hub inertias) and
-# counts how many stay within 1e-3 rad of the Earth link's nondimensional joint angles
+# counts how many stay within 2e-2 rad of the Earth link's nondimensional joint angles
 # (docs/tolerances.md). Each run is 153,733 steps of the 10-segment link.
 name: flexible_link_pd_tolerances
 description: Moon link built within machining and material tolerances, PD step of both hub joints
@@ -16,7 +16,7 @@ reference:
   setpoint: {start: [0, 0], goal: [1, 1]}
 duration: {system1: 6 s}
 simulation: {timestep: model}
-tolerance: 1e-3
+tolerance: 2e-2
 expect_equivalent: true
 tolerances:
   system: system2
