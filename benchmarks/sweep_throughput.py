@@ -13,9 +13,9 @@ measured in the same round:
 
 * **open loop**: ``mujoco.rollout`` of the same number of copies of the nominal model, the same
   steps and threads, no control (pure C stepping: the ceiling of every row);
-* **C work**: that rollout plus, per step, ``k`` velocity-stage forwards of a batch of the
-  model the law evaluates (``k`` = 1 for sliding mode and the rigid arm's compensation, 2 for the
-  flexible link's compensation, which needs the design model and each as-built plant), timed as
+* **C work**: that rollout plus, per law evaluation, ``k`` velocity-stage forwards of a batch of
+  the model the law evaluates (``k`` = 1 for sliding mode, 2 for the compensation, which needs
+  the design model and each as-built plant), timed as
   ``mujoco.batch.forward(stage=mjSTAGE_VEL)`` calls with the same outputs bound: the physics a
   model-based row cannot avoid, done in C.
 
@@ -85,7 +85,7 @@ RIGID = (
         Law("PID, hold tau 0.01", _PID | {"period": {"tau": 0.01}}, 0),
         Law("sliding mode", _SM, 1),
         Law("sliding mode, hold tau 0.01", _SM | {"period": {"tau": 0.01}}, 1),
-        Law("compensated PID (Eq. 25)", _PID | {"compensation": True}, 1),
+        Law("compensated PID (Eq. 25)", _PID | {"compensation": True}, 2),
     ),
 )
 FLEX = (
