@@ -49,6 +49,7 @@ COMMANDS: dict[str, Command] = {
     "render": Command("render", "render a run folder's video, system 2 as a ghost over system 1 (or side by side) in step in tau, to video.mp4 and key frames"),
     "sensitivity": Command("tolerances", "sensitivity of the nondimensional trajectory to every pi group, ranked, with allowed tolerances"),
     "sweep": Command("tolerances", "Monte Carlo sweep of the experiment's manufacturing tolerances: deviation distribution and yield"),
+    "allocate": Command("tolerances", "manufacturing tolerances that meet a target yield at least cost, verified by a fresh sweep"),
     "scale": Command("scaling_cli", "write the dynamically equivalent model of an MJCF file (any three of --length/--mass/--time/--gravity)"),
     "check-scaled": Command("scaling_cli", "excite a model and its scaled version from the same nondimensional state and report the deviation"),
     "examples": Command("examples", "write the shipped systems, designs, experiments and models into a folder", mujoco=False),

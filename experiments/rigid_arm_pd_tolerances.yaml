@@ -21,6 +21,7 @@ simulation: {timestep: model}
 tolerance: 1e-3
 expect_equivalent: true
 tolerances:
+  budget: 1e-3   # rad: the joint-angle deviation a sampled arm may have (the yield counts these)
   system: system2
   samples: 200
   seed: 1

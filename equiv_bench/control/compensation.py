@@ -17,17 +17,25 @@ Coulomb friction (``frictionloss``) is a constraint force in MuJoCo, not a passi
 ``C`` cannot hold it. When the as-built model has any, the second inverse dynamics is MuJoCo's
 own: ``F = mj_inverse(built, q, qd, qacc = M^-1 (w - C))``, the force that gives the desired
 acceleration with the constraint forces included (the same ``Mbar qdd + Cbar`` otherwise).
+Vectorised (``torque_batch``, when the inner law is): ``M``, ``C`` of the desired (design)
+model and ``Mbar``, ``Cbar`` of each run's as-built plant come from batches of those models
+(:mod:`equiv_bench.control.batch`), and ``np.linalg.solve`` solves every run's system at once
+(the same LAPACK call per run as the per-sample law).
 """
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import mujoco
 import numpy as np
 
 from equiv_bench.control.base import Controller, Target
 from equiv_bench.control.joints import JointMap
+from equiv_bench.control.sliding_mode import matvec
+
+if TYPE_CHECKING:
+    from equiv_bench.control.batch import BatchContext
 
 
 class _Dynamics:
@@ -81,5 +89,20 @@ class Compensated(Controller):
         else:
             Mbar, Cbar = self.built(q, qd)
             F = Mbar @ np.linalg.solve(M, w - C) + Cbar
+        self.last = {"compensation": F - w, "inner": w}
+        return F
+
+    def reset_batch(self, context: BatchContext) -> None:
+        if not self.inner.vectorised():
+            raise ValueError(f"{type(self.inner).__name__} has no vectorised law (torque_batch)")
+        self.inner.reset_batch(context)
+        self._desired_batch = context.dynamics(self.desired.model)
+        self._built_batch = context.plant_dynamics()
+
+    def torque_batch(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        w = self.inner.call_batch(t, q, qd, target, dt)
+        M, C = self._desired_batch(q, qd)
+        Mbar, Cbar = self._built_batch(q, qd)
+        F = matvec(Mbar, np.linalg.solve(M, (w - C)[:, :, None])[:, :, 0]) + Cbar
         self.last = {"compensation": F - w, "inner": w}
         return F

@@ -127,6 +127,14 @@ class Tolerances(_Strict):
     samples: int = Field(default=200, ge=1)
     seed: int = 0
     parameters: dict[str, ToleranceSpec]
+    costs: dict[str, float] = Field(default_factory=dict)
+    """For ``equiv-bench allocate``: the cost of halving a parameter's tolerance, relative to the
+    others' (a parameter not named costs 1)."""
+    budget: float | None = Field(default=None, gt=0)
+    """The joint-angle deviation (rad, nondimensional) a sampled arm may have from the other
+    system to count towards the yield; the budget of ``sensitivity`` and ``allocate`` (Sec. IV.A).
+    Default: the experiment's joint-angle tolerance times the joint angles' scale on the other
+    system's run (what ``run`` allows)."""
 
 
 class Duration(_Strict):

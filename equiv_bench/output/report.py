@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from equiv_bench.experiment.runner import LABELS, RunResult, native_pd_reason
-from equiv_bench.files import new_run_dir, staged_run_dir  # noqa: F401 (where run folders come from)
+from equiv_bench.files import check_output_dir, new_run_dir, staged_run_dir  # noqa: F401 (where run folders come from)
 from equiv_bench.similitude.pi_groups import pi_groups
 from equiv_bench.similitude.units import format_si
 
@@ -139,6 +139,11 @@ def report_dict(result: RunResult) -> dict[str, Any]:
 #: zlib level of ``trajectories.npz``: level 1 writes in half the time of numpy's default (6) for
 #: about 1% more bytes (float64 signals compress little at any level).
 NPZ_COMPRESSLEVEL = 1
+
+
+def check_results_root(results_root: Path) -> None:
+    """One error line, before long work, unless ``results_root`` can take a run folder (:func:`equiv_bench.files.check_output_dir`)."""
+    check_output_dir(results_root)
 
 
 def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> Path:

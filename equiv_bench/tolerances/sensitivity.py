@@ -22,6 +22,11 @@ central one (curvature too large for the step). Runs whose ``q_hat`` change is b
 are taken as insensitive (no refinement): visual-only groups (``r1``, ``r2``) and inertias about
 axes the planar arm never turns about (``J_xx``, ``J_zz``) give ``X = 0`` exactly.
 
+Every run (the unperturbed plant and each ``+-delta`` plant; then the refined pairs, if any) goes
+to the executor at once (:func:`equiv_bench.tolerances.runs.run_plants`): with the local executor
+and a batched law, all of them are one ``mujoco.batch``. The global counterpart over the file's
+tolerance ranges is :mod:`equiv_bench.tolerances.sobol` (``--sobol N``).
+
 Not analysed: derived quantities (``k1``, ``rho``, ``m``: not parameters), ``Omega`` (the time
 scale of the nondimensionalisation, not a property of the plant) and parameters whose value is 0
 (``Pi = 0``: no relative step, no relative tolerance). Parameters that set a base variable
@@ -43,13 +48,15 @@ from typing import Any
 import numpy as np
 
 from equiv_bench.errors import InputError
+from equiv_bench.experiment.compare import channel_scale
 from equiv_bench.experiment.files import Experiment
 from equiv_bench.experiment.runner import LABELS, load_side, prepare
 from equiv_bench.similitude.pi_groups import pi_groups, system_base
 from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import format_si
 from equiv_bench.tolerances.executors import open_executor
-from equiv_bench.tolerances.sweep import RunContext, _progress_bar, run_plants, uses_native_pd
+from equiv_bench.tolerances.runs import RunContext, run_path, run_plants
+from equiv_bench.tolerances.sweep import _progress_bar
 
 STEP = 1e-3  #: first relative step
 MIN_PHYSICAL_STEP = 1e-6  #: smallest step tried when larger ones give a non-physical plant
@@ -207,6 +214,13 @@ def _pair(exp: Experiment, label: str, plant: System, name: str, step: float) ->
     return f"no physical step down to {MIN_PHYSICAL_STEP:g} ({last})"
 
 
+def _default_budget(exp: Experiment, q0: np.ndarray) -> float:
+    """``tolerances.budget``, or the joint-angle tolerance times the joint angles' scale on the nominal run (rad)."""
+    if exp.tolerances is not None and exp.tolerances.budget is not None:
+        return float(exp.tolerances.budget)
+    return exp.channel_tolerances()["q"] * channel_scale(q0)
+
+
 def sensitivity(
     exp: Experiment,
     *,
@@ -216,8 +230,12 @@ def sensitivity(
     scheduler: str | None = None,
     step: float = STEP,
     progress: bool = True,
+    parameters: list[str] | None = None,
 ) -> SensitivityResult:
-    """Sensitivities of ``q_hat`` to every pi group of ``system``'s as-built plant, ranked."""
+    """Sensitivities of ``q_hat`` to every pi group of ``system``'s as-built plant, ranked.
+
+    ``parameters``: analyse only these (default: every parameter of the plant).
+    """
     if system not in LABELS:
         raise InputError("<argument>", "--system", system, "system1 or system2")
     if budget is not None and not budget > 0:
@@ -225,6 +243,8 @@ def sensitivity(
     prepared = prepare(exp)
     side = prepared.sides[system]
     plant = side.plant
+    if plant is None:
+        raise InputError(exp.source, "system1", "...", "an experiment of system files (the pi groups of an MJCF arm's fields are not analysed)")
     base = system_base(plant)
     groups = {g.name: g for g in pi_groups(plant)}
     derived = [n for n in plant.quantities() if n not in plant.parameters]
@@ -233,6 +253,8 @@ def sensitivity(
     candidates: list[tuple[str, str, float, System, System]] = []
     roles: dict[str, str] = {}
     for name, q in plant.parameters.items():
+        if parameters is not None and name not in parameters:
+            continue
         if name == "Omega":
             skipped.append({"parameter": name, "reason": "Omega: the time scale of the nondimensionalisation, not a property of the plant"})
             continue
@@ -249,12 +271,12 @@ def sensitivity(
         roles[name] = f"base variable {name}" if name in base.names else f"sets base variable {', '.join(moved)}"
         candidates.append((name, kind, delta, plus, minus))
 
-    native = uses_native_pd(prepared, system)
-    context = RunContext(prepared, system, native)
+    path = run_path(prepared, system)
+    context = RunContext(prepared, system, path)
     runs = 0
     start = time.perf_counter()
     with (
-        open_executor(executor, native=native, scheduler=scheduler) as plan,
+        open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan,
         _progress_bar(1 + 2 * len(candidates), f"sensitivity {exp.name}", progress) as bar,
     ):
         plants = [plant] + [p for c in candidates for p in c[3:]]
@@ -311,9 +333,9 @@ def sensitivity(
         q=q0,
         rows=rows,
         skipped=skipped,
-        budget=budget if budget is not None else exp.tolerance,
+        budget=budget if budget is not None else _default_budget(exp, q0),
         executor=name_of_plan,
-        path="native PD (mujoco.rollout)" if native else "python loop (runner.simulate_side)",
+        path=path,
         runs=runs,
         wall_seconds=wall,
     )
@@ -389,12 +411,19 @@ def write_plots(result: SensitivityResult, folder: Path) -> list[Path]:
     return paths
 
 
-def write_sensitivity(result: SensitivityResult, results_root: Path) -> Path:
-    """``results/<experiment>/sensitivity-<run-id>/``: json, ranked csv, npz of X, plots (written whole, then renamed)."""
+def write_sensitivity(result: SensitivityResult, results_root: Path, sobol: Any = None) -> Path:
+    """``results/<experiment>/sensitivity-<run-id>/``: json, ranked csv, npz of X, plots (written whole, then renamed);
+    with ``sobol`` (a :class:`~equiv_bench.tolerances.sobol.SobolResult`) its indices too."""
     from equiv_bench.output.report import staged_run_dir
 
     with staged_run_dir(results_root, result.experiment.name, prefix="sensitivity-") as (tmp, final):
-        (tmp / "sensitivity.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+        data = result.to_dict()
+        if sobol is not None:
+            from equiv_bench.tolerances.sobol import write_sobol
+
+            data["sobol"] = sobol.to_dict()
+            write_sobol(sobol, tmp)
+        (tmp / "sensitivity.json").write_text(json.dumps(data, indent=2) + "\n")
         write_csv(result, tmp / "sensitivity.csv")
         np.savez_compressed(
             tmp / "sensitivity.npz",
