@@ -198,7 +198,8 @@ def test_cli_writes_samples_summary_histogram(short: Experiment, tmp_path: Path,
     rows = list(csv.DictReader((run_dir / "samples.csv").open()))
     assert len(rows) == 20 and summary["samples"] == 20 and summary["seed"] == 3
     dev = np.array([float(r["deviation"]) for r in rows])
-    assert summary["yield"] == pytest.approx(np.mean(dev <= short.tolerance))
+    assert summary["yield"] == pytest.approx(np.mean(dev <= short.tolerances.budget)) and summary["budget_rad"] == short.tolerances.budget
+    assert 0 <= summary["verdict_yield"] <= summary["yield"]  # the full verdict (every channel) is at least as strict
     assert summary["within_tolerance"] == sum(r["within_tolerance"] == "True" for r in rows)
     assert summary["throughput_steps_per_s"] > 0 and summary["executor"].startswith("serial")
     assert summary["nominal_deviation"] < 1e-12  # the undrawn prototype is equivalent to rounding

@@ -50,7 +50,7 @@ def written_summary(folder: Path) -> str:
 
 def cmd_run(args: argparse.Namespace) -> int:
     exp = load_experiment(args.experiment)
-    check_output_dir(args.results / exp.name)  # an unusable results folder fails before the simulation
+    check_output_dir(args.results / exp.name, what="results folder (--results)")  # an unusable results folder fails before the simulation
     options = video_options(args) if args.video or exp.output.video else None
     if options is not None:
         from equiv_bench.output.video import select_backend

@@ -241,6 +241,8 @@ def _check_controller(exp: Experiment, cls: type[Controller], sides: dict[str, S
         raise InputError(exp.source, "controller.kind", exp.controller.kind, "a torque law for system files (position servos are a model's own actuators: use MJCF systems)")
     if cls.NEEDS_MODEL or exp.controller.compensation:
         for s in sides.values():
+            if s.model is None:  # a generated model: the law sets the hub joints, the rest of its design model at rest
+                continue
             design = mujoco.MjModel.from_xml_string(s.design_xml)
             if not s.joints.covers_all_dofs(design):
                 raise InputError(

@@ -143,7 +143,7 @@ NPZ_COMPRESSLEVEL = 1
 
 def check_results_root(results_root: Path) -> None:
     """One error line, before long work, unless ``results_root`` can take a run folder (:func:`equiv_bench.files.check_output_dir`)."""
-    check_output_dir(results_root)
+    check_output_dir(results_root, what="results folder (--results)")
 
 
 def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> Path:
