@@ -228,6 +228,19 @@ def cli(*argv: object) -> subprocess.Popen[str]:
     return subprocess.Popen([sys.executable, "-m", "equiv_bench.cli", *map(str, argv)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+def children_of(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc, whichever thread started them)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
 def wait_for_mujoco(proc: subprocess.Popen[str], timeout: float = 30.0) -> None:
     """Until the child has begun importing MuJoCo (its library is mapped): it is then in our imports.
 
@@ -307,3 +320,21 @@ def test_an_unreadable_file_of_our_own_is_named(capsys: pytest.CaptureFixture[st
     monkeypatch.setattr(importlib, "import_module", unreadable)
     err = one_line(capsys, "pi-groups", MOON)
     assert "cannot read /opt/site-packages/equiv_bench/commands/similitude.py (Permission denied)" in err and "MUJOCO_GL" not in err
+
+
+@pytest.mark.parametrize(("executor", "sig", "code"), [("process", signal.SIGTERM, 143), ("process", signal.SIGINT, 130), ("dask", signal.SIGTERM, 143)])
+def test_a_signal_stops_a_sweep_on_worker_processes_at_once(tmp_path: Path, executor: str, sig: signal.Signals, code: int) -> None:
+    """sweep --executor process or dask (a local cluster): the workers are stopped (not left to finish
+    their chunks), one line, its status, within 2 s, no leaked semaphore warned of, nothing written."""
+    proc = cli("sweep", EXPERIMENTS / "rigid_arm_sliding_mode_tolerances.yaml", "--executor", executor, "--samples", "400",
+               "--results", tmp_path / "r", "--no-progress")  # fmt: skip
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and len(children_of(proc.pid)) < 2:  # the pool's or the cluster's worker processes
+        time.sleep(0.05)
+    time.sleep(1.0)  # the workers are busy with their chunks
+    proc.send_signal(sig)
+    start = time.monotonic()
+    _, err = proc.communicate(timeout=30)
+    assert time.monotonic() - start < 2.0, time.monotonic() - start
+    assert proc.returncode == code and err.count("\n") == 1 and "Traceback" not in err and "leaked" not in err, err
+    assert not (tmp_path / "r").exists() or leftovers(tmp_path / "r") == []

@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
@@ -89,11 +90,35 @@ def cpu_count() -> int:
     return os.cpu_count() or 1
 
 
+def _ignore_interrupts() -> None:
+    """A worker's initializer: Ctrl-C reaches the whole process group, and only the parent answers it
+    (it stops the workers); a worker printing its own KeyboardInterrupt traceback would be noise."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
     """A process pool whose workers fork from a clean server process (no threads inherited)."""
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(["equiv_bench.tolerances.runs"])
-    return ProcessPoolExecutor(max_workers=workers or cpu_count(), mp_context=ctx)
+    return ProcessPoolExecutor(max_workers=workers or cpu_count(), mp_context=ctx, initializer=_ignore_interrupts)
+
+
+@contextmanager
+def stopping(pool: ProcessPoolExecutor) -> Iterator[ProcessPoolExecutor]:
+    """The pool, shut down at exit; on an error or a signal (Ctrl-C, SIGTERM) its workers are stopped at
+    once instead of finishing their chunks (which could take minutes), and their queues closed."""
+    try:
+        yield pool
+    except BaseException:
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in processes:
+            p.terminate()
+        for p in processes:
+            p.join(timeout=2)
+        raise
+    else:
+        pool.shutdown(wait=True)
 
 
 def _distributed() -> Any:
@@ -122,15 +147,28 @@ def dask_client(scheduler: str) -> Any:
 
 @contextmanager
 def local_dask(workers: int | None = None) -> Iterator[Any]:
-    """A ``distributed.LocalCluster`` of single-threaded worker processes and its client, closed at exit."""
+    """A ``distributed.LocalCluster`` of single-threaded worker processes and its client, closed at exit.
+
+    On an error or a signal the workers are killed at once (a graceful close waits for their
+    chunks and takes seconds)."""
     distributed = _distributed()
-    with (
-        distributed.LocalCluster(
-            n_workers=workers or cpu_count(), threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
-        ) as cluster,
-        distributed.Client(cluster, set_as_default=False) as client,
-    ):
+    cluster = distributed.LocalCluster(
+        n_workers=workers or cpu_count(), threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
+    )
+    client = distributed.Client(cluster, set_as_default=False)
+    try:
         yield client
+    except BaseException:
+        for nanny in list(cluster.workers.values()):
+            process = getattr(getattr(nanny, "process", None), "process", None)  # the worker's multiprocessing process
+            if process is not None and process.is_alive():
+                process.kill()
+        client.close(timeout=1)
+        cluster.close(timeout=1)
+        raise
+    else:
+        client.close()
+        cluster.close()
 
 
 @contextmanager
@@ -153,7 +191,7 @@ def open_executor(kind: str | Executor = "local", *, threaded: bool = False, sch
     elif kind == "local" and threaded:
         yield ExecutorPlan(f"local: this process, mujoco.batch on {n} threads", SerialExecutor(), 1, n)
     elif kind in ("local", "process"):
-        with process_pool(n) as pool:
+        with stopping(process_pool(n)) as pool:
             yield ExecutorPlan(f"{kind}: process pool of {n} workers", pool, n, 1)
     elif scheduler:
         client = dask_client(scheduler)
