@@ -87,3 +87,33 @@ def test_the_report_says_what_was_written(results: tuple[Path, dict[str, Path]])
     html = (folder / "report.html").read_text()
     for p in report["plots"]:
         assert p["file"] in html
+
+
+@pytest.fixture(scope="module")
+def tolerance_pages(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """A short sweep (with its advice) and a sensitivity study of the shipped PD tolerance experiment, through the CLI."""
+    from test_sensitivity import trimmed_yaml
+
+    from equiv_bench.cli import main
+
+    folder = tmp_path_factory.mktemp("tolerance_pages")
+    exp = trimmed_yaml(folder, duration={"tau": 2.0})
+    root = folder / "results"
+    common = ["--results", str(root), "--no-progress", "--executor", "serial"]
+    assert main(["sweep", str(exp), "--samples", "24", *common]) == 0
+    assert main(["sensitivity", str(exp), *common]) == 0
+    return {k: next((root / "rigid_arm_pd_tolerances").glob(f"{k}-*")) for k in ("sweep", "sensitivity")} | {"root": root}
+
+
+@pytest.mark.parametrize(
+    ("kind", "words"),
+    [("sweep", ["YIELD", "What to do", "yield explained", "width alone for the target", "Tolerances drawn"]),
+     ("sensitivity", ["PARAMETERS RANKED", "Ranking (Sec. IV.A)", "l1 / k1", "allowed"])],
+)  # fmt: skip
+def test_tolerance_pages_render(browser: object, tolerance_pages: dict[str, Path], kind: str, words: list[str]) -> None:
+    folder = tolerance_pages[kind]
+    r = open_page(browser, folder / "report.html")
+    assert_rendered(r, words=words)
+    assert all((folder / link).is_file() for link in r.links), r.links
+    index = open_page(browser, tolerance_pages["root"] / "index.html")
+    assert kind in index.text and index.errors == []

@@ -57,6 +57,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("experiment", type=Path)
     p.add_argument("--samples", type=int, metavar="N", help="number of sampled arms (default: tolerances.samples)")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: tolerances.seed)")
+    p.add_argument("--target-yield", type=float, default=0.95, metavar="Y", help="the yield the page's advice aims at (default 0.95)")
+    p.add_argument("--no-guidance", action="store_true", help="skip the advice (its first-order model costs one batch of sensitivity runs)")
     _executor_options(p)
     p.set_defaults(func=cmd_sweep)
     register_allocate(sub)
@@ -145,7 +147,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     result = sweep(
         exp, samples=args.samples, seed=args.seed, executor=args.executor, scheduler=args.scheduler, progress=not args.no_progress
     )
-    folder = write_sweep(result, args.results)
+    if not 0 < args.target_yield < 1:
+        from equiv_bench.errors import InputError
+
+        raise InputError("<argument>", "--target-yield", args.target_yield, "a yield between 0 and 1, e.g. 0.95")
+    guide = None
+    if not args.no_guidance:
+        from equiv_bench.tolerances.guidance import guidance
+
+        guide = guidance(result, args.target_yield, executor=args.executor if args.executor != "dask" else "local", progress=not args.no_progress)
+    folder = write_sweep(result, args.results, guide)
     s = result.summary()
     if args.json:
         keys = (
@@ -170,7 +181,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print(
         f"  {s['total_steps']} steps in {s['wall_seconds']:.2f} s: {s['throughput_steps_per_s']:.4g} steps/s ({result.path}; {result.executor})"
     )
-    print(f"  written: {folder}")
+    if guide is not None:
+        worst = guide.parameters[0]
+        print(
+            f"  what to do (first-order model: {guide.predicted_yield:.1%} at the file's widths): {worst.name} costs the most yield "
+            f"({100 * worst.explained:+.1f} points); "
+            + ", ".join(f"{g.name} alone needs {g.needed:.3g}" if g.needed is not None else f"{g.name} alone cannot reach {guide.target:.0%}" for g in guide.parameters[:3])
+        )
+    print(f"  written: {folder} (report.html)")
     return 0
 
 

@@ -27,6 +27,8 @@ from equiv_bench.files import write_text
 PAGE = "report.html"
 #: The listing of every result under a results root.
 INDEX = "index.html"
+#: What a sweep's, sensitivity study's, identification's or prediction's folder says of itself for the index.
+DESCRIPTOR = "page.json"
 
 
 @cache
@@ -214,7 +216,7 @@ def write_run_page(folder: Path) -> Path:
 # ------------------------------------------------------------------ the index
 def _index_row(folder: Path, root: Path) -> dict[str, str] | None:
     """One row of the index from a result folder's JSON (a run's report, a sweep's or sensitivity's summary)."""
-    for name, kind in (("report.json", "run"), ("summary.json", None)):
+    for name, kind in (("report.json", "run"), (DESCRIPTOR, None)):
         path = folder / name
         if not path.is_file():
             continue
@@ -329,10 +331,10 @@ def summary_page(title: str, subtitle: str, head: str, css: str, lines: Iterable
 
 
 def write_summary(folder: Path, page: str, *, kind: str, experiment: str, headline: str, css: str = "", figures: str = "") -> Path:
-    """Write a summary folder's ``report.html`` and the ``summary.json`` the index lists it by."""
+    """Write a summary folder's ``report.html`` and the ``page.json`` the index lists it by."""
     import time
 
     write_text(folder / PAGE, page)
     descriptor = {"kind": kind, "experiment": experiment, "headline": headline, "css": css, "figures": figures,
                   "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "created_unix": time.time()}  # fmt: skip
-    return write_text(folder / "summary.json", json.dumps(descriptor, indent=2) + "\n")
+    return write_text(folder / DESCRIPTOR, json.dumps(descriptor, indent=2) + "\n")

@@ -244,7 +244,9 @@ def sensitivity(
     side = prepared.sides[system]
     plant = side.plant
     if plant is None:
-        raise InputError(exp.source, "system1", "...", "an experiment of system files (the pi groups of an MJCF arm's fields are not analysed)")
+        raise InputError(
+            exp.source, "system1", "...", "an experiment of system files (the pi groups of an MJCF arm's fields are not analysed)"
+        )
     base = system_base(plant)
     groups = {g.name: g for g in pi_groups(plant)}
     derived = [n for n in plant.quantities() if n not in plant.parameters]
@@ -432,5 +434,52 @@ def write_sensitivity(result: SensitivityResult, results_root: Path, sobol: Any 
             parameters=np.array([r.parameter for r in result.rows]),
             normalised=np.stack([r.normalised for r in result.rows]) if result.rows else np.zeros((0, *result.q.shape)),
         )
-        write_plots(result, tmp)
+        plots = write_plots(result, tmp)
+        from equiv_bench.output.html import write_index, write_summary
+
+        write_summary(tmp, sensitivity_page(result, tmp, plots, data.get("sobol")), kind="sensitivity", experiment=result.experiment.name,
+                      headline=f"{len(result.table())} parameters ranked", figures=f"budget {result.budget:g} rad")  # fmt: skip
+    write_index(results_root)
     return final
+
+
+def sensitivity_page(result: SensitivityResult, folder: Path, plots: list[Path], sobol: dict[str, Any] | None = None) -> str:
+    """The self-contained page of a sensitivity study: the ranking with the tolerance each parameter may have, the plots, Sobol indices."""
+    from equiv_bench.output import html
+
+    table = result.table()
+    rows = [
+        [r["rank"] if r["kind"] == "pi_group" else f"b{r['rank']}", r["parameter"], r["group"], r["Pi"], r["S_rad_per_100pct"],
+         f"{100 * r['allowed_relative']:.3g}%" if r["allowed_relative"] is not None and math.isfinite(r["allowed_relative"]) else "any",
+         f"{r['allowed_absolute']:.3g} {r['unit']}".strip() if r["allowed_absolute"] is not None and math.isfinite(r["allowed_absolute"]) else "-"]
+        for r in table
+    ]  # fmt: skip
+    sections = [
+        html.section(
+            "Ranking (Sec. IV.A)",
+            note="S = max over tau of |X_j Pi_j|, the change of the nondimensional joint angles per 100% change of the group; allowed = budget / S: "
+            "the tolerance the parameter may have on its own (first order).",
+            **html.table(
+                ["rank", "parameter", "group", "Pi", "S (rad per 100%)", "allowed", "allowed, absolute"],
+                rows,
+                highlight=[i == 0 for i in range(len(rows))],
+            ),
+        ),
+        html.section("Plots", figures=[(p, p.stem.replace("_", " ")) for p in plots]),
+    ]
+    if result.skipped:
+        sections.append(html.section("Not analysed", pairs=[(s["parameter"], s["reason"]) for s in result.skipped]))
+    if sobol:
+        srows = [[r["parameter"], r["S1"], r["S1_conf"], r["ST"], r["ST_conf"]] for r in sobol["indices"]]
+        sections.append(
+            html.section(
+                f"Sobol indices ({sobol['runs']} runs, N = {sobol['base_samples']})",
+                note=f"{sobol['method']}; +- the half-width of the {sobol['confidence_level']:.0%} bootstrap interval.",
+                **html.table(["parameter", "S1", "+-", "ST", "+-"], srows),
+                figures=[(folder / "sobol.png", "first-order and total indices with their confidence")],
+            )
+        )
+    sections.append(html.section("Files", links=[("sensitivity.json", "the study as data"), ("sensitivity.csv", "the ranking"),
+                                                 ("sensitivity.npz", "X_j(tau) of every group")]))  # fmt: skip
+    return html.summary_page(f"Sensitivity: {result.experiment.name}", f"the pi groups of {result.label}, {result.runs} runs",
+                             f"{len(table)} PARAMETERS RANKED", "ok", [f"Joint-angle budget {result.budget:g} rad."], sections)  # fmt: skip

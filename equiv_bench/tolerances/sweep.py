@@ -88,7 +88,9 @@ def _unit(q: Quantity) -> str:
 def tolerance_specs(exp: Experiment, plant: System | None) -> list[ParameterTolerance]:
     """The ``tolerances.parameters`` of ``exp`` checked against ``plant``, in the order written."""
     if plant is None:
-        raise InputError(exp.source, "tolerances", "...", "an experiment of system files (tolerances of an MJCF arm's fields are not supported)")
+        raise InputError(
+            exp.source, "tolerances", "...", "an experiment of system files (tolerances of an MJCF arm's fields are not supported)"
+        )
     if exp.tolerances is None:
         raise InputError(exp.source, "tolerances", None, "a tolerances: section (system, samples, seed, parameters) for sweep")
     if not exp.tolerances.parameters:
@@ -358,7 +360,7 @@ def write_histogram(result: SweepResult, path: Path) -> Path:
     bins = np.logspace(math.log10(lo) - 0.05, math.log10(hi) + 0.05, 40)
     fig, ax = plt.subplots(figsize=(8, 4.5))
     ax.hist(np.clip(d, bins[0], None), bins=bins, color="#4c72b0", alpha=0.85)
-    ax.axvline(result.tolerance, color="#c44e52", lw=2, label=f"tolerance {result.tolerance:g}")
+    ax.axvline(result.tolerance, color="#c44e52", lw=2, label=f"budget {result.tolerance:g} rad")
     ax.set_xscale("log")
     ax.set_xlabel(r"max nondimensional joint-angle deviation  max$_\tau$ $|\hat q - \hat q_{\mathrm{other}}|$ (rad)")
     ax.set_ylabel("samples")
@@ -371,12 +373,91 @@ def write_histogram(result: SweepResult, path: Path) -> Path:
     return path
 
 
-def write_sweep(result: SweepResult, results_root: Path) -> Path:
-    """``results/<experiment>/sweep-<run-id>/``: samples.csv, summary.json, histogram.png (written whole, then renamed)."""
+def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
+    """The self-contained page of a sweep: yield, histogram, scatter, and what to do (:mod:`~equiv_bench.tolerances.guidance`)."""
+    from equiv_bench.output import html
+
+    s = result.summary()
+    ok = guide is None or result.yield_fraction >= guide.target
+    verdict_yield = s["verdict_yield"]
+    lines = [
+        f"{s['samples']} as-built {result.label} arms (seed {s['seed']}): {s['within_tolerance']} within the joint-angle budget of {result.budget:g} rad.",
+        f"Passing run's full verdict (every channel within the experiment's tolerance): {verdict_yield:.1%}."
+        if verdict_yield is not None
+        else "",
+    ]
+    if guide is not None:
+        lines.append(
+            f"Target yield {guide.target:.0%}: {'met' if ok else 'NOT met'}. The first-order model predicts {guide.predicted_yield:.1%} at the file's widths."
+        )
+    sections = []
+    if guide is not None:
+        rows = [
+            [
+                g.name,
+                g.width,
+                "relative" if g.relative else "absolute (SI)",
+                f"{100 * g.explained:+.1f} points",
+                g.needed if g.needed is not None else "not alone",
+                g.correlation,
+            ]
+            for g in guide.parameters
+        ]
+        sections.append(
+            html.section(
+                "What to do",
+                note="Parameters by the yield they cost (the model's yield with the parameter exact, minus at the file's widths), and the width "
+                f"each alone would need for {guide.target:.0%} (the others as in the file; 'not alone': others must tighten too, see equiv-bench allocate). "
+                "Highlighted: the parameters that cost half a point of yield or more.",
+                **html.table(
+                    ["parameter", "width", "kind", "yield explained", "width alone for the target", "correlation with deviation"],
+                    rows,
+                    highlight=[g.explained >= 0.005 for g in guide.parameters],
+                ),
+            )
+        )
+    sections.append(
+        html.section(
+            "Deviations",
+            figures=[
+                (folder / "histogram.png", "the distribution of the sampled arms' deviation, with the budget"),
+                (folder / "scatter.svg", "each sample's deviation against each drawn parameter (red: outside the budget)"),
+            ],
+            links=[("samples.csv", "every sample: drawn values, deviations, verdict"), ("summary.json", "the summary as data")],
+        )
+    )
+    sections.append(
+        html.section(
+            "Tolerances drawn",
+            **html.table(
+                ["parameter", "nominal", "unit", "distribution", "width", "kind"],
+                [[p.name, p.nominal, p.unit, p.distribution, p.width, "relative" if p.relative else "absolute"] for p in result.parameters],
+            ),
+        )
+    )
+    sections.append(html.section("Runs", pairs=[("path", s["path"]), ("executor", s["executor"]), ("steps per run", s["steps_per_run"]),
+                                                ("wall seconds", f"{s['wall_seconds']:.2f}"), ("steps per second", f"{s['throughput_steps_per_s']:.4g}")]))  # fmt: skip
+    head = f"YIELD {result.yield_fraction:.1%}"
+    return html.summary_page(
+        f"Sweep: {result.experiment.name}", f"{s['samples']} samples", head, "ok" if ok else "bad", [x for x in lines if x], sections
+    )
+
+
+def write_sweep(result: SweepResult, results_root: Path, guide: Any = None) -> Path:
+    """``results/<experiment>/sweep-<run-id>/``: samples.csv, summary.json, histogram.png, scatter.svg, report.html
+    (written whole, then renamed); with ``guide`` (:func:`~equiv_bench.tolerances.guidance.guidance`), what to do."""
+    from equiv_bench.output.html import write_index, write_summary
     from equiv_bench.output.report import staged_run_dir
+    from equiv_bench.tolerances.guidance import write_scatter
 
     with staged_run_dir(results_root, result.experiment.name, prefix="sweep-") as (tmp, final):
         write_samples_csv(result, tmp / "samples.csv")
-        (tmp / "summary.json").write_text(json.dumps(result.summary(), indent=2) + "\n")
+        summary = result.summary() | ({"guidance": guide.to_dict()} if guide is not None else {})
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         write_histogram(result, tmp / "histogram.png")
+        write_scatter(result, tmp / "scatter.svg")
+        write_summary(tmp, sweep_page(result, tmp, guide), kind="sweep", experiment=result.experiment.name,
+                      headline=f"yield {result.yield_fraction:.1%}", css="ok" if guide is None or result.yield_fraction >= guide.target else "bad",
+                      figures=f"{len(result.deviation)} samples, budget {result.budget:g} rad")  # fmt: skip
+    write_index(results_root)
     return final
