@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from equiv_bench.output.frames import LAYOUTS
-from equiv_bench.output.video import VideoOptions, describe, render_run
+from equiv_bench.output.video_options import VideoOptions
 
 _DEFAULTS = VideoOptions()
 
@@ -86,6 +86,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from equiv_bench.output.video import describe, render_run
+
     options = video_options(args)
     options.check()
     result = render_run(args.run_dir, options, force=args.force)

@@ -35,7 +35,7 @@ from equiv_bench.experiment.compare import Comparison, References, compare, nond
 from equiv_bench.experiment.files import Duration, Experiment
 from equiv_bench.experiment.reference import JointReference
 from equiv_bench.experiment.simulate import Trajectory, simulate
-from equiv_bench.experiment.sources import LABELS, FieldMismatch, ModelSide, load_side, model_pair
+from equiv_bench.experiment.sources import LABELS, FieldMismatch, ModelSide, load_side
 from equiv_bench.experiment.verdict import Verdict, decide
 from equiv_bench.models import build_xml
 from equiv_bench.similitude.scaling import PiMismatch, ScaleFactors, differing_groups
@@ -212,6 +212,8 @@ def _sources(exp: Experiment) -> tuple[dict[str, SideSetup], ScaleFactors, list[
         if not (exp.system1.is_model and exp.system2.is_model):
             which = "system2" if exp.system1.is_model else "system1"
             raise InputError(exp.source, which, "...", "an MJCF system too ({model: ...} or {scale: ...}): both systems are models, or both system files")
+        from equiv_bench.experiment.arms import model_pair  # the MJCF machinery, only for an MJCF experiment
+
         pair = model_pair(exp)
         sides = {
             label: SideSetup(label=label, nominal=None, plant=None, xml=m.xml, design_xml=m.design_xml, model=m, **blank)  # type: ignore[arg-type]

@@ -36,72 +36,17 @@ import numpy as np
 from equiv_bench.errors import InputError, OutputExistsError
 from equiv_bench.files import output_error
 from equiv_bench.output import framing as fr
-from equiv_bench.output.frames import GHOST_RGB, LAYOUTS, SOLID_RGB, Difference, Layout, Line, compose, overlay
+from equiv_bench.output.frames import GHOST_RGB, SOLID_RGB, Difference, Layout, Line, compose, overlay
 from equiv_bench.output.gl import INSTALL_HINTS, RenderUnavailableError, View, radius_scale, select_backend
+from equiv_bench.output.video_options import CAMERA, VideoOptions
 
-__all__ = ["INSTALL_HINTS", "Layout", "RenderUnavailableError", "radius_scale", "select_backend"]
+__all__ = ["CAMERA", "INSTALL_HINTS", "Layout", "RenderUnavailableError", "VideoOptions", "radius_scale", "select_backend"]
+
 
 LABELS = ("system1", "system2")
 VIDEO_NAME = "video.mp4"
 INFO_NAME = "video.json"
 KEYFRAME_PATTERN = "keyframe_{:03d}.png"
-CAMERA = "side"
-
-
-# ------------------------------------------------------------------ options
-@dataclass(frozen=True)
-class VideoOptions:
-    """What to render. ``width`` x ``height`` is the whole frame, caption band included."""
-
-    fps: float = 30.0
-    width: int = 1280
-    height: int = 720
-    seconds: float = 4.0
-    """Length of the clip, which always spans the whole common tau range of the run."""
-    keyframes: int = 5
-    """PNG stills at evenly spaced frames of the clip (the first and the last included); 0: none."""
-    layout: str = "overlay"
-    """``overlay`` (system 2 as a ghost over system 1) or ``side-by-side``."""
-    magnify: float | None = None
-    """Draw the elastic joints' deflection this many times larger; ``None``: automatic."""
-    camera: str = CAMERA
-    """The model camera whose orientation and field of view the framing keeps."""
-    min_radius: float = 0.005
-    """Draw links at least this thick (radius over the camera distance; 0: the model's own radii)."""
-    shadow_size: int = 1024
-    """Largest shadow map (MuJoCo's default 4096 costs about 3x the render time in software GL)."""
-    qp: int = 20
-    """h264 quantisation parameter (lower: better and larger; mediapy's default is 28 above 640x480)."""
-    progress: bool = True
-
-    @property
-    def n_frames(self) -> int:
-        return max(2, round(self.fps * self.seconds))
-
-    @property
-    def frame_layout(self) -> Layout:
-        return Layout.of(self.layout, self.width, self.height)
-
-    def check(self) -> None:
-        for key in ("width", "height"):
-            v = getattr(self, key)
-            if not isinstance(v, int) or v < 32 or v % 2:
-                raise InputError("<argument>", f"--{key}", v, "an even number of pixels >= 32 (h264 with yuv420p needs even sizes)")
-        if self.layout not in LAYOUTS:
-            raise InputError("<argument>", "--layout", self.layout, f"one of {', '.join(LAYOUTS)}")
-        band = self.frame_layout.caption
-        if self.height < band + 16:
-            raise InputError("<argument>", "--height", self.height, f"at least {band + 16} pixels (a {band}-pixel caption band and the view)")
-        if not self.fps > 0:
-            raise InputError("<argument>", "--fps", self.fps, "a positive frame rate")
-        if not self.seconds > 0:
-            raise InputError("<argument>", "--seconds", self.seconds, "a positive clip length in seconds")
-        if self.magnify is not None and not 1 <= self.magnify <= fr.MAX_MAGNIFICATION:
-            raise InputError("<argument>", "--magnify", self.magnify, f"auto, or a factor from 1 (as simulated) to {fr.MAX_MAGNIFICATION:g}")
-        if not 0 <= self.min_radius < 0.1:
-            raise InputError("<argument>", "--min-radius", self.min_radius, "a fraction of the camera distance from 0 to 0.1")
-        if not 0 <= self.keyframes <= self.n_frames:
-            raise InputError("<argument>", "--keyframes", self.keyframes, f"0 to {self.n_frames} (the clip's frame count)")
 
 
 # ------------------------------------------------------------------ what to render
