@@ -35,6 +35,19 @@ CASES: dict[str, tuple[str, dict[str, object], str, str]] = {
     "sliding_mode": ("rigid_arm_sliding_mode.yaml", {"duration": {"tau": 3}}, "system2", "5 N*m"),
     "sliding_mode_hold": ("rigid_arm_sliding_mode.yaml", {"duration": {"tau": 3}, "period": {"tau": 0.02}}, "system2", "5 N*m"),
     "compensated_pid": ("rigid_arm_friction_compensated.yaml", {"duration": {"tau": 3}}, "system1", "300 N*m"),
+    "compensated_coulomb": (  # the as-built plants have friction loss: Eq. 25 through mj_inverse on both paths
+        "rigid_arm_friction_compensated.yaml",
+        {
+            "duration": {"tau": 3},
+            "system1": {
+                "design": str(EXPERIMENTS / "designs/rigid_arm_moon_friction.yaml"),
+                "errors": {"m2": 0.5, "M1": 0.5},
+                "set": {"cv1": "50 kg*m^2/s", "cv2": "50 kg*m^2/s", "fc1": "3 N*m", "fc2": "2 N*m"},
+            },
+        },
+        "system1",
+        "300 N*m",
+    ),
     "compensated_sliding_mode": (
         "rigid_arm_friction_compensated.yaml",
         {"duration": {"tau": 3}, "controller": _SM | {"compensation": True}},

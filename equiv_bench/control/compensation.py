@@ -20,7 +20,9 @@ acceleration with the constraint forces included (the same ``Mbar qdd + Cbar`` o
 Vectorised (``torque_batch``, when the inner law is): ``M``, ``C`` of the desired (design)
 model and ``Mbar``, ``Cbar`` of each run's as-built plant come from batches of those models
 (:mod:`equiv_bench.control.batch`), and ``np.linalg.solve`` solves every run's system at once
-(the same LAPACK call per run as the per-sample law).
+(the same LAPACK call per run as the per-sample law). A run whose as-built plant has friction
+loss gets its ``F`` from ``mj_inverse`` of that plant, as the per-sample law does (one call per
+such run and step, on its own ``MjData``: ``mujoco.batch`` has no inverse dynamics).
 """
 
 from __future__ import annotations
@@ -98,11 +100,17 @@ class Compensated(Controller):
         self.inner.reset_batch(context)
         self._desired_batch = context.dynamics(self.desired.model)
         self._built_batch = context.plant_dynamics()
+        self._inverse_runs = [
+            (i, _Dynamics(plant, self.inner.joints)) for i, plant in enumerate(context.plants) if np.any(plant.dof_frictionloss > 0)
+        ]
 
     def torque_batch(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
         w = self.inner.call_batch(t, q, qd, target, dt)
         M, C = self._desired_batch(q, qd)
         Mbar, Cbar = self._built_batch(q, qd)
-        F = matvec(Mbar, np.linalg.solve(M, (w - C)[:, :, None])[:, :, 0]) + Cbar
+        qdd = np.linalg.solve(M, (w - C)[:, :, None])[:, :, 0]
+        F = matvec(Mbar, qdd) + Cbar
+        for i, built in self._inverse_runs:  # Coulomb friction: MuJoCo's inverse dynamics of that plant
+            F[i] = built.inverse(q[i], qd[i], qdd[i])
         self.last = {"compensation": F - w, "inner": w}
         return F
