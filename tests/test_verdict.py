@@ -54,6 +54,20 @@ def test_relative_error_is_taken_against_the_channel_scale() -> None:
     assert relative_to(0.0, 0.0) == 0.0 and relative_to(1e-16, 0.0) == float("inf")
 
 
+def test_the_explanation_names_every_failing_channel() -> None:
+    """Torques alone failing: "the joint motion agrees"; torques and deflection failing: both named, no motion claim."""
+    from equiv_bench.experiment.verdict import ChannelVerdict, _explain
+
+    def channels(deflection: float) -> dict[str, ChannelVerdict]:
+        figures = {"q": 1e-12, "qd": 2e-12, "torque": 0.1, "deflection": deflection}
+        return {c: ChannelVerdict(c, r, r, 1.0, 1e-8) for c, r in figures.items()}
+
+    alone = _explain(channels(3e-12), model_based=True, compensated=False, command=None)
+    assert alone.startswith("the joint motion agrees") and "torques differ by 10.00%" in alone
+    both = _explain(channels(0.5), model_based=True, compensated=False, command=None)
+    assert "motion agrees" not in both and "torques differ by 10.00%" in both and "tip deflection by 50.00%" in both, both
+
+
 # ------------------------------------------------------------------ the hole of issue 14
 @pytest.fixture(scope="module")
 def wrong_files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, RunResult]:

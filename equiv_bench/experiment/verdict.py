@@ -127,9 +127,9 @@ def _explain(channels: dict[str, ChannelVerdict], model_based: bool, compensated
         return "every channel agrees within its tolerance: " + ", ".join(
             f"{CHANNEL_LABELS[c]} {percent_or_e(v.relative)} (tol {v.tolerance:g})" for c, v in channels.items()
         )
-    motion = [channels[c] for c in ("q", "qd") if c in channels]
+    motion = [v for c, v in channels.items() if c != "torque"]
     torque = channels.get("torque")
-    if motion and all(v.passed for v in motion) and torque is not None and not torque.passed:
+    if motion and all(v.passed for v in motion) and torque is not None and not torque.passed:  # the torques alone differ
         agree = percent_or_e(max(v.relative for v in motion))
         differ = f"the torques differ by {percent_or_e(torque.relative)} (tolerance {torque.tolerance:g})"
         if compensated:
