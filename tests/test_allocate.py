@@ -74,7 +74,8 @@ def test_allocation_tightens_what_matters_and_is_verified(short: Experiment) -> 
     final = result.final
     assert final.seed != short.tolerances.seed  # a fresh sweep, not the file's draws  # type: ignore[union-attr]
     assert final.interval == clopper_pearson(int(final.result.within.sum()), 200)
-    assert result.met  # the target within the measured interval, or exceeded
+    assert result.met == (final.measured >= 0.9) and result.guaranteed == (final.interval[0] >= 0.9)
+    assert result.met  # the allocated widths reach the target on fresh arms
     assert result.to_dict()["tolerances"]["parameters"]["m2"]["relative"] == pytest.approx(widths["m2"][0], rel=1e-3)
 
 
@@ -89,7 +90,8 @@ def test_allocate_cli_and_bad_input(short: Experiment, tmp_path: Path, capsys: p
     assert "--results" in capsys.readouterr().err
     rc = main([*base, "--yield", "0.8", "--samples", "40", "--rounds", "1", "--json"])
     out = json.loads(capsys.readouterr().out)
-    assert rc in (0, 1) and out["verification"][0]["samples"] == 40
+    assert out["verification"][0]["samples"] == 40
+    assert out["met"] == (out["verification"][-1]["yield"] >= 0.8) and rc == (0 if out["met"] else 1)
     run_dir = Path(out["run_dir"])
     assert {p.name for p in run_dir.iterdir()} >= {"allocation.json", "tolerances.yaml", "samples.csv", "histogram.png", "summary.json"}
 

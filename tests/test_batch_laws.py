@@ -116,7 +116,8 @@ def _difference(prepared: Prepared, label: str, plants: tuple[System, ...], batc
     for a, b in zip(batched, looped, strict=True):
         assert a.trajectory is not None and b.trajectory is not None
         assert np.array_equal(a.tau, b.tau)  # type: ignore[arg-type]
-        for c in ("q", "qd", "torque"):
+        assert a.trajectory.keys() == b.trajectory.keys()
+        for c in (c for c in b.trajectory if c != "tau"):  # the flexible link's deflection too
             scale = max(1.0, float(np.max(np.abs(b.trajectory[c]))))
             worst[c] = max(worst.get(c, 0.0), float(np.max(np.abs(a.trajectory[c] - b.trajectory[c]))) / scale)
     return worst

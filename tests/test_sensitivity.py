@@ -33,7 +33,8 @@ def trimmed_yaml(folder: Path, name: str = "rigid_arm_pd_tolerances.yaml", **cha
         else:
             data[key] = {k: (str(EXPERIMENTS / v) if k in ("file", "design") else v) for k, v in ref.items()}
     data.update(changes)
-    if "tolerance" in changes and isinstance(data.get("tolerances"), dict):  # the sweep's joint-angle budget (rad) follows it
+    if isinstance(changes.get("tolerance"), float | int) and "tolerances" not in changes and isinstance(data.get("tolerances"), dict):
+        # the sweep's joint-angle budget (rad) follows a scalar tolerance
         data["tolerances"]["budget"] = changes["tolerance"]
     path = folder / name
     path.write_text(yaml.safe_dump(data, sort_keys=False))

@@ -199,7 +199,8 @@ def test_cli_writes_samples_summary_histogram(short: Experiment, tmp_path: Path,
     assert len(rows) == 20 and summary["samples"] == 20 and summary["seed"] == 3
     dev = np.array([float(r["deviation"]) for r in rows])
     assert summary["yield"] == pytest.approx(np.mean(dev <= short.tolerances.budget)) and summary["budget_rad"] == short.tolerances.budget
-    assert 0 <= summary["verdict_yield"] <= summary["yield"]  # the full verdict (every channel) is at least as strict
+    assert summary["verdict_channels"] == ["q", "qd", "torque"]  # every channel the rigid arm logs
+    assert summary["verdict_yield"] == pytest.approx(np.mean([r["passes_verdict"] == "True" for r in rows]))
     assert summary["within_tolerance"] == sum(r["within_tolerance"] == "True" for r in rows)
     assert summary["throughput_steps_per_s"] > 0 and summary["executor"].startswith("serial")
     assert summary["nominal_deviation"] < 1e-12  # the undrawn prototype is equivalent to rounding
@@ -250,3 +251,18 @@ def test_batched_runs_travel_as_whole_batches() -> None:
         assert plan.chunk_sizes(2500, threaded=True) == [BATCH_CHUNK, BATCH_CHUNK, 2500 - 2 * BATCH_CHUNK]
     with open_executor("serial", threaded=True) as plan:
         assert plan.chunk_sizes(35, threaded=True) == [9, 9, 9, 8]
+
+
+@pytest.mark.parametrize("deflection_tolerance", [1e-6, 1.0])
+def test_a_flexible_sweeps_verdict_judges_the_deflection(tmp_path: Path, deflection_tolerance: float) -> None:
+    """Earth links (system 1) built with a 5% modulus error, everything but the deflection allowed to
+    differ: a 1e-6 deflection tolerance fails every sample (negative control), 1.0 passes every one."""
+    tolerance = {"q": 1.0, "qd": 1.0, "torque": 1.0, "deflection": deflection_tolerance}
+    tolerances = {"system": "system1", "samples": 3, "seed": 2, "budget": 1.0, "parameters": {"E": {"relative": 0.05}}}
+    path = trimmed_yaml(tmp_path, "flexible_link_pd_tolerances.yaml", duration={"system1": "0.2 s"}, tolerance=tolerance, tolerances=tolerances)
+    result = sweep(load_experiment(path), executor="serial", progress=False)
+    summary = result.summary()
+    assert summary["verdict_channels"] == ["q", "qd", "torque", "deflection"] and summary["yield"] == 1.0
+    relative = result.channels["deflection"].max(axis=1) / result.scales["deflection"]
+    assert np.all(relative > 1e-4)  # the modulus error bends the link differently
+    assert summary["verdict_yield"] == (0.0 if deflection_tolerance < 1e-4 else 1.0)

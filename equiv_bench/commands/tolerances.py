@@ -193,7 +193,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_allocate(args: argparse.Namespace) -> int:
-    from equiv_bench.tolerances.allocate import allocate, write_allocation
+    from equiv_bench.tolerances.allocate import CONFIDENCE, allocate, write_allocation
 
     _check_scheduler(args)
     exp = load_experiment(args.experiment)
@@ -214,10 +214,10 @@ def cmd_allocate(args: argparse.Namespace) -> int:
         print(
             json.dumps(
                 {"run_dir": str(folder)}
-                | {k: d[k] for k in ("target_yield", "budget_rad", "allocation", "total_cost", "verification", "met")}
+                | {k: d[k] for k in ("target_yield", "budget_rad", "allocation", "total_cost", "verification", "met", "guaranteed")}
             )
         )
-        return 0
+        return 0 if result.met else 1
     print(f"{exp.name}: tolerances for yield {result.target:g} within {result.budget:g} rad (cost = sum c log2(file width / width))")
     print(f"  {'parameter':<10} {'file width':>14} {'allocated':>14} {'tightened':>9} {'cost':>6}")
     for row in d["allocation"]:
@@ -235,5 +235,15 @@ def cmd_allocate(args: argparse.Namespace) -> int:
             f"  verifying sweep {v['round']}: {v['samples']} arms (seed {v['seed']}): yield {v['yield']:.3f}, "
             f"{100 * v['confidence_level']:.0f}% interval [{lo:.3f}, {hi:.3f}] ({within}; {v['wall_seconds']:.0f} s)"
         )
-    print(f"  {'met' if result.met else 'NOT met'}; written: {folder}")
+    final = result.final
+    if not result.met:
+        verdict = f"NOT met: the verifying yield {final.measured:.1%} is below the target {result.target:.1%}"
+    elif result.guaranteed:
+        verdict = f"met: yield {final.measured:.1%} >= {result.target:.1%}, the whole {100 * CONFIDENCE:.0f}% interval at or above it"
+    else:
+        verdict = (
+            f"met: yield {final.measured:.1%} >= {result.target:.1%} (not guaranteed: the {100 * CONFIDENCE:.0f}% interval reaches down to "
+            f"{final.interval[0]:.1%}; more --samples narrow it)"
+        )
+    print(f"  {verdict}; written: {folder}")
     return 0 if result.met else 1

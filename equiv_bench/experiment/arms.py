@@ -63,11 +63,18 @@ def apply_model_errors(spec: mujoco.MjSpec, errors: dict[str, float], exp: Exper
             raise InputError(exp.source, where, err, f"a key element.name.attribute, element one of {', '.join(ERROR_ELEMENTS)} (e.g. body.forearm.mass)")
         element = getattr(spec, kind)(name)
         if element is None:
+            head = name.partition(".")[0]
+            if "." in name and getattr(spec, kind)(head) is not None:  # body.upper_arm.pos.x: a sub-field
+                raise InputError(exp.source, where, err, f"one attribute after the {kind}'s name (a whole vector is scaled, e.g. {kind}.{head}.{name.partition('.')[2].partition('.')[0]})")
             raise InputError(exp.source, where, err, f"the name of a {kind} of the model")
         value = getattr(element, attr, None)
+        numeric = f"a numeric attribute of a {kind} (e.g. mass, inertia, damping, armature)"
         if attr.startswith("_") or value is None or isinstance(value, (str, bool)) or callable(value):
-            raise InputError(exp.source, where, err, f"a numeric attribute of a {kind} (e.g. mass, inertia, damping, armature)")
-        array = np.asarray(value, dtype=float)
+            raise InputError(exp.source, where, err, numeric)
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):  # an orientation, a frame, an enum: not a number to scale
+            raise InputError(exp.source, where, err, f"{numeric}; {attr} is a {type(value).__name__}") from None
         if not np.any(array):
             raise InputError(exp.source, where, err, f"an attribute this {kind} sets to a nonzero value (it is 0 here)")
         setattr(element, attr, float(array) * (1 + err) if array.ndim == 0 else (array * (1 + err)).tolist())

@@ -13,6 +13,11 @@ Every run must share the time step (the nominal one: a sweep's plants do), so th
 time ``t`` and one reference for all of them. The runs' models are loaded into the batch as
 per-simulation fields where possible (:func:`~equiv_bench.control.batch.load_models`).
 
+A model with a ``tip`` site and a ``hub`` body (the flexible link) also logs the tip
+deflection of every row, as the per-sample loop does: the tip minus the rigid link's tip, in the
+hub frame, ``R_hub^T (x_tip - x_hub) - local`` with each run's own ``local`` (the tip at rest),
+from the kinematics of the row's state (the positions of the step's forward pass, as the force).
+
 Rows go to ``on_rows`` in blocks (a sweep reduces them to deviations as they come, so memory does
 not grow with the run's length), or are kept and returned whole.
 """
@@ -29,8 +34,8 @@ import numpy as np
 from equiv_bench.control.base import Controller, Target
 from equiv_bench.control.batch import BatchContext, load_models
 from equiv_bench.errors import SimulationError
-from equiv_bench.experiment.simulate import _CHECK_EVERY_STEPS
-from equiv_bench.models.timestep import _BAD_WARNINGS, check_healthy, disable_autoreset, warnings_mark
+from equiv_bench.experiment.simulate import CHECK_EVERY_STEPS, rigid_tip_local
+from equiv_bench.models.timestep import BAD_WARNINGS, check_healthy, disable_autoreset, warnings_mark
 
 #: Logged rows handed to ``on_rows`` at once.
 BLOCK_ROWS = 512
@@ -48,6 +53,12 @@ class RowBlock:
     q: np.ndarray  #: (rows, nsim, n) rad
     qd: np.ndarray  #: (rows, nsim, n) rad/s
     u: np.ndarray  #: (rows, nsim, n) N m, the actuator force applied over the step
+    deflection: np.ndarray | None = None  #: (rows, nsim, 3) m, the tip deflection in the hub frame (models with a tip and a hub)
+
+    def channels(self) -> dict[str, np.ndarray]:
+        """The logged channels by the names ``run`` compares: ``q``, ``qd``, ``torque`` (and ``deflection``)."""
+        out = {"q": self.q, "qd": self.qd, "torque": self.u}
+        return out if self.deflection is None else out | {"deflection": self.deflection}
 
 
 @dataclass
@@ -103,6 +114,21 @@ def simulate_batch(
     qpos, qvel, ctrl, clock = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl"), batch.bind("time")
     force = batch.bind("actuator_force")
     q_view, qd_view = qpos[:, :n], qvel[:, :n]
+    tips = [rigid_tip_local(m) for m in models]
+    tip = tips[0] if all(t is not None and t[1] >= 0 for t in tips) else None
+    if tip is not None:
+        site, hub = tip[0], tip[1]
+        local = np.stack([t[2] for t in tips])  # type: ignore[index]  # (nsim, 3): each run's rigid tip
+        site_x, hub_x, hub_R = batch.bind("site_xpos"), batch.bind("xpos"), batch.bind("xmat")
+
+    def bent(tip_x: np.ndarray, x: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """Deflections ``(c, nsim, 3)`` from the tip's and hub's positions ``(c, nsim, 3)`` and the hub's frame ``(c, nsim, 9)``."""
+        R_T = R.reshape(*R.shape[:-1], 3, 3).swapaxes(-1, -2)
+        return np.matmul(R_T, (tip_x - x)[..., None])[..., 0] - local
+
+    def now_bent() -> np.ndarray | None:
+        """The deflection ``(1, nsim, 3)`` of the batch's current kinematics."""
+        return None if tip is None else bent(site_x[None, :, site], hub_x[None, :, hub], hub_R[None, :, hub])
 
     def call(fn: Callable[..., None], *args: object, **kwargs: object) -> None:
         try:
@@ -118,17 +144,19 @@ def simulate_batch(
     keep = on_rows is None
     cap = n_log if keep else max(min(block_rows, n_log), 1)
     buf = RowBlock(0, np.empty(cap), np.empty((cap, nsim, n)), np.empty((cap, nsim, n)), np.empty((cap, nsim, n)))
+    if tip is not None:
+        buf.deflection = np.empty((cap, nsim, 3))
     dt = sample_steps * h
     r = 0  # rows in the buffer
 
     def flush() -> None:
         nonlocal r
         if r and on_rows is not None:
-            on_rows(RowBlock(buf.start, buf.t[:r], buf.q[:r], buf.qd[:r], buf.u[:r]))
+            on_rows(_head(buf, r))
             buf.start += r
             r = 0
 
-    def add(t: np.ndarray, q: np.ndarray, qd: np.ndarray, u: np.ndarray) -> None:
+    def add(t: np.ndarray, q: np.ndarray, qd: np.ndarray, u: np.ndarray, deflection: np.ndarray | None) -> None:
         """Rows ``(c,)``, ``(c, nsim, n)``..., through the buffer."""
         nonlocal r
         done = 0
@@ -139,16 +167,19 @@ def simulate_batch(
             buf.t[r : r + c], buf.q[r : r + c], buf.qd[r : r + c], buf.u[r : r + c] = (
                 t[done : done + c], q[done : done + c], qd[done : done + c], u[done : done + c],
             )  # fmt: skip
+            if buf.deflection is not None:
+                buf.deflection[r : r + c] = deflection[done : done + c]  # type: ignore[index]
             r += c
             done += c
 
     # A span runs to the next sample instant in one call; its rows come from the rollout's records
     # (the state after each substep, the force of each substep's forward pass).
-    span_max = max(1, _SPAN_BYTES // (8 * nsim * (m0.nq + m0.nv + m0.nu + 1)))
+    per_substep = m0.nq + m0.nv + m0.nu + 1 + (3 * m0.nsite + 12 * m0.nbody if tip is not None else 0)
+    span_max = max(1, _SPAN_BYTES // (8 * nsim * per_substep))
     records: dict[int, dict[str | int, np.ndarray]] = {}
     warned = 0
     k = next_sample = 0
-    next_check = _CHECK_EVERY_STEPS
+    next_check = CHECK_EVERY_STEPS
     while True:
         if k == next_sample:
             t = float(clock[0])
@@ -159,7 +190,7 @@ def simulate_batch(
         if k == n_steps:  # the final row: the force of a forward at the final state
             t_k, q_k, qd_k = clock[:1].copy(), q_view[None].copy(), qd_view[None].copy()
             call(batch.forward)
-            add(t_k, q_k, qd_k, force[None, :, :n])
+            add(t_k, q_k, qd_k, force[None, :, :n], now_bent())
             break
         stop = min(next_sample, n_steps, k + span_max)
         first = -(-k // log_stride) * log_stride  # the first logged step at or after k
@@ -167,8 +198,8 @@ def simulate_batch(
             call(batch.step, nstep=stop - k)
         elif stop == k + 1:  # one step, whose row is k
             t_k, q_k, qd_k = clock[:1].copy(), q_view[None].copy(), qd_view[None].copy()
-            call(batch.step, nstep=1)  # its forward pass computes the force at state k
-            add(t_k, q_k, qd_k, force[None, :, :n])
+            call(batch.step, nstep=1)  # its forward pass computes the force (and the positions) at state k
+            add(t_k, q_k, qd_k, force[None, :, :n], now_bent())
         else:
             m = stop - k
             rows = np.arange(first, stop, log_stride) - k  # offsets of the span's rows
@@ -179,6 +210,8 @@ def simulate_batch(
                     _TIME: np.empty((nsim, m, 1)), "qpos": np.empty((nsim, m, m0.nq)),
                     "qvel": np.empty((nsim, m, m0.nv)), "actuator_force": np.empty((nsim, m, m0.nu)),
                 }  # fmt: skip
+                if tip is not None:  # the positions of each substep's forward pass: its state's kinematics
+                    rec |= {"site_xpos": np.empty((nsim, m, m0.nsite, 3)), "xpos": np.empty((nsim, m, m0.nbody, 3)), "xmat": np.empty((nsim, m, m0.nbody, 9))}
             call(batch.rollout, m, record=tuple(rec), out=rec)
             warned = _check_rollout(batch, models, names, where, mark, warned)
             later = rows[rows > 0] - 1  # rows after k: the state after substep (row - 1)
@@ -187,17 +220,30 @@ def simulate_batch(
             qd_r = rec["qvel"][:, later, :n].transpose(1, 0, 2)
             if now is not None:
                 t_r, q_r, qd_r = np.concatenate([now[0], t_r]), np.concatenate([now[1], q_r]), np.concatenate([now[2], qd_r])
-            add(t_r, q_r, qd_r, rec["actuator_force"][:, rows, :n].transpose(1, 0, 2))
+            deflection = None
+            if tip is not None:
+                deflection = bent(
+                    rec["site_xpos"][:, rows, site].transpose(1, 0, 2),
+                    rec["xpos"][:, rows, hub].transpose(1, 0, 2),
+                    rec["xmat"][:, rows, hub].transpose(1, 0, 2),
+                )
+            add(t_r, q_r, qd_r, rec["actuator_force"][:, rows, :n].transpose(1, 0, 2), deflection)
         k = stop
         if k >= next_check:
             _check(batch, models, names, where, mark)
-            next_check = k + _CHECK_EVERY_STEPS
+            next_check = k + CHECK_EVERY_STEPS
     _check(batch, models, names, where, mark)
     rows_logged = buf.start + r
     if keep:
-        return BatchRun(rows_logged, n_steps, loaded, RowBlock(0, buf.t[:r], buf.q[:r], buf.qd[:r], buf.u[:r]))
+        return BatchRun(rows_logged, n_steps, loaded, _head(buf, r))
     flush()
     return BatchRun(rows_logged, n_steps, loaded)
+
+
+def _head(buf: RowBlock, rows: int) -> RowBlock:
+    """The buffer's first ``rows`` rows (views)."""
+    bent = None if buf.deflection is None else buf.deflection[:rows]
+    return RowBlock(buf.start, buf.t[:rows], buf.q[:rows], buf.qd[:rows], buf.u[:rows], bent)
 
 
 def _check_rollout(
@@ -216,13 +262,13 @@ def _check_rollout(
 def _check(batch: mujoco.batch.Batch, models: Sequence[mujoco.MjModel], names: Sequence[str], where: str, mark: int) -> None:
     """:func:`check_healthy` for the first run that warned of divergence or left the finite states."""
     bad = np.zeros(batch.nsim, dtype=bool)
-    for w in _BAD_WARNINGS:
+    for w in BAD_WARNINGS:
         bad |= batch.warning[:, int(w), 1] > 0
     bad |= ~np.isfinite(batch.bind("qpos")).all(axis=1) | ~np.isfinite(batch.bind("qvel")).all(axis=1)
     if not bad.any():
         return
     i = int(np.argmax(bad))
     data = batch.get_data(i)
-    for w in _BAD_WARNINGS:
+    for w in BAD_WARNINGS:
         data.warning[int(w)].number = int(batch.warning[i, int(w), 1])
     check_healthy(models[i], data, f"{where}: {names[i]}", mark)

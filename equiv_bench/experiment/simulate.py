@@ -25,7 +25,7 @@ from equiv_bench.errors import SimulationError
 from equiv_bench.models.timestep import check_healthy, disable_autoreset, stepped_with, warnings_mark
 
 #: Physics steps between divergence checks inside the loop, made at logged rows (a diverged run stops early).
-_CHECK_EVERY_STEPS = 2000
+CHECK_EVERY_STEPS = 2000
 
 
 @dataclass
@@ -47,7 +47,7 @@ class Trajectory:
     integrator: str = ""  #: what MuJoCo stepped with, e.g. ``Euler`` or ``Euler (damping explicit)``
 
 
-def _rigid_tip_local(model: mujoco.MjModel) -> tuple[int, int, np.ndarray] | None:
+def rigid_tip_local(model: mujoco.MjModel) -> tuple[int, int, np.ndarray] | None:
     """(tip site id, hub body id, tip in the hub frame at rest) when the model has both."""
     site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tip")
     hub = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "hub")
@@ -127,7 +127,7 @@ def simulate(
     qd_log, u_log = np.empty((n_log, n)), np.empty((n_log, n))
     qpos_log = np.empty((n_log, model.nq))
     extra_log = {name: np.zeros((n_log, n)) for name in controller.logged}
-    tip_info = _rigid_tip_local(model)
+    tip_info = rigid_tip_local(model)
     tip_log = np.empty((n_log, 3)) if tip_info else None
     # The deflection needs the hub's pose at each logged state; it is computed after the loop.
     hub_R_log = np.empty((n_log, 9)) if tip_info and tip_info[1] >= 0 else None
@@ -147,7 +147,7 @@ def simulate(
     # would; the steps in between run in MuJoCo's C loop (mj_step with nstep is exactly nstep
     # calls of mj_step), so a zero-order hold or a sparse log costs no Python per step.
     j = k = next_sample = next_log = reported = 0
-    next_check = _CHECK_EVERY_STEPS
+    next_check = CHECK_EVERY_STEPS
     label = type(controller).__name__
     while True:
         if k == next_sample:  # the final state too when it is a sample instant (always without a hold)
@@ -190,7 +190,7 @@ def simulate(
             if k >= next_check:  # a diverged plant first: its NaN state makes any law's output NaN
                 check_healthy(model, d, where, mark)
                 check_controls(label, model, d, where)
-                next_check = k + _CHECK_EVERY_STEPS
+                next_check = k + CHECK_EVERY_STEPS
                 if progress is not None:
                     progress(k - reported)
                     reported = k

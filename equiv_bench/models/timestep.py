@@ -34,7 +34,7 @@ MAX_TAU_STEP = 1e-3
 #: The generated models' integrator (equal to ``implicitfast`` on them, and cheaper; see above).
 DEFAULT_INTEGRATOR = "Euler"
 
-_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
+BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
 
 
 def stable_limit(omega_max: float, integrator: str = DEFAULT_INTEGRATOR) -> float:
@@ -98,7 +98,7 @@ def check_healthy(model: mujoco.MjModel, data: mujoco.MjData, where: str, since:
     MuJoCo's first warning after the mark ``since`` (:func:`warnings_mark`), which gives the time
     it went unstable; the check itself may come later.
     """
-    warned = [mujoco.mjtWarning(w).name for w in _BAD_WARNINGS if data.warning[w].number > 0]
+    warned = [mujoco.mjtWarning(w).name for w in BAD_WARNINGS if data.warning[w].number > 0]
     finite = bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
     if not warned and finite:
         return

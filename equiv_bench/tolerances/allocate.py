@@ -114,8 +114,13 @@ class Allocation:
 
     @property
     def met(self) -> bool:
-        lo, hi = self.final.interval
-        return lo <= self.target <= hi or self.final.measured >= self.target
+        """The final verifying sweep's yield is at least the target (its point estimate)."""
+        return self.final.measured >= self.target
+
+    @property
+    def guaranteed(self) -> bool:
+        """The target is below the final sweep's whole Clopper-Pearson interval: met at its confidence level."""
+        return self.final.interval[0] >= self.target
 
     @property
     def cost(self) -> float:
@@ -183,6 +188,9 @@ class Allocation:
                 for i, r in enumerate(self.rounds)
             ],
             "met": self.met,
+            "met_meaning": "the final verifying sweep's yield is at least the target",
+            "guaranteed": self.guaranteed,
+            "guaranteed_meaning": f"the lower end of its {CONFIDENCE:.0%} Clopper-Pearson interval is at least the target",
             "tolerances": self.tolerances_section(),
             "created": self.created,
         }
@@ -323,8 +331,7 @@ def allocate(
         result = sweep(_with_widths(exp_b, params, w, s + i), samples=samples, executor=executor, scheduler=scheduler, progress=progress)
         k = int(result.within.sum())
         done.append(Round(w.copy(), s + i, result, clopper_pearson(k, samples)))
-        lo, hi = done[-1].interval
-        if lo <= target <= hi or i == rounds - 1:
+        if done[-1].measured >= target or i == rounds - 1:
             break
         q = float(np.quantile(result.deviation, target))
         w = np.minimum(widths0, w * (b / q)) if q > 0 else widths0.copy()

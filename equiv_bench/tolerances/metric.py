@@ -4,9 +4,11 @@ A run's channels are made dimensionless as ``run`` makes them (:func:`~equiv_ben
 ``tau = Omega t``, ``q``, ``qd / Omega``, ``torque / (m k^2 Omega^2)``, the *nominal* system's
 references) and compared with the other system's on the common tau grid exactly as
 :func:`~equiv_bench.experiment.compare.compare` compares them (system 1's grid; system 2
-interpolated onto it where the grids differ). Every channel of :data:`CHANNELS` gets its
-largest absolute difference per joint; :func:`deviation` turns those into the one number a
-sample is judged by (today the joint angles' largest, what ``run`` decides equivalence on).
+interpolated onto it where the grids differ). Every channel of :data:`CHANNELS` that the runs
+log gets its largest absolute difference per joint, and its scale (``compare``'s: system 1's
+``max(range, peak)`` over the compared rows, so each sample's own when system 1 is sampled);
+:func:`deviation` turns the joint angles' into the one number the yield counts against the
+budget, and :func:`verdict_passes` decides ``run``'s verdict on every channel from both.
 
 Runs on ``mujoco.batch`` hand their rows over in blocks as they are logged
 (:class:`DeviationMeter`), so a sweep of any length holds one block, not every trajectory; the
@@ -17,25 +19,23 @@ tested).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
 from equiv_bench.experiment.compare import References, channel_scale
 from equiv_bench.experiment.files import Experiment
+from equiv_bench.experiment.verdict import MOTION_CHANNELS, VERDICT_CHANNELS
 
-#: The channels every sampled run is compared on (the verdict reads :func:`deviation`).
-CHANNELS: tuple[str, ...] = ("q", "qd", "torque")
+#: The channels a sampled run is compared on, when it logs them (``deflection``: a flexible link).
+CHANNELS: tuple[str, ...] = ("q", "qd", "torque", "deflection")
 #: compare()'s tolerance for taking two tau grids as one.
 _SAME_GRID = 1e-12
 
 
 def deviation(errors: Mapping[str, np.ndarray]) -> np.ndarray:
-    """The sweep's metric from per-channel, per-joint maxima ``(..., n)``: the largest joint-angle one.
-
-    The one place a sample's verdict is decided; a per-channel verdict (velocities, torques,
-    each with its own tolerance) replaces this function and reads the other channels.
-    """
+    """The yield's metric from per-channel, per-joint maxima ``(..., n)``: the largest joint-angle one
+    (Sec. IV.A: the deviation of the trajectory that a tolerance causes), counted against the budget."""
     return np.max(errors["q"], axis=-1)
 
 
@@ -48,22 +48,30 @@ def budget_of(exp: Experiment, reference: Mapping[str, np.ndarray]) -> float:
     return exp.channel_tolerances()["q"] * channel_scale(reference["q"])
 
 
-def verdict_passes(exp: Experiment, channels: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray]) -> np.ndarray:
-    """``(N,)`` whether each sampled arm passes ``run``'s full verdict: every channel's largest
-    difference, relative to that channel's scale on the other system's run, within its tolerance."""
+def verdict_channels(exp: Experiment, logged: Iterable[str]) -> list[str]:
+    """The channels ``run``'s verdict judges: every logged one, or the motion's under ``expect_equivalent: motion``."""
+    judged = MOTION_CHANNELS if exp.expect_equivalent == "motion" else VERDICT_CHANNELS
+    return [c for c in judged if c in logged]
+
+
+def verdict_passes(exp: Experiment, channels: Mapping[str, np.ndarray], scales: Mapping[str, np.ndarray]) -> np.ndarray:
+    """``(N,)`` whether each sampled arm passes ``run``'s verdict (:func:`verdict_channels`): every
+    judged channel's largest difference ``(N, n)``, relative to its scale ``(N,)`` (as ``compare``
+    takes it), within the experiment's tolerance for it."""
     tolerances = exp.channel_tolerances()
-    ok = None
-    for c, errors in channels.items():
-        if c not in tolerances:
-            continue
-        rel = np.max(errors, axis=-1) / max(channel_scale(reference[c]), 1e-300)
-        ok = rel <= tolerances[c] if ok is None else ok & (rel <= tolerances[c])
-    return ok if ok is not None else np.zeros(0, dtype=bool)
+    ok = np.ones(len(next(iter(channels.values()))), dtype=bool) if channels else np.zeros(0, dtype=bool)
+    for c in verdict_channels(exp, channels):
+        worst = np.max(channels[c], axis=-1)
+        scale = np.asarray(scales[c], dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rel = np.where(scale > 0, worst / np.where(scale > 0, scale, 1.0), np.where(worst > 0, np.inf, 0.0))
+        ok &= rel <= tolerances[c]
+    return ok
 
 
 def nondimensional_rows(t: np.ndarray, channels: Mapping[str, np.ndarray], refs: References) -> dict[str, np.ndarray]:
     """``tau`` and the channels of logged rows made dimensionless, as ``nondimensionalize`` makes a trajectory's."""
-    scale = {"q": None, "qd": refs.Omega, "torque": refs.torque}
+    scale = {"q": None, "qd": refs.Omega, "torque": refs.torque, "deflection": refs.length}
     out = {"tau": t * refs.Omega}
     for name, values in channels.items():
         out[name] = values if scale[name] is None else values / scale[name]
@@ -99,6 +107,11 @@ class DeviationMeter:
             self._done = 0  # points of _x measured so far
             self._last: dict[str, np.ndarray] | None = None  # the previous block's last row
         self.max: dict[str, np.ndarray] = {}
+        self._high: dict[str, np.ndarray] = {}  # system 1 sampled: each run's largest and smallest compared value
+        self._low: dict[str, np.ndarray] = {}
+        if label == "system2":  # the reference is system 1: one scale for every run, over the compared rows
+            keep = slice(None) if self.same else (tau_ref >= self._lo) & (tau_ref <= self._hi)
+            self._scale = {c: channel_scale(reference[c][keep]) for c in reference if c != "tau"}
         self.rows = 0
 
     def add(self, rows: Mapping[str, np.ndarray], *, final: bool = False) -> None:
@@ -108,6 +121,10 @@ class DeviationMeter:
         if not np.array_equal(tau, self._tau[start : self.rows]):
             raise ValueError(f"rows {start}..{self.rows} are not on the grid the meter was made for")
         channels = [c for c in rows if c != "tau" and c in self.reference]
+        if self.label == "system1":  # the runs are system 1: their own compared rows give the scale
+            kept = slice(None) if self.same else (tau >= self._lo) & (tau <= self._hi)
+            for c in channels:
+                self._extremes(c, rows[c][kept])
         if self.same:
             for c in channels:
                 self._update(c, np.abs(rows[c] - self.reference[c][start : self.rows, None]))
@@ -144,6 +161,29 @@ class DeviationMeter:
             np.maximum(self.max[channel], worst, out=self.max[channel])
         else:
             self.max[channel] = worst
+
+    def _extremes(self, channel: str, values: np.ndarray) -> None:
+        if not len(values):
+            return
+        high, low = values.max(axis=0), values.min(axis=0)  # (nsim, n)
+        if channel in self._high:
+            np.maximum(self._high[channel], high, out=self._high[channel])
+            np.minimum(self._low[channel], low, out=self._low[channel])
+        else:
+            self._high[channel], self._low[channel] = high, low
+
+    def scales(self) -> dict[str, np.ndarray]:
+        """``{channel: (nsim,)}`` the scale each run's differences are judged against: ``channel_scale``
+        of system 1's compared rows (the reference's, or each run's own)."""
+        if self.label == "system2":
+            return {c: np.full(self.nsim, self._scale[c]) for c in self.max}
+        out = {}
+        for c, high in self._high.items():
+            low = self._low[c]
+            spread = np.max(high - low, axis=-1)
+            peak = np.max(np.maximum(np.abs(high), np.abs(low)), axis=-1)
+            out[c] = np.maximum(spread, peak)
+        return out
 
     def errors(self) -> dict[str, np.ndarray]:
         """``{channel: (nsim, n)}`` the largest absolute difference per run and joint."""

@@ -104,7 +104,8 @@ class RunOutput:
     tau: np.ndarray | None = None  #: ``(N,)`` that grid
     deviation: float | None = None  #: :func:`~equiv_bench.tolerances.metric.deviation` of the channels below
     per_joint: tuple[float, ...] = ()  #: max over tau of |q_hat - q_hat_other|, per joint
-    channels: dict[str, tuple[float, ...]] = field(default_factory=dict)  #: the same for every channel of CHANNELS
+    channels: dict[str, tuple[float, ...]] = field(default_factory=dict)  #: the same for every channel of CHANNELS logged
+    scales: dict[str, float] = field(default_factory=dict)  #: each channel's scale, as compare() takes it (system 1's)
     trajectory: dict[str, np.ndarray] | None = None  #: every nondimensional channel (with ``q`` and ``tau``)
 
 
@@ -154,12 +155,19 @@ def tau_grid(side: SideSetup) -> np.ndarray:
 
 
 # ================================================================== running a chunk
-def _outputs_of(context: RunContext, errors: dict[str, np.ndarray]) -> list[RunOutput]:
+def _outputs_of(meter: DeviationMeter) -> list[RunOutput]:
+    errors, scales = meter.errors(), meter.scales()
     out = []
     for i in range(len(errors["q"])):
         channels = {c: tuple(float(x) for x in errors[c][i]) for c in errors}
-        out.append(RunOutput(deviation=float(deviation({c: errors[c][i] for c in errors})), per_joint=channels["q"], channels=channels))
+        scale = {c: float(v[i]) for c, v in scales.items()}
+        out.append(RunOutput(deviation=float(deviation({c: errors[c][i] for c in errors})), per_joint=channels["q"], channels=channels, scales=scale))
     return out
+
+
+def _logged(nd: dict[str, np.ndarray]) -> list[str]:
+    """The channels of :data:`CHANNELS` a nondimensional trajectory has."""
+    return [c for c in CHANNELS if c in nd]
 
 
 def _trajectory_outputs(nd: dict[str, np.ndarray]) -> list[RunOutput]:
@@ -167,7 +175,7 @@ def _trajectory_outputs(nd: dict[str, np.ndarray]) -> list[RunOutput]:
     nsim = nd["q"].shape[1]
     out = []
     for i in range(nsim):
-        traj = {"tau": nd["tau"]} | {c: np.ascontiguousarray(nd[c][:, i]) for c in CHANNELS}
+        traj = {"tau": nd["tau"]} | {c: np.ascontiguousarray(nd[c][:, i]) for c in _logged(nd)}
         out.append(RunOutput(q=traj["q"], tau=traj["tau"], trajectory=traj))
     return out
 
@@ -191,7 +199,7 @@ def _batch_group(
     meter = DeviationMeter(context.reference, context.label, grid, len(plants)) if context.reference is not None else None
 
     def on_rows(block: RowBlock) -> None:
-        rows = nondimensional_rows(block.t, {"q": block.q, "qd": block.qd, "torque": block.u}, refs)
+        rows = nondimensional_rows(block.t, block.channels(), refs)
         meter.add(rows, final=block.start + len(block.t) == len(grid))  # type: ignore[union-attr]
         if progress is not None:
             progress(len(plants) * len(block.t) / len(grid))
@@ -211,12 +219,12 @@ def _batch_group(
         constant_after=constant_after,
     )
     if meter is not None:
-        return _outputs_of(context, meter.errors())
+        return _outputs_of(meter)
     block = run.block
     assert block is not None
     if progress is not None:
         progress(len(plants))
-    return _trajectory_outputs(nondimensional_rows(block.t, {"q": block.q, "qd": block.qd, "torque": block.u}, refs))
+    return _trajectory_outputs(nondimensional_rows(block.t, block.channels(), refs))
 
 
 def _batch_runs(chunk: Chunk, progress: Callable[[float], object] | None) -> list[RunOutput]:
@@ -241,13 +249,13 @@ def _loop_runs(chunk: Chunk, progress: Callable[[float], object] | None) -> list
     out = []
     for plant in chunk.plants:
         nd = nondimensionalize(simulate_side(ctx.prepared, side_for(ctx, plant), loop="python"), refs)
-        traj = {"tau": nd["tau"]} | {c: nd[c] for c in CHANNELS}
+        traj = {"tau": nd["tau"]} | {c: nd[c] for c in _logged(nd)}
         if ctx.reference is None:
             out.append(RunOutput(q=traj["q"], tau=traj["tau"], trajectory=traj))
         else:
             meter = DeviationMeter(ctx.reference, ctx.label, traj["tau"], 1)
-            meter.add({"tau": traj["tau"]} | {c: traj[c][:, None] for c in CHANNELS}, final=True)
-            out.extend(_outputs_of(ctx, meter.errors()))
+            meter.add({"tau": traj["tau"]} | {c: traj[c][:, None] for c in _logged(traj)}, final=True)
+            out.extend(_outputs_of(meter))
         if progress is not None:
             progress(1)
     return out
@@ -288,8 +296,8 @@ def run_plants(
 
 
 def reference_of(prepared: Prepared, label: str) -> dict[str, np.ndarray]:
-    """The other system's nondimensional ``tau`` and :data:`CHANNELS`, as the experiment builds it (one Python-loop run)."""
+    """The other system's nondimensional ``tau`` and the :data:`CHANNELS` it logs, as the experiment builds it (one Python-loop run)."""
     other = next(k for k in LABELS if k != label)
     side = prepared.sides[other]
     nd = nondimensionalize(simulate_side(prepared, side), side.refs)
-    return {"tau": nd["tau"]} | {c: nd[c] for c in CHANNELS}
+    return {"tau": nd["tau"]} | {c: nd[c] for c in _logged(nd)}

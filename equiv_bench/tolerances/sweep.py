@@ -52,7 +52,7 @@ from equiv_bench.similitude.parameters import find_spec
 from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
 from equiv_bench.tolerances.executors import open_executor
-from equiv_bench.tolerances.metric import CHANNELS, budget_of, verdict_passes
+from equiv_bench.tolerances.metric import budget_of, verdict_channels, verdict_passes
 from equiv_bench.tolerances.runs import Chunk, RunContext, reference_of, run_chunk, run_path, run_plants
 
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95, 0.99)
@@ -192,9 +192,10 @@ class SweepResult:
     executor: str
     steps_per_run: int
     wall_seconds: float  #: the N runs, from the first chunk submitted to the last result
-    channels: dict[str, np.ndarray] = field(default_factory=dict)  #: (N, n) per channel of CHANNELS: max |x_hat - x_hat_other|
+    channels: dict[str, np.ndarray] = field(default_factory=dict)  #: (N, n) per channel logged: max |x_hat - x_hat_other|
+    scales: dict[str, np.ndarray] = field(default_factory=dict)  #: (N,) per channel: the scale run's verdict divides by
     budget: float = 0.0  #: rad: the joint-angle deviation a sample may have (:func:`~equiv_bench.tolerances.metric.budget_of`)
-    passes_verdict: np.ndarray | None = None  #: (N,) whether each sample passes ``run``'s full verdict (every channel)
+    passes_verdict: np.ndarray | None = None  #: (N,) whether each sample passes ``run``'s verdict (metric.verdict_channels)
     created: str = field(default_factory=lambda: time.strftime("%Y-%m-%dT%H:%M:%S%z"))
 
     @property
@@ -232,8 +233,9 @@ class SweepResult:
             "budget_rad": self.budget,
             "yield": self.yield_fraction,
             "verdict_yield": float(np.mean(self.passes_verdict)) if self.passes_verdict is not None and len(self.passes_verdict) else None,
-            "verdict_yield_meaning": "the fraction of samples that pass run's full verdict: every channel (angles, velocities, torques) "
-            "within the experiment's tolerance relative to the channel's scale",
+            "verdict_yield_meaning": "the fraction of samples that pass run's verdict: every channel of verdict_channels "
+            "within the experiment's tolerance relative to the channel's scale (system 1's, as run takes it)",
+            "verdict_channels": verdict_channels(self.experiment, self.channels),
             "within_tolerance": int(self.within.sum()),
             "deviation": {
                 "mean": float(d.mean()),
@@ -314,9 +316,10 @@ def sweep(
         executor=plan.name,
         steps_per_run=round(side.duration / side.timestep),
         wall_seconds=wall,
-        channels=(channels := {c: np.array([o.channels[c] for o in outputs], dtype=float) for c in CHANNELS}),
+        channels=(channels := {c: np.array([o.channels[c] for o in outputs], dtype=float) for c in outputs[0].channels}),
+        scales=(scales := {c: np.array([o.scales[c] for o in outputs], dtype=float) for c in outputs[0].scales}),
         budget=budget_of(exp, reference),
-        passes_verdict=verdict_passes(exp, channels, reference),
+        passes_verdict=verdict_passes(exp, channels, scales),
     )
 
 
@@ -325,6 +328,13 @@ def write_samples_csv(result: SweepResult, path: Path) -> Path:
     """One row per sample: the drawn values, the deviation (per joint), every other channel's, the verdict."""
     n_joints = result.per_joint.shape[1]
     extra = [c for c in result.channels if c != "q"]
+
+    def components(c: str) -> list[str]:
+        if c == "deflection":  # the tip deflection in the hub frame
+            return [f"deviation_deflection_{axis}" for axis in ("axial", "horizontal", "vertical")]
+        return [f"deviation_{c}_joint{j + 1}" for j in range(result.channels[c].shape[1])]
+
+    verdict = result.passes_verdict is not None and len(result.passes_verdict) == len(result.deviation)
     with path.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(
@@ -332,8 +342,9 @@ def write_samples_csv(result: SweepResult, path: Path) -> Path:
             + [f"{p.name} [{p.unit}]" if p.unit else p.name for p in result.parameters]
             + ["deviation"]
             + [f"deviation_joint{j + 1}" for j in range(n_joints)]
-            + [f"deviation_{c}_joint{j + 1}" for c in extra for j in range(n_joints)]
+            + [name for c in extra for name in components(c)]
             + ["within_tolerance"]
+            + (["passes_verdict"] if verdict else [])
         )
         for i in range(len(result.deviation)):
             w.writerow(
@@ -343,6 +354,7 @@ def write_samples_csv(result: SweepResult, path: Path) -> Path:
                 + [repr(float(v)) for v in result.per_joint[i]]
                 + [repr(float(v)) for c in extra for v in result.channels[c][i]]
                 + [bool(result.within[i])]
+                + ([bool(result.passes_verdict[i])] if verdict else [])  # type: ignore[index]
             )
     return path
 
@@ -382,7 +394,7 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     verdict_yield = s["verdict_yield"]
     lines = [
         f"{s['samples']} as-built {result.label} arms (seed {s['seed']}): {s['within_tolerance']} within the joint-angle budget of {result.budget:g} rad.",
-        f"Passing run's full verdict (every channel within the experiment's tolerance): {verdict_yield:.1%}."
+        f"Passing run's verdict ({', '.join(s['verdict_channels'])} each within the experiment's tolerance): {verdict_yield:.1%}."
         if verdict_yield is not None
         else "",
     ]
