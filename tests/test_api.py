@@ -218,3 +218,28 @@ def test_a_controller_module_beside_the_experiment_needs_no_pythonpath(tmp_path:
     proc = subprocess.run(run, cwd=elsewhere, env=env, capture_output=True, text=True)  # negative control
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert "controller.kind: got 'no_such_laws:SpringDamper'; expected an importable 'module:Class'" in proc.stderr
+
+
+def test_each_experiment_gets_its_own_laws_module(tmp_path: Path) -> None:
+    """Two studies in one process, each with its own laws.py defining Law: each gets its own class
+    (not the first one's from the module cache or sys.path); a module that fails to import is one error."""
+    from equiv_bench.control import load_controller_class
+
+    classes = {}
+    for name, gain in (("a", 1.0), ("b", 2.0)):
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "laws.py").write_text(CUSTOM_LAW.replace("class SpringDamper", "class Law") + f"\nLaw.GAIN = {gain}\n")
+        classes[name] = load_controller_class("laws:Law", search_dir=folder)
+    assert classes["a"].GAIN == 1.0 and classes["b"].GAIN == 2.0  # type: ignore[attr-defined]
+    assert Path(sys.modules[classes["b"].__module__].__file__).parent == tmp_path / "b"  # type: ignore[arg-type]
+    assert str(tmp_path / "a") not in sys.path  # only the latest study's folder stays on it
+    assert load_controller_class("laws:Law", search_dir=tmp_path / "a").GAIN == 1.0  # type: ignore[attr-defined]
+    for name, body, words in (
+        ("syntax", "def broken(:\n", ["a module that parses", "broken_syntax.py:1"]),
+        ("raises", "raise RuntimeError('no license')\n", ["a module that imports", "RuntimeError", "no license"]),
+    ):
+        (tmp_path / f"broken_{name}.py").write_text(body)
+        with pytest.raises(eb.InputError) as info:
+            load_controller_class(f"broken_{name}:Law", file="exp.yaml", search_dir=tmp_path)
+        assert all(w in str(info.value) for w in ["controller.kind", *words]), str(info.value)

@@ -14,11 +14,13 @@ import subprocess
 import sys
 import textwrap
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 import yaml
 from conftest import EXPERIMENTS, ROOT
+from test_sensitivity import trimmed_yaml
 
 from equiv_bench.cli import main
 
@@ -66,14 +68,38 @@ def test_design_write_into_a_missing_folder_creates_it(tmp_path: Path, capsys: p
 
 
 @pytest.mark.parametrize("results", ["a_file", "read_only"])
-def test_run_results_unusable_fails_before_simulating(tmp_path: Path, capsys: pytest.CaptureFixture[str], results: str) -> None:
+def test_run_results_unusable_fails_before_simulating(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, results: str
+) -> None:
     (tmp_path / "a_file").write_text("x")
     root = tmp_path / "a_file" if results == "a_file" else READ_ONLY
     long_run = short_experiment(tmp_path, duration={"system2": "5 s"})
-    start = time.process_time()
+    monkeypatch.setattr("equiv_bench.commands.run.run", _must_not_run("the simulation"))
     err = one_line(capsys, "run", long_run, "--results", root)
-    assert time.process_time() - start < 1.0, "the results folder is checked before the simulation"
     assert "results folder" in err and str(root) in err
+
+
+def _must_not_run(what: str) -> Callable[..., object]:
+    def fail(*args: object, **kwargs: object) -> object:
+        raise AssertionError(f"{what} ran before the bad argument was reported")
+
+    return fail
+
+
+@pytest.mark.parametrize(
+    ("command", "argv", "patched", "words"),
+    [
+        ("sweep", ["--target-yield", "1.5"], "equiv_bench.tolerances.sweep.sweep", ["--target-yield", "between 0 and 1"]),
+        ("sensitivity", ["--sobol", "3"], "equiv_bench.tolerances.sensitivity.sensitivity", ["--sobol", "power of 2"]),
+    ],
+)
+def test_tolerance_arguments_are_checked_before_the_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, command: str, argv: list[str], patched: str, words: list[str]
+) -> None:
+    monkeypatch.setattr(patched, _must_not_run(command))
+    path = EXPERIMENTS / "rigid_arm_pd_tolerances.yaml"
+    err = one_line(capsys, command, path, "--results", tmp_path / "r", "--executor", "serial", "--no-progress", *argv)
+    assert all(w in err for w in words), err
 
 
 def test_run_on_a_full_disk_leaves_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
@@ -261,14 +287,16 @@ def wait_for_mujoco(proc: subprocess.Popen[str], timeout: float = 30.0) -> None:
 @pytest.mark.parametrize("after", [0.0, 0.5, 1.5])
 def test_a_signal_at_any_moment_is_one_line(tmp_path: Path, sig: signal.Signals, code: int, after: float) -> None:
     """Ctrl-C or SIGTERM during the imports (as soon as MuJoCo loads) or the simulation: one line, its
-    exit status, within 2 s, nothing half-written."""
-    proc = cli("run", EXPERIMENTS / "flexible_link_pd.yaml", "--results", tmp_path / "r")
+    exit status, nothing half-written; and at once: a run that went on would take 30 s or more, the
+    limit is 10 s (a hang limit for a loaded machine; the time it takes is benchmarks/signal_stop.py's)."""
+    long_run = trimmed_yaml(tmp_path, "flexible_link_pd.yaml", duration={"system1": "60 s"})
+    proc = cli("run", long_run, "--results", tmp_path / "r", "--no-progress")
     wait_for_mujoco(proc)
     time.sleep(after)
     proc.send_signal(sig)
     start = time.monotonic()
-    _out, err = proc.communicate(timeout=10)
-    assert time.monotonic() - start < 2.0
+    _out, err = proc.communicate(timeout=60)
+    assert time.monotonic() - start < 10.0
     assert proc.returncode == code, (proc.returncode, err)
     assert err.count("\n") == 1 and "Traceback" not in err, err
     assert not (tmp_path / "r").exists() or leftovers(tmp_path / "r") == []
@@ -325,7 +353,9 @@ def test_an_unreadable_file_of_our_own_is_named(capsys: pytest.CaptureFixture[st
 @pytest.mark.parametrize(("executor", "sig", "code"), [("process", signal.SIGTERM, 143), ("process", signal.SIGINT, 130), ("dask", signal.SIGTERM, 143)])
 def test_a_signal_stops_a_sweep_on_worker_processes_at_once(tmp_path: Path, executor: str, sig: signal.Signals, code: int) -> None:
     """sweep --executor process or dask (a local cluster): the workers are stopped (not left to finish
-    their chunks), one line, its status, within 2 s, no leaked semaphore warned of, nothing written."""
+    their chunks), one line, its status, no leaked semaphore warned of, nothing written; within 15 s
+    (a hang limit: workers left to finish their chunks take over 60 s; the time it takes is
+    benchmarks/signal_stop.py's)."""
     proc = cli("sweep", EXPERIMENTS / "rigid_arm_sliding_mode_tolerances.yaml", "--executor", executor, "--samples", "400",
                "--results", tmp_path / "r", "--no-progress")  # fmt: skip
     deadline = time.monotonic() + 60
@@ -334,7 +364,7 @@ def test_a_signal_stops_a_sweep_on_worker_processes_at_once(tmp_path: Path, exec
     time.sleep(1.0)  # the workers are busy with their chunks
     proc.send_signal(sig)
     start = time.monotonic()
-    _, err = proc.communicate(timeout=30)
-    assert time.monotonic() - start < 2.0, time.monotonic() - start
+    _, err = proc.communicate(timeout=60)
+    assert time.monotonic() - start < 15.0, time.monotonic() - start
     assert proc.returncode == code and err.count("\n") == 1 and "Traceback" not in err and "leaked" not in err, err
     assert not (tmp_path / "r").exists() or leftovers(tmp_path / "r") == []

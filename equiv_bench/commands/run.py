@@ -57,15 +57,17 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         options.check()
         select_backend()  # no OpenGL: fail before simulating
-    result = run(exp, progress=True)
+    result = run(exp, progress=not args.no_progress)
     folder = write_run(result, args.results, csv=args.csv or None)
     video = None
     if options is not None:
+        import mujoco
+
         from equiv_bench.output.video import RenderUnavailableError, describe, render_result
 
         try:
             video = render_result(result, folder, options)
-        except Exception as exc:  # the run itself is complete and kept
+        except (RuntimeError, OSError, ValueError, mujoco.FatalError) as exc:  # GL, ffmpeg, disk: the run itself is complete and kept
             print("\n".join(summary(result, folder)))
             raise RenderUnavailableError(f"rendering failed ({type(exc).__name__}: {exc}); the run is kept in {folder}") from None
     if args.json:

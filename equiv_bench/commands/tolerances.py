@@ -97,10 +97,10 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
 
     _check_scheduler(args)
     exp = load_experiment(args.experiment)
-    if args.sobol is not None and exp.tolerances is None:
-        from equiv_bench.errors import InputError
+    if args.sobol is not None:  # before the local analysis: a bad --sobol ends in one error, not after minutes
+        from equiv_bench.tolerances.sobol import check_sobol
 
-        raise InputError(exp.source, "tolerances", None, "a tolerances: section for --sobol (its parameters are the ranges)")
+        check_sobol(exp, args.sobol)
     result = sensitivity(
         exp, system=args.system, budget=args.budget, executor=args.executor, scheduler=args.scheduler, progress=not args.no_progress
     )
@@ -143,14 +143,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from equiv_bench.tolerances.sweep import sweep, write_sweep
 
     _check_scheduler(args)
-    exp = load_experiment(args.experiment)
-    result = sweep(
-        exp, samples=args.samples, seed=args.seed, executor=args.executor, scheduler=args.scheduler, progress=not args.no_progress
-    )
     if not 0 < args.target_yield < 1:
         from equiv_bench.errors import InputError
 
         raise InputError("<argument>", "--target-yield", args.target_yield, "a yield between 0 and 1, e.g. 0.95")
+    exp = load_experiment(args.experiment)
+    result = sweep(
+        exp, samples=args.samples, seed=args.seed, executor=args.executor, scheduler=args.scheduler, progress=not args.no_progress
+    )
     guide = None
     if not args.no_guidance:
         from equiv_bench.tolerances.guidance import guidance

@@ -275,7 +275,7 @@ def _monte_carlo(
         timing = Timing(delay=vals.get(DELAY, 0.0), q=Sensor(rate=sensor_rate, noise=q_noise), qd=Sensor(noise=qd_noise))
         try:
             run = run_prototype(prepared, as_built(nominal, vals), timing, rng=rng)
-        except Exception as exc:  # a draw outside physics (a bound) is a draw the arm cannot have
+        except (InputError, ValueError) as exc:  # a draw MuJoCo refuses (a bound): a draw the arm cannot have; a divergence is its own error
             raise InputError("<identification>", "covariance", str(exc), "intervals narrow enough that every draw is a physical arm") from None
         # The motion: the draw's true states (its measurement error is bounded apart); the torque: its commands.
         on = _on_grid(run.nondimensional, tau)

@@ -30,7 +30,7 @@ import numpy as np
 
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import Experiment
-from equiv_bench.experiment.runner import prepare
+from equiv_bench.experiment.runner import Prepared, prepare
 from equiv_bench.tolerances.executors import open_executor
 from equiv_bench.tolerances.metric import budget_of
 from equiv_bench.tolerances.runs import RunContext, reference_of, run_path, run_plants
@@ -121,6 +121,20 @@ def problem_of(params: list[ParameterTolerance]) -> dict[str, Any]:
     return {"num_vars": len(params), "names": [p.name for p in params], "bounds": bounds, "dists": dists}
 
 
+def check_sobol(exp: Experiment, base_samples: int) -> tuple[Prepared, list[ParameterTolerance]]:
+    """The experiment prepared and its tolerances, or the error a Sobol study would end in (checked before any run)."""
+    if base_samples < 2 or base_samples & (base_samples - 1):
+        raise InputError("<argument>", "--sobol", base_samples, "a power of 2 of at least 2 (the Sobol' sequence's balance)")
+    if exp.tolerances is None:
+        raise InputError(exp.source, "tolerances", None, "a tolerances: section (its parameters are the ranges of the Sobol indices)")
+    prepared = prepare(exp)
+    params = tolerance_specs(exp, prepared.sides[exp.tolerances.system].plant)
+    if any(p.width == 0 for p in params):
+        zero = next(p.name for p in params if p.width == 0)
+        raise InputError(exp.source, f"tolerances.parameters.{zero}", 0, "a width > 0 (a Sobol index needs a range)")
+    return prepared, params
+
+
 def sobol(
     exp: Experiment,
     base_samples: int,
@@ -134,18 +148,11 @@ def sobol(
     from SALib.analyze import sobol as analyze
     from SALib.sample import sobol as sample
 
-    if base_samples < 2 or base_samples & (base_samples - 1):
-        raise InputError("<argument>", "--sobol", base_samples, "a power of 2 of at least 2 (the Sobol' sequence's balance)")
-    if exp.tolerances is None:
-        raise InputError(exp.source, "tolerances", None, "a tolerances: section (its parameters are the ranges of the Sobol indices)")
+    prepared, params = check_sobol(exp, base_samples)
+    assert exp.tolerances is not None
     s = seed if seed is not None else exp.tolerances.seed
     label = exp.tolerances.system
-    prepared = prepare(exp)
     side = prepared.sides[label]
-    params = tolerance_specs(exp, side.plant)
-    if any(p.width == 0 for p in params):
-        zero = next(p.name for p in params if p.width == 0)
-        raise InputError(exp.source, f"tolerances.parameters.{zero}", 0, "a width > 0 (a Sobol index needs a range)")
     problem = problem_of(params)
     values = sample.sample(problem, base_samples, calc_second_order=False, seed=s)
     check_physical(exp, side.plant, params, values)
