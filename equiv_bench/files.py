@@ -2,7 +2,7 @@
 
 Every output is written to a temporary name beside its destination and renamed into place only
 when complete (:func:`atomic_path`, :func:`write_text`); a folder of results is built the same
-way (:func:`equiv_bench.output.report.staged_run_dir`). An existing file is replaced only by a
+way (:func:`staged_run_dir`). An existing file is replaced only by a
 complete new one. Any :class:`OSError` (a missing or read-only directory, a destination that is
 a directory, a full disk) becomes one :class:`OutputError` naming the path and the reason, and
 what was half-written is removed. :func:`check_output_file` and :func:`check_output_dir` test a
@@ -12,6 +12,8 @@ destination before the work starts, so a run does not simulate for minutes and t
 from __future__ import annotations
 
 import errno
+import json
+import math
 import os
 import shutil
 import tempfile
@@ -19,8 +21,40 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from equiv_bench.errors import EquivBenchError
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` as plain JSON data: numpy scalars and arrays become Python, non-finite floats ``None``.
+
+    JSON has no infinity or NaN (``json.dumps`` would write ``Infinity``, which strict readers
+    such as ``JSON.parse`` reject), so an unbounded or undefined number is written as ``null``.
+    """
+    import numpy as np
+
+    if isinstance(value, dict):
+        return {str(k): jsonable(x) for k, x in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(x) for x in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def json_text(value: Any) -> str:
+    """Strict JSON of ``value`` (see :func:`jsonable`), indented, ending in a newline."""
+    return json.dumps(jsonable(value), indent=2, allow_nan=False) + "\n"
+
+
+def json_line(value: Any) -> str:
+    """Strict JSON of ``value`` on one line (what ``--json`` prints), see :func:`jsonable`."""
+    return json.dumps(jsonable(value), allow_nan=False, default=str)
 
 
 def _umask() -> int:

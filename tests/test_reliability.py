@@ -368,3 +368,22 @@ def test_a_signal_stops_a_sweep_on_worker_processes_at_once(tmp_path: Path, exec
     assert time.monotonic() - start < 15.0, time.monotonic() - start
     assert proc.returncode == code and err.count("\n") == 1 and "Traceback" not in err and "leaked" not in err, err
     assert not (tmp_path / "r").exists() or leftovers(tmp_path / "r") == []
+
+
+# ------------------------------------------------------------------ strict JSON
+def test_json_outputs_are_strict_json() -> None:
+    """Non-finite numbers are written as null (JSON has no Infinity), numpy values as plain numbers."""
+    import json
+
+    import numpy as np
+
+    from equiv_bench.files import json_line, json_text
+
+    data = {"worst": np.float64(np.inf), "nan": float("nan"), "q": np.array([1.0, -np.inf]), 3: (np.int64(2),)}
+
+    def strict(text: str) -> object:
+        return json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in JSON output"))
+
+    expected = {"worst": None, "nan": None, "q": [1.0, None], "3": [2]}
+    assert strict(json_text(data)) == expected and strict(json_line(data)) == expected
+    assert json_text(data).endswith("}\n") and "\n" not in json_line(data)

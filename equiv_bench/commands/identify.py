@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -12,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from equiv_bench.errors import InputError
+from equiv_bench.files import json_line
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -150,7 +150,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     flight = _flight(exp, ident, not args.no_progress) if exp is not None else None
     folder = write_identification(ident, root, flight)
     if args.json:
-        print(json.dumps({"run_dir": str(folder), "seconds": ident.seconds, "parameters": [e.to_dict() for e in ident.estimates]} | ({"flight": flight} if flight else {}), default=str))
+        print(json_line({"run_dir": str(folder), "seconds": ident.seconds, "parameters": [e.to_dict() for e in ident.estimates]} | ({"flight": flight} if flight else {})))
         return 0
     print(f"{design.name}: identified from {len(logs)} log{'s' if len(logs) > 1 else ''} in {ident.seconds:.1f} s "
           f"({ident.iterations} iterations, {ident.problem.W} windows, RMS residual {', '.join(f'{x:.3g}' for x in ident.residual_rms)} rad)")  # fmt: skip
@@ -225,7 +225,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     folder = write_prediction(pred, root)
     d = pred.to_dict()
     if args.json:
-        print(json.dumps({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")}, default=str))
+        print(json_line({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")}))
         return 0
     p = d["prediction"]
     print(f"{exp.name}: the flight arm {p['flight_arm']} predicted from {args.log} (time x {p['time_scale_flight_over_prototype']:.6g}, torque x {p['torque_scale_flight_over_prototype']:.6g})")

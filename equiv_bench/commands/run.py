@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from equiv_bench.commands.render import add_video_options, video_options
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.experiment.runner import RunResult, run
 from equiv_bench.experiment.verdict import CHANNEL_LABELS
-from equiv_bench.files import check_output_dir
+from equiv_bench.files import check_output_dir, json_line
 from equiv_bench.output.report import write_run
 
 
@@ -78,7 +77,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             "max_q_error": result.comparison.max_error("q"),
             "channels": {c: {"max_abs": v.absolute, "relative": v.relative, "passed": v.passed} for c, v in result.verdict.channels.items()},
         }
-        print(json.dumps(out | ({"video": str(video.video)} if video else {})))
+        print(json_line(out | ({"video": str(video.video)} if video else {})))
     else:
         print("\n".join(summary(result, folder)))
         if video is not None:

@@ -12,7 +12,6 @@ See ``docs/scaling_models.md``.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import warnings
 from pathlib import Path
@@ -21,7 +20,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.files import check_output_file, staged_files
+from equiv_bench.files import check_output_file, json_text, staged_files
 from equiv_bench.mjcf import (
     SCALE_FIELDS,
     CheckResult,
@@ -162,7 +161,7 @@ def cmd_scale(args: argparse.Namespace) -> int:
     with staged_files(*outputs) as temps:  # the model and its JSON appear together, or neither
         temps[0].write_text(xml)
         if json_path is not None:
-            temps[1].write_text(json.dumps(data, indent=2) + "\n")
+            temps[1].write_text(json_text(data))
     if args.json == "-":
         print_json(data)
         return 0

@@ -4,11 +4,11 @@ tolerances do to the yield, and which tolerances buy a target yield."""
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
 from equiv_bench.experiment.files import load_experiment
+from equiv_bench.files import json_line
 from equiv_bench.tolerances.executors import EXECUTOR_KINDS
 
 
@@ -114,7 +114,7 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
         out = {"run_dir": str(folder), "ranking": result.to_dict()["ranking"], "skipped": result.skipped}
         if global_ is not None:
             out["sobol"] = global_.to_dict()
-        print(json.dumps(out))
+        print(json_line(out))
         return 0
     print(f"{exp.name}: sensitivity of q_hat to the pi groups of {result.label} ({result.runs} runs, {result.path}, {result.executor})")
     print(f"  budget {result.budget:g} rad; S = max |X_j| |Pi_j| (rad per 100% change); allowed = budget / S (parameter alone)")
@@ -171,7 +171,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             "throughput_steps_per_s",
             "wall_seconds",
         )
-        print(json.dumps({"run_dir": str(folder)} | {k: s[k] for k in keys}))
+        print(json_line({"run_dir": str(folder)} | {k: s[k] for k in keys}))
         return 0
     q = s["deviation"]["quantiles"]
     print(f"{exp.name}: {s['samples']} as-built {result.label} arms (seed {s['seed']}): yield {s['yield']:.1%} within {s['tolerance']:g}")
@@ -212,7 +212,7 @@ def cmd_allocate(args: argparse.Namespace) -> int:
     d = result.to_dict()
     if args.json:
         print(
-            json.dumps(
+            json_line(
                 {"run_dir": str(folder)}
                 | {k: d[k] for k in ("target_yield", "budget_rad", "allocation", "total_cost", "verification", "met", "guaranteed")}
             )

@@ -1,6 +1,6 @@
 """Writing identify's and predict's folders: JSON data, the as-built system file, plots, mujoco.sysid's HTML report.
 
-Both use :func:`equiv_bench.output.report.staged_run_dir`: written under a hidden name and
+Both use :func:`equiv_bench.files.staged_run_dir`: written under a hidden name and
 renamed into place only when complete. An identify folder is self-contained: it holds a copy of
 the design (``design.yaml``) beside the as-built system (``as_built.yaml``), so ``predict
 --identified FOLDER`` works from a copied folder. The HTML report loads plotly from
@@ -10,36 +10,20 @@ the design (``design.yaml``) beside the as-built system (``as_built.yaml``), so 
 from __future__ import annotations
 
 import csv
-import json
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from equiv_bench.files import json_text, jsonable, staged_run_dir
 from equiv_bench.identify.identify import Identification, optimize_result
 from equiv_bench.identify.predict import Prediction
 from equiv_bench.output.html import write_index, write_summary
-from equiv_bench.output.report import package_versions, staged_run_dir
+from equiv_bench.output.report import package_versions
 
 PLOTLY_FILE = "plotly.min.js"
 #: mujoco.sysid's report (report.html is left to the testbench's own page of a run folder)
 SYSID_REPORT = "sysid_report.html"
-
-
-def _clean(v: Any) -> Any:
-    """JSON-ready: non-finite floats become None, numpy scalars and arrays plain Python."""
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _clean(v.tolist())
-    if isinstance(v, np.generic):
-        return _clean(v.item())
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
 
 
 # ------------------------------------------------------------------ identify
@@ -53,10 +37,10 @@ def write_identification(ident: Identification, results_root: Path, flight: dict
         data["files"] = {"sysid_report": "sysid_report.html", "as_built": "as_built.yaml", "design": "design.yaml", "fit_plot": "fit.png"}
         ident.design.write(tmp / "design.yaml")
         ident.as_built.write(tmp / "as_built.yaml")
-        (tmp / "identification.json").write_text(json.dumps(_clean(data), indent=2) + "\n")
+        (tmp / "identification.json").write_text(json_text(data))
         write_fit_plot(ident, tmp / "fit.png")
         write_sysid_report(ident, tmp, flight)
-        clean = _clean(data)
+        clean = jsonable(data)
         flagged = sum(1 for p in clean["parameters"] if not p.get("identifiable", True))
         write_summary(tmp, identification_page(clean, tmp), kind="identify", experiment=ident.design.name,
                       headline=f"identified{f', {flagged} unidentifiable' if flagged else ''}", css="warn" if flagged else "ok")  # fmt: skip
@@ -227,10 +211,10 @@ def write_prediction(pred: Prediction, results_root: Path) -> Path:
     exp = pred.prepared.experiment
     with staged_run_dir(results_root, exp.name, prefix="predict-") as (tmp, final):
         data = pred.to_dict() | {"versions": package_versions(), "files": {"csv": "prediction.csv", "plot": "prediction.png"}}
-        (tmp / "prediction.json").write_text(json.dumps(_clean(data), indent=2) + "\n")
+        (tmp / "prediction.json").write_text(json_text(data))
         write_prediction_csv(pred, tmp / "prediction.csv")
         write_prediction_plot(pred, tmp / "prediction.png")
-        clean = _clean(data)
+        clean = jsonable(data)
         ok = clean["prediction"]["within_bound"]
         write_summary(tmp, prediction_page(clean, tmp), kind="predict", experiment=exp.name,
                       headline="within its bound" if ok else "OUTSIDE its bound", css="ok" if ok else "bad",

@@ -21,7 +21,7 @@ from typing import Any
 
 import jinja2
 
-from equiv_bench.files import write_text
+from equiv_bench.files import json_text, write_text
 
 #: The page of a run folder.
 PAGE = "report.html"
@@ -337,4 +337,4 @@ def write_summary(folder: Path, page: str, *, kind: str, experiment: str, headli
     write_text(folder / PAGE, page)
     descriptor = {"kind": kind, "experiment": experiment, "headline": headline, "css": css, "figures": figures,
                   "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "created_unix": time.time()}  # fmt: skip
-    return write_text(folder / DESCRIPTOR, json.dumps(descriptor, indent=2) + "\n")
+    return write_text(folder / DESCRIPTOR, json_text(descriptor))

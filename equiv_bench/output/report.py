@@ -8,7 +8,6 @@ existing run id.
 from __future__ import annotations
 
 import csv
-import json
 import platform
 import time
 import zipfile
@@ -19,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from equiv_bench.experiment.runner import LABELS, RunResult, native_pd_reason
-from equiv_bench.files import check_output_dir, new_run_dir, staged_run_dir  # noqa: F401 (where run folders come from)
+from equiv_bench.files import check_output_dir, json_text, staged_run_dir
 from equiv_bench.similitude.pi_groups import pi_groups
 from equiv_bench.similitude.units import format_si
 
@@ -224,6 +223,6 @@ def write_run(result: RunResult, results_root: Path, *, csv: bool | None = None)
         report = report_dict(result) | {"plots": report_plots, "written": written_files(tmp)}
         (tmp / PAGE).write_text(run_page(report, tmp))
         report["written"][PAGE] = (tmp / PAGE).stat().st_size
-        (tmp / "report.json").write_text(json.dumps(report, indent=2) + "\n")  # last: it lists every other file
+        (tmp / "report.json").write_text(json_text(report))  # last: it lists every other file
     write_index(results_root)
     return final

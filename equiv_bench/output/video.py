@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import InputError, OutputExistsError
-from equiv_bench.files import output_error
+from equiv_bench.files import json_text, output_error
 from equiv_bench.output import framing as fr
 from equiv_bench.output.frames import GHOST_RGB, SOLID_RGB, Difference, Layout, Line, compose, overlay
 from equiv_bench.output.gl import INSTALL_HINTS, RenderUnavailableError, View, radius_scale, select_backend
@@ -358,7 +358,7 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
         result = RenderResult(
             folder / VIDEO_NAME, folder / INFO_NAME, keyframes, n, options.fps, layout, backend, pl.taus, pl, difference, render_seconds, 0.0
         )
-        (stage / INFO_NAME).write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+        (stage / INFO_NAME).write_text(json_text(result.to_dict()))
         # Complete: replace the old outputs by the new ones.
         for p in old:
             p.unlink()

@@ -340,20 +340,19 @@ def allocate(
 
 def write_allocation(result: Allocation, results_root: Path) -> Path:
     """``results/<experiment>/allocate-<run-id>/``: allocation.json, tolerances.yaml, the verifying sweep's samples and histogram."""
-    import json
 
     import yaml
 
-    from equiv_bench.output.report import staged_run_dir
+    from equiv_bench.files import json_text, staged_run_dir
     from equiv_bench.tolerances.sweep import write_histogram, write_samples_csv
 
     with staged_run_dir(results_root, result.experiment.name, prefix="allocate-") as (tmp, final):
-        (tmp / "allocation.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+        (tmp / "allocation.json").write_text(json_text(result.to_dict()))
         (tmp / "tolerances.yaml").write_text(
             f"# allocated for yield {result.target:g} within {result.budget:g} rad (equiv-bench allocate)\n"
             + yaml.safe_dump({"tolerances": result.tolerances_section()}, sort_keys=False)
         )
         write_samples_csv(result.final.result, tmp / "samples.csv")
-        (tmp / "summary.json").write_text(json.dumps(result.final.result.summary(), indent=2) + "\n")
+        (tmp / "summary.json").write_text(json_text(result.final.result.summary()))
         write_histogram(result.final.result, tmp / "histogram.png")
     return final

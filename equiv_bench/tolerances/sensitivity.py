@@ -38,7 +38,6 @@ that contains it, not of one pi group; they are listed, and ranked, apart from t
 from __future__ import annotations
 
 import csv
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -416,7 +415,7 @@ def write_plots(result: SensitivityResult, folder: Path) -> list[Path]:
 def write_sensitivity(result: SensitivityResult, results_root: Path, sobol: Any = None) -> Path:
     """``results/<experiment>/sensitivity-<run-id>/``: json, ranked csv, npz of X, plots (written whole, then renamed);
     with ``sobol`` (a :class:`~equiv_bench.tolerances.sobol.SobolResult`) its indices too."""
-    from equiv_bench.output.report import staged_run_dir
+    from equiv_bench.files import json_text, staged_run_dir
 
     with staged_run_dir(results_root, result.experiment.name, prefix="sensitivity-") as (tmp, final):
         data = result.to_dict()
@@ -425,7 +424,7 @@ def write_sensitivity(result: SensitivityResult, results_root: Path, sobol: Any 
 
             data["sobol"] = sobol.to_dict()
             write_sobol(sobol, tmp)
-        (tmp / "sensitivity.json").write_text(json.dumps(data, indent=2) + "\n")
+        (tmp / "sensitivity.json").write_text(json_text(data))
         write_csv(result, tmp / "sensitivity.csv")
         np.savez_compressed(
             tmp / "sensitivity.npz",

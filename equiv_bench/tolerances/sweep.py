@@ -34,7 +34,6 @@ per-sample Python loop) depends on the experiment only: :mod:`equiv_bench.tolera
 from __future__ import annotations
 
 import csv
-import json
 import math
 import sys
 import time
@@ -458,14 +457,14 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
 def write_sweep(result: SweepResult, results_root: Path, guide: Any = None) -> Path:
     """``results/<experiment>/sweep-<run-id>/``: samples.csv, summary.json, histogram.png, scatter.svg, report.html
     (written whole, then renamed); with ``guide`` (:func:`~equiv_bench.tolerances.guidance.guidance`), what to do."""
+    from equiv_bench.files import json_text, staged_run_dir
     from equiv_bench.output.html import write_index, write_summary
-    from equiv_bench.output.report import staged_run_dir
     from equiv_bench.tolerances.guidance import write_scatter
 
     with staged_run_dir(results_root, result.experiment.name, prefix="sweep-") as (tmp, final):
         write_samples_csv(result, tmp / "samples.csv")
         summary = result.summary() | ({"guidance": guide.to_dict()} if guide is not None else {})
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (tmp / "summary.json").write_text(json_text(summary))
         write_histogram(result, tmp / "histogram.png")
         write_scatter(result, tmp / "scatter.svg")
         write_summary(tmp, sweep_page(result, tmp, guide), kind="sweep", experiment=result.experiment.name,
