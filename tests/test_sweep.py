@@ -18,7 +18,7 @@ from equiv_bench.experiment.files import Experiment, load_experiment
 from equiv_bench.experiment.runner import load_side, prepare
 from equiv_bench.models import build_spec, build_xml
 from equiv_bench.similitude.system import System
-from equiv_bench.tolerances.runs import BATCH, LOOP, NATIVE, Chunk, RunContext, run_chunk, run_path, uses_native_pd
+from equiv_bench.tolerances.runs import BATCH, LOOP, NATIVE, Chunk, RunContext, run_chunk, run_path
 from equiv_bench.tolerances.sweep import as_built, draw_values, sweep, tolerance_specs
 
 TOLERANCES = {
@@ -139,7 +139,7 @@ def _native_vs_loop(exp: Experiment, plants: dict[str, list[System]] | None = No
     prepared = prepare(exp)
     worst = 0.0
     for label in ("system1", "system2"):
-        assert uses_native_pd(prepared, label)
+        assert run_path(prepared, label) == NATIVE
         side = prepared.sides[label]
         ps = tuple((plants or {}).get(label, [side.plant]))
         fast = run_chunk(Chunk(RunContext(prepared, label, NATIVE), ps, 2))
@@ -184,7 +184,7 @@ def test_native_pd_on_the_flexible_link(folder: Path) -> None:
 @pytest.mark.parametrize("name", ["rigid_arm_sliding_mode.yaml", "rigid_arm_pid.yaml", "rigid_arm_friction_compensated.yaml"])
 def test_other_shipped_laws_run_vectorised_on_the_batch(name: str) -> None:
     prepared = prepare(load_experiment(EXPERIMENTS / name))
-    assert not uses_native_pd(prepared, "system2")
+    assert run_path(prepared, "system2") != NATIVE
     assert run_path(prepared, "system2") == BATCH
 
 

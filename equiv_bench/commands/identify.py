@@ -5,13 +5,13 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 import tempfile
 from pathlib import Path
 from typing import Any
 
 from equiv_bench.errors import InputError
 from equiv_bench.files import json_line
+from equiv_bench.progress import progress_bar
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -69,12 +69,6 @@ def _output_file(path: Path, force: bool, key: str = "--output") -> None:
         raise InputError("<argument>", key, str(path), f"a file in a folder it may write ({path.parent})")
     if path.exists() and not force:
         raise InputError("<argument>", key, str(path), "a new file (it exists; --force replaces it)")
-
-
-def _progress(total: int | None, desc: str, enabled: bool) -> Any:
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not enabled, dynamic_ncols=True)
 
 
 # ------------------------------------------------------------------ make-log
@@ -145,7 +139,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     logs = [read_log(p, design.n_joints if design.kind == "rigid_arm" else None) for p in args.logs]
     unknowns = parse_free(args.free, design, logs)
     exp = load_experiment(args.experiment) if args.experiment else None
-    with _progress(None, "identify", not args.no_progress) as bar:
+    with progress_bar(None, "identify", not args.no_progress, unit="iteration") as bar:
         ident = identify(design, logs, unknowns, timestep=args.timestep, window=args.window / design.value("Omega"), progress=bar.update)
     flight = _flight(exp, ident, not args.no_progress) if exp is not None else None
     folder = write_identification(ident, root, flight)
@@ -195,7 +189,7 @@ def _flight(exp: Any, ident: Any, progress: bool) -> dict[str, Any]:
         raise InputError(exp.source, "system1", flight_side.name, "system files for both systems")
     known = identified_of(ident)
     known.check_design(prepared.sides["system2"].nominal, exp.source)
-    with _progress(2 * len(known.intervals), "sensitivity", progress) as bar:
+    with progress_bar(2 * len(known.intervals), "sensitivity", progress) as bar:
         sens = sensitivities(prepared, known, progress=bar.update)
     return {
         "experiment": exp.name,
@@ -220,7 +214,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     root = results_root(args.results)
     if args.samples < 1:
         raise InputError("<argument>", "--samples", args.samples, "at least 1 Monte Carlo sample")
-    with _progress(2 * len(ident.intervals) + args.samples, "predict", not args.no_progress) as bar:
+    with progress_bar(2 * len(ident.intervals) + args.samples, "predict", not args.no_progress) as bar:
         pred = predict(exp, log, ident, samples=args.samples, seed=args.seed, progress=bar.update)
     folder = write_prediction(pred, root)
     d = pred.to_dict()

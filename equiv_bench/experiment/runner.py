@@ -17,7 +17,6 @@ Stages, in order (data flows one way):
 from __future__ import annotations
 
 import math
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -38,6 +37,7 @@ from equiv_bench.experiment.simulate import Trajectory, simulate
 from equiv_bench.experiment.sources import LABELS, FieldMismatch, ModelSide, load_side
 from equiv_bench.experiment.verdict import Verdict, decide
 from equiv_bench.models import build_xml
+from equiv_bench.progress import progress_bar
 from equiv_bench.similitude.scaling import PiMismatch, ScaleFactors, differing_groups
 from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import TIME, parse_quantity
@@ -166,8 +166,6 @@ def parse_gains(cls: type[Controller], exp: Experiment, n: int) -> dict[str, np.
     gains = {}
     for name, value in raw.items():
         key = f"controller.gains.{name}"
-        if name not in dims:
-            raise InputError(exp.source, key, value, f"a gain of {exp.controller.kind}: {', '.join(dims)}")
         items = value if isinstance(value, list) else [value]
         if len(items) not in (1, n):
             raise InputError(exp.source, key, value, f"one value or {n} (one per joint)")
@@ -453,10 +451,8 @@ def run(exp: Experiment, *, progress: bool = False) -> RunResult:
     prepared = prepare(exp)
     steps = {label: round(s.duration / s.timestep) for label, s in prepared.sides.items()}
     trajectories, wall = {}, {}
-    from tqdm import tqdm
-
-    with tqdm(total=sum(steps.values()), desc=exp.name, unit="step", unit_scale=True, file=sys.stderr,
-              disable=not progress or sum(steps.values()) <= PROGRESS_STEPS, mininterval=1.0) as bar:  # fmt: skip
+    with progress_bar(sum(steps.values()), exp.name, progress and sum(steps.values()) > PROGRESS_STEPS,
+                      unit="step", unit_scale=True, mininterval=1.0) as bar:  # fmt: skip
         for label in LABELS:
             start = time.perf_counter()
             trajectories[label] = simulate_side(prepared, prepared.sides[label], progress=bar.update)

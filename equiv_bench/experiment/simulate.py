@@ -73,7 +73,7 @@ def check_output(label: str, u: object, n: int, t: float, where: str) -> None:
         raise SimulationError(f"{where}: controller {label} returned {np.array2string(arr, precision=4)} at t = {t:.6g} s; expected finite values")
 
 
-def check_controls(label: str, model: mujoco.MjModel, data: mujoco.MjData, where: str) -> None:
+def check_controls(label: str, data: mujoco.MjData, where: str) -> None:
     """MuJoCo replaces a non-finite control by zero and only counts a warning: make it an error naming the controller."""
     bad = data.warning[mujoco.mjtWarning.mjWARN_BADCTRL]
     if bad.number > 0:
@@ -189,7 +189,7 @@ def simulate(
                 break
             if k >= next_check:  # a diverged plant first: its NaN state makes any law's output NaN
                 check_healthy(model, d, where, mark)
-                check_controls(label, model, d, where)
+                check_controls(label, d, where)
                 next_check = k + CHECK_EVERY_STEPS
                 if progress is not None:
                     progress(k - reported)
@@ -206,7 +206,7 @@ def simulate(
                 step(model, d, stop - k)
             k = stop
     check_healthy(model, d, where, mark)
-    check_controls(label, model, d, where)
+    check_controls(label, d, where)
     if progress is not None:
         progress(n_steps - reported)
     deflection = None

@@ -71,7 +71,7 @@ def _link_count(design: System) -> int:
     return design.n_links
 
 
-def log_scales(logs: Sequence[Log], n: int) -> tuple[np.ndarray, np.ndarray]:
+def log_scales(logs: Sequence[Log]) -> tuple[np.ndarray, np.ndarray]:
     """Typical joint torque (max |tau|) and speed (99th percentile of |dq/dt|) over the logs, per joint."""
     tau = np.max([np.max(np.abs(lg.tau.values), axis=0) for lg in logs], axis=0)
     speeds = []
@@ -85,7 +85,7 @@ def log_scales(logs: Sequence[Log], n: int) -> tuple[np.ndarray, np.ndarray]:
 def candidates(design: System, logs: Sequence[Log]) -> dict[str, Unknown]:
     """Every parameter of ``design`` (or missing from it) that planar motion can reveal, and the delay."""
     n = _link_count(design)
-    tau_s, qd_s = log_scales(logs, n)
+    tau_s, qd_s = log_scales(logs)
     out: dict[str, Unknown] = {}
 
     def add(name: str, lower: float, upper: float, scale: float, start: float | None = None) -> None:

@@ -53,6 +53,7 @@ from equiv_bench.mjcf.elements import (
     scale_tendon,
     short_value,
 )
+from equiv_bench.similitude.parameters import FLEXIBLE_LINK_CUSTOM_FIELDS
 from equiv_bench.similitude.scaling import ScaleFactors
 from equiv_bench.similitude.units import (
     ACCELERATION,
@@ -115,14 +116,10 @@ def _class_names(spec: mujoco.MjSpec) -> list[str]:
 
 def _numeric_dimensions(names: Iterable[str]) -> dict[str, Dimension]:
     """Dimensions of the ``equiv_*`` fields the project's generators write (``equiv_Omega`` is a
-    frequency; the flexible-link fields come from its generator, imported only when needed)."""
+    frequency; the flexible-link generator's fields are listed with the parameters)."""
     dims = {"equiv_Omega": FREQUENCY}
     if any(n.startswith("equiv_") and n not in dims for n in names):
-        try:
-            from equiv_bench.models.flexible_link import NUMERIC_DIMENSIONS
-        except ImportError:  # pragma: no cover - the generator is optional here
-            NUMERIC_DIMENSIONS = {}
-        dims |= {f"equiv_{k}": d for k, d in NUMERIC_DIMENSIONS.items()}
+        dims |= {f"equiv_{k}": d for k, d in FLEXIBLE_LINK_CUSTOM_FIELDS.items()}
     return dims
 
 

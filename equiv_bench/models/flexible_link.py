@@ -46,9 +46,9 @@ import numpy as np
 from equiv_bench.models.hub_beam import HubBeam, torsion_frequencies
 from equiv_bench.models.modes import natural_frequencies, stiffness_and_mass
 from equiv_bench.models.timestep import DEFAULT_INTEGRATOR, default_timestep
-from equiv_bench.similitude.parameters import AREA_MOMENT, LINEAR_DENSITY, MODULUS, VISCOSITY
+from equiv_bench.similitude.parameters import FLEXIBLE_LINK_CUSTOM_FIELDS
 from equiv_bench.similitude.system import System
-from equiv_bench.similitude.units import DIMENSIONLESS, FREQUENCY, INERTIA, LENGTH, Dimension
+from equiv_bench.similitude.units import Dimension
 
 LAYOUTS: tuple[str, ...] = ("midpoint", "clamp", "clamp-naive")
 
@@ -62,21 +62,8 @@ PLANES: dict[str, re.Pattern[str]] = {
 #: Numeric ``<custom>`` fields that let a model file alone give the analytic frequencies.
 NUMERIC_FIELDS: tuple[str, ...] = ("l", "rho", "E", "Ix", "Iy", "Ih1", "Ih2", "jx", "eta", "segments")
 #: Dimension of every numeric ``<custom>`` field ``equiv_<key>`` a flexible-link model may have
-#: (``GJt`` only with torsion): what each scales by between two equivalent models.
-NUMERIC_DIMENSIONS: dict[str, Dimension] = {
-    "Omega": FREQUENCY,
-    "l": LENGTH,
-    "rho": LINEAR_DENSITY,
-    "E": MODULUS,
-    "Ix": AREA_MOMENT,
-    "Iy": AREA_MOMENT,
-    "Ih1": INERTIA,
-    "Ih2": INERTIA,
-    "jx": Dimension.of(M=1, L=1),
-    "eta": VISCOSITY,
-    "segments": DIMENSIONLESS,
-    "GJt": Dimension.of(M=1, L=3, T=-2),
-}
+#: (defined with the parameters, where the MJCF transform reads it too).
+NUMERIC_DIMENSIONS: dict[str, Dimension] = FLEXIBLE_LINK_CUSTOM_FIELDS
 
 _Z = (0.0, 0.0, 1.0)
 _UP = (0.0, -1.0, 0.0)  # rotation about -y takes +x towards +z: a positive angle raises the link

@@ -43,7 +43,7 @@ TAU = "nondimensional time τ = Ω t"
 #: about eight characters, and a legend beside the axes (a layout engine, ``tight_layout``,
 #: measured every text twice and took a third of the plotting time).
 MARGINS: dict[str, float] = {"left": 0.09, "right": 0.74, "bottom": 0.13, "top": 0.9, "wspace": 0.3}
-#: Pixels per inch of the PNG files.
+#: Dots per inch of a figure (its SVG size in pixels: figsize x DPI).
 DPI = 110
 
 

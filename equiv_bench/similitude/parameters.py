@@ -17,6 +17,7 @@ from typing import Literal
 
 from equiv_bench.similitude.units import (
     ACCELERATION,
+    DIMENSIONLESS,
     FREQUENCY,
     INERTIA,
     LENGTH,
@@ -35,6 +36,23 @@ AREA_MOMENT = Dimension.of(L=4)
 VOLUME_DENSITY = Dimension.of(M=1, L=-3)
 LINEAR_DENSITY = Dimension.of(M=1, L=-1)
 VISCOSITY = Dimension.of(M=1, L=-1, T=-1)
+
+#: Dimension of every numeric ``<custom>`` field ``equiv_<key>`` a flexible-link model may have
+#: (``GJt`` only with torsion): what each scales by between two equivalent models.
+FLEXIBLE_LINK_CUSTOM_FIELDS: dict[str, Dimension] = {
+    "Omega": FREQUENCY,
+    "l": LENGTH,
+    "rho": LINEAR_DENSITY,
+    "E": MODULUS,
+    "Ix": AREA_MOMENT,
+    "Iy": AREA_MOMENT,
+    "Ih1": INERTIA,
+    "Ih2": INERTIA,
+    "jx": Dimension.of(M=1, L=1),
+    "eta": VISCOSITY,
+    "segments": DIMENSIONLESS,
+    "GJt": Dimension.of(M=1, L=3, T=-2),
+}
 
 
 @dataclass(frozen=True)

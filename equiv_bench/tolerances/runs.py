@@ -62,11 +62,6 @@ def run_path(prepared: Prepared, label: str) -> str:
     return BATCH if batch_reason(prepared) is None else LOOP
 
 
-def uses_native_pd(prepared: Prepared, label: str) -> bool:
-    """Whether the runs of ``label`` carry the PD law in MuJoCo's actuators."""
-    return run_path(prepared, label) == NATIVE
-
-
 # ================================================================== what travels to a worker
 @dataclass(frozen=True)
 class RunContext:

@@ -50,12 +50,12 @@ from equiv_bench.errors import InputError
 from equiv_bench.experiment.compare import channel_scale
 from equiv_bench.experiment.files import Experiment
 from equiv_bench.experiment.runner import LABELS, load_side, prepare
+from equiv_bench.progress import progress_bar
 from equiv_bench.similitude.pi_groups import pi_groups, system_base
 from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import format_si
 from equiv_bench.tolerances.executors import open_executor
 from equiv_bench.tolerances.runs import RunContext, run_path, run_plants
-from equiv_bench.tolerances.sweep import _progress_bar
 
 STEP = 1e-3  #: first relative step
 MIN_PHYSICAL_STEP = 1e-6  #: smallest step tried when larger ones give a non-physical plant
@@ -278,7 +278,7 @@ def sensitivity(
     start = time.perf_counter()
     with (
         open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan,
-        _progress_bar(1 + 2 * len(candidates), f"sensitivity {exp.name}", progress) as bar,
+        progress_bar(1 + 2 * len(candidates), f"sensitivity {exp.name}", progress) as bar,
     ):
         plants = [plant] + [p for c in candidates for p in c[3:]]
         first = run_plants(context, plants, plan, progress=bar.update)

@@ -31,10 +31,11 @@ import numpy as np
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import Experiment
 from equiv_bench.experiment.runner import Prepared, prepare
+from equiv_bench.progress import progress_bar
 from equiv_bench.tolerances.executors import open_executor
 from equiv_bench.tolerances.metric import budget_of
 from equiv_bench.tolerances.runs import RunContext, reference_of, run_path, run_plants
-from equiv_bench.tolerances.sweep import ParameterTolerance, _progress_bar, as_built, check_physical, tolerance_specs
+from equiv_bench.tolerances.sweep import ParameterTolerance, as_built, check_physical, tolerance_specs
 
 CONFIDENCE = 0.95
 
@@ -161,7 +162,7 @@ def sobol(
     reference = reference_of(prepared, label)
     context = RunContext(prepared, label, path, reference)
     with open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan:
-        with _progress_bar(len(plants), f"sobol {exp.name}", progress) as bar:
+        with progress_bar(len(plants), f"sobol {exp.name}", progress) as bar:
             start = time.perf_counter()
             outputs = run_plants(context, plants, plan, progress=bar.update)
             wall = time.perf_counter() - start

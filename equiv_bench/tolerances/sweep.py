@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import csv
 import math
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -47,6 +46,7 @@ import numpy as np
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import Experiment, ToleranceSpec
 from equiv_bench.experiment.runner import prepare
+from equiv_bench.progress import progress_bar
 from equiv_bench.similitude.parameters import find_spec
 from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
@@ -260,16 +260,6 @@ class SweepResult:
         }
 
 
-def _progress_bar(total: int, desc: str, enabled: bool) -> Any:
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=desc, unit="run", file=sys.stderr, disable=not enabled, dynamic_ncols=True, bar_format=_BAR_FORMAT)
-
-
-#: tqdm's default bar with the run count rounded (batched runs report fractions as they advance).
-_BAR_FORMAT = "{l_bar}{bar}| {n:.0f}/{total_fmt} [{elapsed}<{remaining}, {rate_fmt}{postfix}]"
-
-
 def sweep(
     exp: Experiment,
     *,
@@ -298,7 +288,7 @@ def sweep(
     context = RunContext(prepared, label, path, reference)
     with open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan:
         nominal = run_chunk(Chunk(context, (side.plant,), 1))[0]
-        with _progress_bar(n, f"sweep {exp.name}", progress) as bar:
+        with progress_bar(n, f"sweep {exp.name}", progress) as bar:
             start = time.perf_counter()
             outputs = run_plants(context, plants, plan, progress=bar.update)
             wall = time.perf_counter() - start
