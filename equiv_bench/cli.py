@@ -22,7 +22,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from equiv_bench import __version__
+from equiv_bench import __version__, signals
 from equiv_bench.errors import EquivBenchError, Terminated
 
 
@@ -165,12 +165,12 @@ _SIGNALLED: list[int] = []
 
 def _terminate(signum: int, frame: object) -> None:
     _SIGNALLED.append(signum)
-    raise Terminated()
+    signals.stop(Terminated())
 
 
 def _interrupt(signum: int, frame: object) -> None:
     _SIGNALLED.append(signum)
-    raise KeyboardInterrupt()
+    signals.stop(KeyboardInterrupt())
 
 
 def _import_problem(exc: OSError) -> str:

@@ -23,6 +23,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from equiv_bench import signals
 from equiv_bench.errors import EquivBenchError
 
 
@@ -151,7 +152,8 @@ def staged_files(*paths: str | Path) -> Iterator[list[Path]]:
     temps: list[Path] = []
     try:
         for path in targets:
-            temps.append(_temp_beside(path))
+            with signals.held():  # created and listed for removal, or neither
+                temps.append(_temp_beside(path))
         yield temps
         for tmp in temps:
             os.chmod(tmp, FILE_MODE)
@@ -210,7 +212,14 @@ def staged_run_dir(results_root: Path, experiment: str, prefix: str = "") -> Ite
     """Yield ``(temporary dir, final dir)``; the temporary one becomes the final one only when the
     block completes, and is removed on any error or signal, so no half-written result is left.
     An :class:`OSError` inside (a full disk) becomes an :class:`OutputError` naming the folder."""
-    tmp, final = new_run_dir(results_root, experiment, prefix)
+    tmp: Path | None = None
+    try:
+        with signals.held():  # a signal cannot fall between creating the folder and owning it
+            tmp, final = new_run_dir(results_root, experiment, prefix)
+    except BaseException:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+        raise
     try:
         yield tmp, final
         tmp.rename(final)

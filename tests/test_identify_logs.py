@@ -116,17 +116,18 @@ def test_a_run_folder_is_a_log(tmp_path: Path) -> None:
         read_log(folder / "system2.csv")
 
 
-@pytest.mark.parametrize("case", ["missing folder", "exists", "results is a file"])
+@pytest.mark.parametrize("case", ["folder is a file", "exists", "results is a file"])
 def test_output_path_problems_are_one_line(case: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     recipe = EXPERIMENTS / "prototype_logs" / "rigid_arm_earth_excitation.yaml"
     log = _write(tmp_path, GOOD)
-    if case == "missing folder":
-        argv, text = ["make-log", str(recipe), "-o", str(tmp_path / "no" / "log.csv")], "existing folder"
+    if case == "folder is a file":
+        (tmp_path / "no").write_text("x")
+        argv, text = ["make-log", str(recipe), "-o", str(tmp_path / "no" / "log.csv")], "is a file, not a folder"
     elif case == "exists":
         argv, text = ["make-log", str(recipe), "-o", str(log)], "--force"
     else:
         (tmp_path / "file").write_text("x")
-        argv, text = ["identify", str(EARTH), str(log), "--results", str(tmp_path / "file")], "a folder"
+        argv, text = ["identify", str(EARTH), str(log), "--results", str(tmp_path / "file")], "is a file, not a folder"
     before = log.read_text()
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()

@@ -387,3 +387,45 @@ def test_json_outputs_are_strict_json() -> None:
     expected = {"worst": None, "nan": None, "q": [1.0, None], "3": [2]}
     assert strict(json_text(data)) == expected and strict(json_line(data)) == expected
     assert json_text(data).endswith("}\n") and "\n" not in json_line(data)
+
+
+# ------------------------------------------------------------------ signals inside steps that cannot be unwound
+def test_a_signal_while_the_run_folder_is_created_leaves_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """SIGTERM just after the staged folder is made (before it is owned): raised at once after, and the folder removed."""
+    from equiv_bench import files, signals
+    from equiv_bench.errors import Terminated
+
+    real = files.new_run_dir
+
+    def signalled(*args: object, **kwargs: object) -> tuple[Path, Path]:
+        out = real(*args, **kwargs)  # type: ignore[arg-type]
+        signals.stop(Terminated())  # what the CLI's handler does when the signal lands here
+        return out
+
+    monkeypatch.setattr(files, "new_run_dir", signalled)
+    with pytest.raises(Terminated), files.staged_run_dir(tmp_path, "exp"):
+        pytest.fail("the block must not start")
+    assert leftovers(tmp_path) == []
+
+
+def test_a_signal_inside_zipfiles_open_is_the_signal(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A signal inside zipfile's member open (where it was seen under load) stops the write as the
+    signal, not as zipfile's 'Can't close the ZIP file' ValueError (a traceback before)."""
+    import zipfile
+
+    import numpy as np
+
+    from equiv_bench import signals
+    from equiv_bench.errors import Terminated
+    from equiv_bench.output.report import save_npz
+
+    real = zipfile._get_compressor  # type: ignore[attr-defined]
+
+    def signalled(*args: object) -> object:
+        signals.stop(Terminated())
+        return real(*args)
+
+    monkeypatch.setattr(zipfile, "_get_compressor", signalled)
+    with pytest.raises(Terminated) as stop:
+        save_npz(tmp_path / "t.npz", {"a": np.zeros(3)})
+    assert stop.value.__context__ is None

@@ -11,12 +11,15 @@ import csv
 import platform
 import time
 import zipfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
+from equiv_bench import signals
 from equiv_bench.experiment.runner import LABELS, RunResult, native_pd_reason
 from equiv_bench.files import check_output_dir, json_text, staged_run_dir
 from equiv_bench.similitude.pi_groups import pi_groups
@@ -145,11 +148,27 @@ def check_results_root(results_root: Path) -> None:
     check_output_dir(results_root, what="results folder (--results)")
 
 
+@contextmanager
+def _member(zf: zipfile.ZipFile, name: str) -> Iterator[IO[bytes]]:
+    """A new member of ``zf``, opened whole: a signal inside :mod:`zipfile`'s ``open`` would leave
+    the archive unable to close (its ValueError replacing the signal), so it is held until then."""
+    member: IO[bytes] | None = None
+    try:
+        with signals.held():
+            member = zf.open(name, "w", force_zip64=True)
+    except BaseException:
+        if member is not None:
+            member.close()
+        raise
+    with member:
+        yield member
+
+
 def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> Path:
     """``np.savez_compressed`` at :data:`NPZ_COMPRESSLEVEL` (the same format; ``np.load`` reads it)."""
     with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=NPZ_COMPRESSLEVEL) as zf:
         for name, value in arrays.items():
-            with zf.open(f"{name}.npy", "w", force_zip64=True) as f:
+            with _member(zf, f"{name}.npy") as f:
                 np.lib.format.write_array(f, np.asanyarray(value), allow_pickle=False)
     return path
 
