@@ -77,7 +77,13 @@ class _Parser(argparse.ArgumentParser):
 
         unknown = re.match(r"unrecognized arguments: (\S+)", message)
         choice = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
-        if unknown:
+        argv = sys.argv[1:] if _ARGV is None else _ARGV
+        if message.startswith("the following arguments are required: COMMAND") and (opts := [a for a in argv if a.startswith("-")]):
+            near = nearest(opts[0].split("=", 1)[0], self._all_options())
+            message = f"unknown argument {opts[0]}" + (f"; did you mean {near}?" if near else "") + f"; and a command is needed: {', '.join(COMMANDS)}"
+        elif message.startswith("the following arguments are required: COMMAND"):
+            message = f"a command is needed: {', '.join(COMMANDS)} (see --help)"
+        elif unknown:
             word = unknown.group(1)
             near = nearest(word.split("=", 1)[0], self._all_options()) if word.startswith("-") else None
             message = f"unknown argument {word}" + (f"; did you mean {near}?" if near else " (see --help)")

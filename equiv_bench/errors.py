@@ -45,6 +45,11 @@ class InputError(EquivBenchError, ValueError):
         super().__init__(f"{_cut(self.file, 160)}: {_cut(key, 120)}: got {_cut(repr(value), 1000)}; expected {_cut(expected, 400)}")
 
 
+def article(word: str) -> str:
+    """``a`` or ``an`` for ``word`` (by its first letter: "an experiment", "a system")."""
+    return "an" if word[:1].lower() in "aeiou" else "a"
+
+
 class SimulationError(EquivBenchError, RuntimeError):
     """A simulation diverged, produced NaN, or was reset by MuJoCo."""
 

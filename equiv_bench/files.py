@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from equiv_bench import signals
-from equiv_bench.errors import EquivBenchError
+from equiv_bench.errors import OutputError
 
 
 def jsonable(value: Any) -> Any:
@@ -66,10 +66,6 @@ def _umask() -> int:
 
 #: Permissions of a new file (what ``open`` would give it): temporary files start private.
 FILE_MODE = 0o666 & ~_umask()
-
-
-class OutputError(EquivBenchError, OSError):
-    """An output path cannot be written (one line: the path and why)."""
 
 
 def reason(exc: OSError) -> str:
@@ -187,6 +183,8 @@ def new_run_dir(results_root: Path, experiment: str, prefix: str = "") -> tuple[
     (``sensitivity-``, ``sweep-``)."""
     from equiv_bench.errors import OutputExistsError
 
+    if Path(experiment).name != experiment or experiment in {"", ".", ".."}:  # it would leave results_root
+        raise OutputError(f"{experiment!r}: cannot name a folder inside {results_root} (a name without '/', not '.' or '..')")
     parent = check_output_dir(Path(results_root) / experiment)
     try:
         parent.mkdir(parents=True, exist_ok=True)
@@ -212,20 +210,40 @@ def staged_run_dir(results_root: Path, experiment: str, prefix: str = "") -> Ite
     """Yield ``(temporary dir, final dir)``; the temporary one becomes the final one only when the
     block completes, and is removed on any error or signal, so no half-written result is left.
     An :class:`OSError` inside (a full disk) becomes an :class:`OutputError` naming the folder."""
+    created = _missing_folders(Path(results_root) / experiment)
     tmp: Path | None = None
     try:
         with signals.held():  # a signal cannot fall between creating the folder and owning it
             tmp, final = new_run_dir(results_root, experiment, prefix)
     except BaseException:
-        if tmp is not None:
-            shutil.rmtree(tmp, ignore_errors=True)
+        _remove_staged(tmp, created)
         raise
     try:
         yield tmp, final
         tmp.rename(final)
     except OSError as exc:
-        shutil.rmtree(tmp, ignore_errors=True)
+        _remove_staged(tmp, created)
         raise output_error(final, exc, "write the run folder") from None
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        _remove_staged(tmp, created)
         raise
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """``folder`` and its ancestors that do not exist yet, deepest first."""
+    missing = []
+    while not folder.exists() and folder.parent != folder:
+        missing.append(folder)
+        folder = folder.parent
+    return missing
+
+
+def _remove_staged(tmp: Path | None, created: list[Path]) -> None:
+    """Remove a staged folder and the (now empty) folders made for it: a failure leaves nothing."""
+    if tmp is not None:
+        shutil.rmtree(tmp, ignore_errors=True)
+    for folder in created:
+        try:
+            folder.rmdir()
+        except OSError:  # not empty (another run's folder is there) or gone: keep the rest
+            break

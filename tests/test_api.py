@@ -154,7 +154,7 @@ def test_relative_paths_of_an_in_memory_experiment_follow_base_dir(tmp_path: Pat
     monkeypatch.chdir(EXPERIMENTS)
     assert prepare(eb.experiment_from_dict(data)).sides["system2"].plant.name == "earth_arm"
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(eb.InputError, match=r"systems/rigid_arm_moon\.yaml: <file>: .*expected an existing YAML file"):
+    with pytest.raises(eb.InputError, match=r"<memory>: system1: got 'systems/rigid_arm_moon\.yaml'; expected an existing system file \(there is no file systems/rigid_arm_moon\.yaml\)"):
         prepare(eb.experiment_from_dict(data))
 
 

@@ -60,7 +60,7 @@ def test_cli_divergence_is_one_line_quoting_mujoco_and_writes_no_log_file(tmp_pa
     )
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
-    assert "diverged by t =" in proc.stderr and "MuJoCo: Nan, Inf or huge value" in proc.stderr, proc.stderr
+    assert "diverged, seen by the check at t =" in proc.stderr and "MuJoCo, at the step it went unstable: Nan, Inf or huge value" in proc.stderr, proc.stderr
     when = float(re.search(r"Time = ([0-9]+\.[0-9]+)", proc.stderr).group(1))  # type: ignore[union-attr]
     assert 0 < when < 25.0
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

@@ -112,7 +112,7 @@ def test_run_on_a_full_disk_leaves_nothing(tmp_path: Path, capsys: pytest.Captur
     monkeypatch.setattr(Path, "write_text", full)
     err = one_line(capsys, "run", exp, "--results", tmp_path / "results")
     assert "no space left" in err
-    assert not list((tmp_path / "results").rglob("report.json")) and leftovers(tmp_path) == []
+    assert not (tmp_path / "results").exists(), "not even the empty folders made for the run are left"
 
 
 @pytest.mark.parametrize("where", ["parent_is_file", "read_only"])
@@ -299,7 +299,7 @@ def test_a_signal_at_any_moment_is_one_line(tmp_path: Path, sig: signal.Signals,
     assert time.monotonic() - start < 10.0
     assert proc.returncode == code, (proc.returncode, err)
     assert err.count("\n") == 1 and "Traceback" not in err, err
-    assert not (tmp_path / "r").exists() or leftovers(tmp_path / "r") == []
+    assert not (tmp_path / "r").exists(), list((tmp_path / "r").rglob("*"))
 
 
 def test_sigterm_while_the_run_folder_is_written_leaves_nothing(tmp_path: Path) -> None:
@@ -312,7 +312,7 @@ def test_sigterm_while_the_run_folder_is_written_leaves_nothing(tmp_path: Path) 
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=10)
     assert proc.returncode == 143 and err.count("\n") == 1, err
-    assert leftovers(tmp_path / "r") == [] and not list((tmp_path / "r").glob("*/*/report.json"))
+    assert not (tmp_path / "r").exists(), list((tmp_path / "r").rglob("*"))
 
 
 # ------------------------------------------------------------------ argument errors and blame
@@ -323,6 +323,8 @@ def test_sigterm_while_the_run_folder_is_written_leaves_nothing(tmp_path: Path) 
         (["sweep", "x.yaml", "--executor", "daskk"], ["invalid choice: 'daskk'", "did you mean dask?"]),
         (["runn"], ["did you mean run?"]),
         (["run"], ["required: experiment"]),
+        (["--verison"], ["unknown argument --verison", "did you mean --version?", "a command is needed: pi-groups"]),
+        ([], ["a command is needed: pi-groups"]),
     ],
 )
 def test_argument_errors_are_one_line_with_the_nearest_option(capsys: pytest.CaptureFixture[str], argv: list[str], words: list[str]) -> None:
@@ -429,3 +431,55 @@ def test_a_signal_inside_zipfiles_open_is_the_signal(tmp_path: Path, monkeypatch
     with pytest.raises(Terminated) as stop:
         save_npz(tmp_path / "t.npz", {"a": np.zeros(3)})
     assert stop.value.__context__ is None
+
+
+@pytest.mark.parametrize("name", ["..", ".", "a/b"])
+def test_an_experiment_name_cannot_leave_the_results_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str], name: str) -> None:
+    """name: '..' put the run folder beside --results, '.' among the experiments' folders: now one error, nothing run."""
+    exp = short_experiment(tmp_path)
+    data = yaml.safe_load(exp.read_text())
+    exp.write_text(yaml.safe_dump(data | {"name": name}))
+    err = one_line(capsys, "run", exp, "--results", tmp_path / "deep" / "r")
+    assert f"name: got '{name}'" in err and "results folder" in err, err
+    assert not (tmp_path / "deep").exists()
+
+
+def test_a_run_folder_is_always_inside_the_results_root(tmp_path: Path) -> None:
+    """The last guard, for names that do not come from an experiment file (a system's name)."""
+    from equiv_bench.errors import OutputError
+    from equiv_bench.files import staged_run_dir
+
+    for name in ("..", "x/../..", ""):
+        with pytest.raises(OutputError, match="cannot name a folder"), staged_run_dir(tmp_path / "r", name):
+            pytest.fail("no folder outside the results root")
+    assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize(("gain", "value"), [("Delta", "0 1/s"), ("Delta", "-0.2 1/s"), ("lambda", "-8 1/s"), ("K", "0 1/s^2")])
+def test_a_gain_of_the_wrong_sign_is_one_error(tmp_path: Path, capsys: pytest.CaptureFixture[str], gain: str, value: str) -> None:
+    """Delta: 0 divided by zero (a warning, then EQUIVALENT); Delta < 0 ran the arm away, also called EQUIVALENT."""
+    exp = short_experiment(tmp_path)
+    data = yaml.safe_load(exp.read_text())
+    data["controller"]["gains"][gain] = value
+    exp.write_text(yaml.safe_dump(data))
+    err = one_line(capsys, "run", exp, "--results", tmp_path / "r")
+    assert f"controller.gains.{gain}: got '{value}'; expected > 0" in err, err
+    assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize(("ref", "key"), [("earth_nope.yaml", "system2"), ({"design": "nope_design.yaml"}, "system2.design")])
+def test_a_missing_file_of_an_experiment_names_the_experiment_and_key(tmp_path: Path, capsys: pytest.CaptureFixture[str], ref: object, key: str) -> None:
+    """The error named only the missing file, not the experiment file or the key that points to it."""
+    exp = short_experiment(tmp_path, system2=ref)
+    err = one_line(capsys, "run", exp, "--results", tmp_path / "r")
+    assert err.startswith(f"equiv-bench: error: {exp}: {key}: got ") and "there is no file" in err, err
+
+
+@pytest.mark.parametrize(("key", "value", "words"), [
+    ("expect_equivalent", "perhaps", "expected true or false"),
+    ("name", "a b", "a name of letters, digits"),
+])  # fmt: skip
+def test_type_errors_are_in_plain_words(tmp_path: Path, capsys: pytest.CaptureFixture[str], key: str, value: str, words: str) -> None:
+    exp = short_experiment(tmp_path, **{key: value})
+    err = one_line(capsys, "run", exp, "--results", tmp_path / "r")
+    assert words in err and "Input should" not in err and "String should" not in err, err

@@ -14,7 +14,7 @@ from equiv_bench.progress import progress_bar
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("make-log", help="a realistic prototype log from a simulated as-built arm (a log recipe: docs/identify.md)")
-    p.add_argument("recipe", type=Path)
+    p.add_argument("recipe", type=Path, help="a log recipe (YAML): the design, the as-built errors, the motion, the sensors")
     p.add_argument("-o", "--output", type=Path, help="the log CSV to write (default: <recipe name>.csv here); the truth goes beside it")
     p.add_argument("--seed", type=int, help="random seed (default: the recipe's)")
     p.add_argument("--force", action="store_true", help="replace an existing log")
@@ -34,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("predict", help="the flight arm's motion predicted from a prototype log, with a bound, judged as run judges")
     p.add_argument("experiment", type=Path, help="system 1: the flight arm; system 2: the prototype's design; the log is system 2 running it")
-    p.add_argument("log", type=Path)
+    p.add_argument("log", type=Path, help="the prototype's log of the experiment (a CSV with units in its header, or a run folder of system 2)")
     p.add_argument("--identified", type=Path, required=True, metavar="FOLDER", help="an identify output folder (the deviations the bound comes from)")
     p.add_argument("--samples", type=int, default=32, metavar="N", help="Monte Carlo prototypes (default 32)")
     p.add_argument("--seed", type=int, default=0)

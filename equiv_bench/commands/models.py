@@ -14,7 +14,7 @@ from equiv_bench.similitude.system import load_system
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("build", help="write the MJCF model of a system file")
-    p.add_argument("system", type=Path)
+    p.add_argument("system", type=Path, help="a system file (YAML)")
     p.add_argument("-o", "--output", type=Path, help="output .xml (default: print to stdout)")
     p.add_argument("--segments", type=int, metavar="N", help="flexible link: number of segments (default: the file's option)")
     p.add_argument("--force", action="store_true", help="overwrite an existing, different file")

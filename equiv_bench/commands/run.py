@@ -15,7 +15,7 @@ from equiv_bench.output.report import write_run
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run an experiment: both systems in MuJoCo, nondimensional comparison, verdict")
-    p.add_argument("experiment", type=Path)
+    p.add_argument("experiment", type=Path, help="an experiment file (YAML)")
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--check", action="store_true", help="exit 1 unless the verdict matches the file's expect_equivalent")
     p.add_argument("--json", action="store_true", help="print the report summary as JSON")

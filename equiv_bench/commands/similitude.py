@@ -17,13 +17,13 @@ from equiv_bench.similitude.units import Quantity, display_si, format_si, parse_
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("pi-groups", help="print the pi groups of a system file")
-    p.add_argument("system", type=Path)
+    p.add_argument("system", type=Path, help="a system file (YAML)")
     p.add_argument("--base", help="comma-separated base variables (default: the file's, or the paper's)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_pi_groups)
 
     p = sub.add_parser("design", help="design the equivalent system from a design file")
-    p.add_argument("design", type=Path)
+    p.add_argument("design", type=Path, help="a design file (YAML): a system, the fixed parameters of the other")
     p.add_argument("--write", nargs="?", const="", metavar="PATH", help="write system 2 as a system file (default: the design's output)")
     p.add_argument("-o", "--output", type=Path, metavar="PATH", help="write system 2 as a system file at PATH (as --write PATH)")
     p.add_argument("--force", action="store_true", help="overwrite an existing system file")
@@ -38,8 +38,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_design)
 
     p = sub.add_parser("audit", help="check two systems' published controller gains against the scaling law (Eq. 27)")
-    p.add_argument("system1", type=Path)
-    p.add_argument("system2", type=Path)
+    p.add_argument("system1", type=Path, help="a system file with its controller gains")
+    p.add_argument("system2", type=Path, help="the other system file with its controller gains")
     p.add_argument(
         "--rtol",
         type=float,

@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "sensitivity", help="sensitivity of the nondimensional trajectory to every pi group, ranked, with allowed tolerances"
     )
-    p.add_argument("experiment", type=Path)
+    p.add_argument("experiment", type=Path, help="an experiment file (YAML)")
     p.add_argument(
         "--system", choices=("system1", "system2"), default="system2", help="the system whose plant is perturbed (default system2)"
     )
@@ -54,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_sensitivity)
 
     p = sub.add_parser("sweep", help="Monte Carlo sweep of the experiment's manufacturing tolerances: deviation distribution and yield")
-    p.add_argument("experiment", type=Path)
+    p.add_argument("experiment", type=Path, help="an experiment file (YAML) with a tolerances section")
     p.add_argument("--samples", type=int, metavar="N", help="number of sampled arms (default: tolerances.samples)")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (default: tolerances.seed)")
     p.add_argument("--target-yield", type=float, default=0.95, metavar="Y", help="the yield the page's advice aims at (default 0.95)")
@@ -66,7 +66,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def register_allocate(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("allocate", help="manufacturing tolerances that meet a target yield at least cost, verified by a fresh sweep")
-    p.add_argument("experiment", type=Path)
+    p.add_argument("experiment", type=Path, help="an experiment file (YAML) with a tolerances section")
     p.add_argument("--yield", dest="target", type=float, default=0.95, metavar="Y", help="target yield (default 0.95)")
     p.add_argument("--budget", type=float, metavar="RAD", help="deviation budget (default: the experiment's tolerance)")
     p.add_argument("--samples", type=int, default=1000, metavar="N", help="arms in each verifying sweep (default 1000)")

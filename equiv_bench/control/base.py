@@ -61,6 +61,9 @@ class Controller(ABC):
     PARAMS: ClassVar[dict[str, Dimension]] = {}
     #: Optional parameter name -> dimension. ``tau_max`` clips the torque of every law.
     OPTIONAL: ClassVar[dict[str, Dimension]] = {"tau_max": TORQUE}
+    #: Sign each parameter must have, ``"positive"`` (> 0) or ``"nonnegative"`` (>= 0); a
+    #: parameter not listed may have any sign. Checked when an experiment file is read.
+    SIGNS: ClassVar[dict[str, str]] = {"tau_max": "positive"}
     #: Whether the law needs ``design_model``.
     NEEDS_MODEL: ClassVar[bool] = False
     #: Names of internal signals (each ``(n_joints,)``) in ``self.last`` that runs log.

@@ -113,6 +113,7 @@ class NativePDCommand(Controller):
     """
 
     PARAMS: ClassVar = {"Kp": KP_DIM, "Kd": KD_DIM}
+    SIGNS: ClassVar = {"Kp": "positive", "Kd": "nonnegative"}
     OPTIONAL: ClassVar = {}
 
     def __init__(self, gains: Mapping[str, np.ndarray], n_joints: int, *, joints: JointMap | None = None) -> None:

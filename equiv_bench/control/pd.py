@@ -26,6 +26,7 @@ class PD(Controller):
     """``u = K_P (q_ref - q) + K_D (qd_ref - qd)``; Pi groups ``K_P/(m l^2 Omega^2)``, ``K_D/(m l^2 Omega)`` (Eq. 32)."""
 
     PARAMS: ClassVar = {"Kp": KP_DIM, "Kd": KD_DIM}
+    SIGNS: ClassVar = {"Kp": "positive", "Kd": "nonnegative", "tau_max": "positive"}
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
         return self.gains["Kp"] * (target.q - q) + self.gains["Kd"] * (target.qd - qd)
@@ -41,6 +42,7 @@ class PID(Controller):
     """
 
     PARAMS: ClassVar = {"Kp": KP_DIM, "Ki": KI_DIM, "Kd": KD_DIM}
+    SIGNS: ClassVar = {"Kp": "positive", "Ki": "nonnegative", "Kd": "nonnegative", "tau_max": "positive"}
 
     def reset(self) -> None:
         self._integral = np.zeros(self.n_joints)

@@ -44,6 +44,8 @@ class SlidingMode(Controller):
     """Sliding mode with boundary layer; model terms from the design model."""
 
     PARAMS: ClassVar = {"lambda": Dimension.of(T=-1), "K": Dimension.of(T=-2), "Delta": Dimension.of(T=-1)}
+    #: The surface's slope, the switching gain and the boundary layer's width are all > 0 (Sec. V.A).
+    SIGNS: ClassVar = {"lambda": "positive", "K": "positive", "Delta": "positive", "tau_max": "positive"}
     NEEDS_MODEL: ClassVar[bool] = True
 
     def reset(self) -> None:

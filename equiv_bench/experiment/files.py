@@ -27,6 +27,7 @@ periods with units are in the named system's own seconds; ``tau`` is nondimensio
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -269,7 +270,8 @@ class Experiment(_Strict):
     """An experiment: two systems, a controller designed on one of them, a reference, a duration,
     simulation settings, the equivalence tolerance and what to write (the keys of an experiment file)."""
 
-    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
+    name: str
+    """Names the results folder of the experiment: letters, digits, ``_ . -``, not ``.`` or ``..``."""
     description: str = ""
     system1: SystemRef
     system2: SystemRef
@@ -293,6 +295,13 @@ class Experiment(_Strict):
     """Plots of this run that reproduce a paper's figures, by plot name (``angles``, ``torques``,
     ``torques_dimensional``, ``error``, ``compensation``, ``tip_deflection``, ``tip_position``):
     the figure is named in the plot's caption in the report (never in its title)."""
+    @field_validator("name")
+    @classmethod
+    def _a_folder_name(cls, v: str) -> str:
+        if not re.fullmatch(r"[A-Za-z0-9_.-]+", v) or set(v) == {"."}:
+            raise ValueError("a name of letters, digits, '_', '.' and '-' (it names the results folder, inside --results; not '.' or '..')")
+        return v
+
     # Set by the loader, not the file:
     source: str = Field(default="<memory>", exclude=True)
     base_dir: str | None = Field(default=None, exclude=True)
@@ -347,7 +356,22 @@ def _plain(msg: str) -> str:
         if msg.startswith(prefix):
             msg = msg.removeprefix(prefix)
             break
-    return msg.replace("a valid dictionary or instance of Duration", "a duration such as {tau: 10} or {system1: 10 s}")
+    for pydantic_words, ours in _PLAIN.items():
+        msg = msg.replace(pydantic_words, ours)
+    return msg
+
+
+#: pydantic's wording of common type errors, as a user of the file would say it.
+_PLAIN: dict[str, str] = {
+    "a valid dictionary or instance of Duration": "a duration such as {tau: 10} or {system1: 10 s}",
+    "a valid boolean, unable to interpret input": "true or false",
+    "a valid number, unable to parse string as a number": "a number",
+    "a valid integer, unable to parse string as an integer": "a whole number",
+    "a valid integer, got a number with a fractional part": "a whole number",
+    "a valid string": "text",
+    "a valid dictionary": "a mapping (key: value lines)",
+    "a valid list": "a list",
+}
 
 
 def load_experiment(path: str | Path) -> Experiment:

@@ -174,6 +174,9 @@ def parse_gains(cls: type[Controller], exp: Experiment, n: int) -> dict[str, np.
             q = parse_quantity(item, file=exp.source, key=key)
             if q.dimension != dims[name]:
                 raise InputError(exp.source, key, item, f"a value of dimension {dims[name]}, not {q.dimension}")
+            sign = getattr(cls, "SIGNS", {}).get(name)
+            if (sign == "positive" and not q.value > 0) or (sign == "nonnegative" and not q.value >= 0):
+                raise InputError(exp.source, key, item, f"{'> 0' if sign == 'positive' else '>= 0'} (the {sign} {name} of {exp.controller.kind})")
             vals.append(q.value)
         gains[name] = np.broadcast_to(np.array(vals), (n,)).copy()
     return gains

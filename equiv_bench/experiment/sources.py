@@ -36,6 +36,9 @@ def experiment_dir(exp: Experiment) -> Path:
 def load_side(ref: SystemRef, exp: Experiment, label: str) -> tuple[System, System]:
     """``(nominal, as built)`` for one system-file reference of an experiment (a file, a design, or inline)."""
     base = experiment_dir(exp)
+    for key, name, what in ((label, ref.file, "system file"), (f"{label}.design", ref.design, "design file")):
+        if name and not (base / str(name)).is_file():
+            raise InputError(exp.source, key, str(name), f"an existing {what} (there is no file {base / str(name)})")
     if ref.file:
         nominal = load_system(base / ref.file)
     elif ref.system is not None:

@@ -109,7 +109,7 @@ def check_healthy(model: mujoco.MjModel, data: mujoco.MjData, where: str, since:
     limit = stable_limit(omega_max, integ)
     why = ", ".join(warned) if warned else "non-finite state"
     if since is not None and len(_MUJOCO_WARNINGS) > since:
-        why += f"; MuJoCo: {_MUJOCO_WARNINGS[since].strip()}"
+        why += f"; MuJoCo, at the step it went unstable: {_MUJOCO_WARNINGS[since].strip()}"
     if math.isfinite(limit):
         advice = (
             f"the fastest mode is {omega_max:.6g} rad/s, so {integ} is stable only for steps below {limit:.3g} s; "
@@ -118,5 +118,5 @@ def check_healthy(model: mujoco.MjModel, data: mujoco.MjData, where: str, since:
     else:
         advice = "the model has no stiff mode; the controller or the inputs drive it unstable (try a smaller timestep or gains)"
     raise SimulationError(
-        f"{where}: simulation diverged by t = {data.time:.6g} s ({why}) with timestep {model.opt.timestep:.3g} s: {advice}"
+        f"{where}: simulation diverged, seen by the check at t = {data.time:.6g} s ({why}) with timestep {model.opt.timestep:.3g} s: {advice}"
     )

@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
 
-from equiv_bench.errors import InputError
+from equiv_bench.errors import InputError, article
 from equiv_bench.similitude.pi_groups import matrix_rank, pi_groups, solve_exact, system_base
 from equiv_bench.similitude.scaling import ScaleFactors
 from equiv_bench.similitude.system import ControllerGains, System, check_keys, load_system, system_from_dict
@@ -140,7 +140,7 @@ def load_design(path: str | Path) -> Design:
     data = read_yaml(p)
     kind = file_kind(data)
     if kind in ("system", "experiment"):
-        raise InputError(p, "<file>", str(p), f"a design file (system, name, fix); this is a {kind} file")
+        raise InputError(p, "<file>", str(p), f"a design file (system, name, fix); this is {article(kind)} {kind} file")
     check_keys(data, DESIGN_KEYS, p)
     for key in ("system", "name", "fix"):
         if key not in data:

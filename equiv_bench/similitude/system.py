@@ -29,7 +29,7 @@ from typing import Any
 
 import yaml
 
-from equiv_bench.errors import InputError
+from equiv_bench.errors import InputError, article
 from equiv_bench.similitude.parameters import (
     CATALOGUE,
     DEFAULT_BASE,
@@ -156,7 +156,7 @@ def load_system(path: str | Path) -> System:
     kind = file_kind(data)
     if kind in ("design", "experiment"):
         use = "its system 2 is written by 'equiv-bench design --write'" if kind == "design" else "run it with 'equiv-bench run'"
-        raise InputError(path, "<file>", str(path), f"a system file (kind, name, parameters); this is a {kind} file ({use})")
+        raise InputError(path, "<file>", str(path), f"a system file (kind, name, parameters); this is {article(kind)} {kind} file ({use})")
     return system_from_dict(data, source=str(path))
 
 

@@ -141,7 +141,7 @@ def check_physical(exp: Experiment, plant: System, params: Sequence[ParameterTol
             raise InputError(
                 exp.source,
                 f"tolerances.parameters.{p.name}",
-                f"sample {i}: {values[i, j]!r} {p.unit}".strip(),
+                f"sample {i}: {float(values[i, j])!r} {p.unit}".strip(),
                 f"a width narrow enough that every draw is {'> 0' if constraint == 'positive' else '>= 0'} (draws are not clipped)",
             )
     if plant.kind != "rigid_arm":
@@ -160,7 +160,7 @@ def check_physical(exp: Experiment, plant: System, params: Sequence[ParameterTol
                 raise InputError(
                     exp.source,
                     f"tolerances.parameters.{culprit}",
-                    f"sample {i}: {', '.join(f'{x} = {v!r}' for x, v in zip(axes, J[i], strict=True))}",
+                    f"sample {i}: {', '.join(f'{x} = {float(v)!r}' for x, v in zip(axes, J[i], strict=True))}",
                     f"the principal inertias of a real body in every draw ({axes[(c + 1) % 3]} + {axes[(c + 2) % 3]} >= {axes[c]}); "
                     f"a thin link's J_yy and J_zz differ by at most J_xx, so they cannot vary independently by more than that",
                 )
