@@ -11,6 +11,7 @@ the predicted Moon trajectory are checked by simulation, each with its negative 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
 from pathlib import Path
@@ -22,7 +23,7 @@ from conftest import EXPERIMENTS
 from equiv_bench.cli import main
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.identify.identify import identify
-from equiv_bench.identify.logs import write_log
+from equiv_bench.identify.logs import Channel, Log, write_log
 from equiv_bench.identify.predict import Prediction, load_identified, measured_against_flight, predict
 from equiv_bench.identify.synthetic import Sensors, SensorSpec, Synthetic, load_recipe, make_log
 from equiv_bench.identify.unknowns import parse_free
@@ -222,3 +223,32 @@ def test_identify_and_predict_pages_render(browser: object, identified: tuple[Pa
     assert_rendered(r, words=["PREDICTION WITHIN ITS BOUND", "max error / bound", "NOT EQUIVALENT"])
     index = open_page(browser, tmp_path / "index.html")
     assert "predict" in index.text and index.errors == []
+
+
+def _cut(log: Log, start: float, end: float) -> Log:
+    def part(c: Channel) -> Channel:
+        keep = (c.t >= start) & (c.t <= end)
+        return Channel(c.t[keep], c.values[keep])
+
+    return dataclasses.replace(log, q=part(log.q), tau=part(log.tau), qd=None if log.qd is None else part(log.qd))
+
+
+@pytest.mark.parametrize("case", ["short", "long", "another experiment"])
+def test_a_log_that_is_not_of_the_experiment_is_one_error(prediction: tuple[Prediction, Synthetic], identified: tuple[Path, dict], case: str) -> None:
+    """A log shorter than the experiment, much longer (another motion), or a run of another experiment
+    was judged and written ("OUTSIDE the bound, ratio 1664"): now one error naming the log."""
+    from equiv_bench.errors import InputError
+
+    exp = load_experiment(PROTOTYPE_PD)
+    log = prediction[1].log
+    duration = log.q.t[-1]
+    if case == "short":
+        log, words = _cut(log, 0.0, 0.6 * duration), "a log that covers the experiment"
+    elif case == "long":
+        longer = Channel(np.concatenate([log.q.t, log.q.t[1:] + duration]), np.concatenate([log.q.values, log.q.values[1:]]))
+        torque = Channel(np.concatenate([log.tau.t, log.tau.t[1:] + duration]), np.concatenate([log.tau.values, log.tau.values[1:]]))
+        log, words = dataclasses.replace(log, q=longer, tau=torque, qd=None), "a different motion"
+    else:
+        log, words = dataclasses.replace(log, meta={"experiment": "rigid_arm_sliding_mode"}), "a log of the experiment rigid_arm_prototype_pd"
+    with pytest.raises(InputError, match=words):
+        predict(exp, log, load_identified(identified[0]), samples=2, seed=0)

@@ -156,17 +156,41 @@ def _model_step_error(prepared: Prepared, ident: Identified, sensor_rate: float,
     return {c: 2 * np.abs(coarse[c] - fine[c]) for c in CHANNELS}
 
 
+#: How much longer than the experiment a log may run (logging that went on after the motion).
+LOG_OVERRUN = 0.1
+
+
+def check_log_of_experiment(log: Log, prepared: Prepared) -> None:
+    """One error unless ``log`` can be the prototype running the experiment: it covers the
+    prototype's span ``[0, duration]`` (to a sample period), runs on no more than
+    :data:`LOG_OVERRUN` of it longer, and, for a run's own output, comes from this experiment."""
+    proto, exp = prepared.sides["system2"], prepared.experiment
+    made_by = log.meta.get("experiment")
+    if made_by is not None and made_by != exp.name:
+        raise InputError(log.source, "<log>", f"a run of {made_by}", f"a log of the experiment {exp.name} ({exp.source})")
+    first, end = max(log.q.t[0], log.tau.t[0]), min(log.q.t[-1], log.tau.t[-1])
+    period = max(log.q.period, log.tau.period)
+    span = f"{first:g} to {end:g} s"
+    if first > period + 1e-12 or end < proto.duration - period - 1e-12:
+        raise InputError(log.source, "column t", span, f"a log that covers the experiment: 0 to {proto.duration:g} s of {proto.name}")
+    if end - first > (1 + LOG_OVERRUN) * proto.duration + period:
+        raise InputError(
+            log.source, "column t", span,
+            f"a log of the experiment, 0 to {proto.duration:g} s of {proto.name} (this one runs {end - first:g} s: "
+            "a different motion, or trim it to the experiment's span)",
+        )  # fmt: skip
+
+
 def measured_against_flight(prepared: Prepared, flight_traj: Trajectory, log: Log, ident: Identified) -> tuple[RunResult, dict[str, np.ndarray]]:
     """``run``'s comparison and verdict of the log against the flight arm's run, and ``|y_log - y_flight|`` per channel.
 
     The log is taken at the flight run's instants (mapped to the prototype's time) inside its span;
     the verdict names the pi groups of the identified prototype that differ from the flight arm's."""
     proto, flight = prepared.sides["system2"], prepared.sides["system1"]
+    check_log_of_experiment(log, prepared)
     t2 = flight_traj.t * flight.Omega / proto.Omega
     first, end = max(log.q.t[0], log.tau.t[0]), log.q.t[-1]
     t2 = t2[(t2 >= first - 1e-12) & (t2 <= end + 1e-12)]
-    if len(t2) < 2:
-        raise InputError(log.source, "column t", f"{first:g} to {end:g} s", f"a log that covers the experiment ({proto.duration:g} s of {proto.name})")
     result = evaluate(prepared, {"system1": flight_traj, "system2": log_trajectory(log, t2)})
     differing = differing_groups(flight.nominal, ident.system, base=flight.nominal.base)
     result = replace(result, differing=differing, verdict=decide(prepared, result.comparison, differing))
