@@ -41,7 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--budget",
         type=float,
         metavar="RAD",
-        help="joint-angle error budget for the allowed tolerances (default: the experiment's tolerance)",
+        help="joint-angle error budget (rad) for the allowed tolerances (default: tolerances.budget, else the experiment's joint-angle tolerance times the joint angles' scale on the nominal run)",
     )
     p.add_argument(
         "--sobol",
@@ -68,7 +68,7 @@ def register_allocate(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("allocate", help="manufacturing tolerances that meet a target yield at least cost, verified by a fresh sweep")
     p.add_argument("experiment", type=Path, help="an experiment file (YAML) with a tolerances section")
     p.add_argument("--yield", dest="target", type=float, default=0.95, metavar="Y", help="target yield (default 0.95)")
-    p.add_argument("--budget", type=float, metavar="RAD", help="deviation budget (default: the experiment's tolerance)")
+    p.add_argument("--budget", type=float, metavar="RAD", help="joint-angle deviation budget (rad) a sampled arm may have (default: tolerances.budget, else the experiment's joint-angle tolerance times the joint angles' scale on the nominal run)")
     p.add_argument("--samples", type=int, default=1000, metavar="N", help="arms in each verifying sweep (default 1000)")
     p.add_argument("--seed", type=int, metavar="S", help="seed of the verifying sweeps, plus 1 (default: tolerances.seed)")
     p.add_argument("--rounds", type=int, default=3, metavar="R", help="most verifying sweeps (default 3)")

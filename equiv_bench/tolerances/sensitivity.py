@@ -47,7 +47,6 @@ from typing import Any
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.experiment.compare import channel_scale
 from equiv_bench.experiment.files import Experiment
 from equiv_bench.experiment.runner import LABELS, load_side, prepare
 from equiv_bench.progress import progress_bar
@@ -55,6 +54,7 @@ from equiv_bench.similitude.pi_groups import pi_groups, system_base
 from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import format_si
 from equiv_bench.tolerances.executors import open_executor
+from equiv_bench.tolerances.metric import budget_of
 from equiv_bench.tolerances.runs import RunContext, run_path, run_plants
 
 STEP = 1e-3  #: first relative step
@@ -213,13 +213,6 @@ def _pair(exp: Experiment, label: str, plant: System, name: str, step: float) ->
     return f"no physical step down to {MIN_PHYSICAL_STEP:g} ({last})"
 
 
-def _default_budget(exp: Experiment, q0: np.ndarray) -> float:
-    """``tolerances.budget``, or the joint-angle tolerance times the joint angles' scale on the nominal run (rad)."""
-    if exp.tolerances is not None and exp.tolerances.budget is not None:
-        return float(exp.tolerances.budget)
-    return exp.channel_tolerances()["q"] * channel_scale(q0)
-
-
 def sensitivity(
     exp: Experiment,
     *,
@@ -334,7 +327,7 @@ def sensitivity(
         q=q0,
         rows=rows,
         skipped=skipped,
-        budget=budget if budget is not None else _default_budget(exp, q0),
+        budget=budget if budget is not None else budget_of(exp, {"q": q0}),
         executor=name_of_plan,
         path=path,
         runs=runs,
