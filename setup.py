@@ -1,8 +1,8 @@
 """Packaging that pyproject.toml cannot say alone: the examples ship inside the wheel.
 
-The repository's top-level ``experiments/`` and ``models/`` folders stay canonical (no copy in
+The repository's top-level ``experiments/``, ``models/`` and ``docs/`` folders stay canonical (no copy in
 git); they are mapped to the packages ``equiv_bench._examples.experiments`` and
-``equiv_bench._examples.models``, with every sub-folder, so ``pip install`` puts them in the
+``equiv_bench._examples.models`` (and ``.docs``), with every sub-folder, so ``pip install`` puts them in the
 package and ``equiv-bench examples DIR`` writes them out (:mod:`equiv_bench.examples`). Everything
 else is in pyproject.toml.
 """
@@ -10,9 +10,13 @@ else is in pyproject.toml.
 from setuptools import find_namespace_packages, find_packages, setup
 
 #: Package name -> repository folder it is built from.
-EXAMPLES = {"equiv_bench._examples.experiments": "experiments", "equiv_bench._examples.models": "models"}
+EXAMPLES = {
+    "equiv_bench._examples.experiments": "experiments",
+    "equiv_bench._examples.models": "models",
+    "equiv_bench._examples.docs": "docs",  # the messages and help cite docs/*.md
+}
 #: What an example folder may hold.
-EXAMPLE_FILES = ["*.yaml", "*.yml", "*.xml", "*.py", "*.stl", "*.obj", "*.png"]
+EXAMPLE_FILES = ["*.yaml", "*.yml", "*.xml", "*.py", "*.stl", "*.obj", "*.png", "*.md"]
 
 example_packages = [
     name for package, folder in EXAMPLES.items() for name in [package, *(f"{package}.{sub}" for sub in find_namespace_packages(where=folder))]

@@ -1,9 +1,9 @@
-"""The examples that ship with the package: the paper's systems, designs, experiments and models.
+"""The examples that ship with the package: the paper's systems, designs, experiments and models, and the docs.
 
-The repository's top-level ``experiments/`` and ``models/`` are the canonical copies; the
-wheel carries them as ``equiv_bench/_examples/{experiments,models}`` (``setup.py``). In a source
+The repository's top-level ``experiments/``, ``models/`` and ``docs/`` are the canonical copies;
+the wheel carries them as ``equiv_bench/_examples/{experiments,models,docs}`` (``setup.py``). In a source
 checkout (an editable install) they are read from the repository itself. :func:`write_examples`
-(``equiv-bench examples DIR``) writes both folders into ``DIR`` so that
+(``equiv-bench examples DIR``) writes the three folders into ``DIR`` so that
 ``cd DIR && equiv-bench run experiments/rigid_arm_sliding_mode.yaml`` works as it does in the
 repository.
 """
@@ -17,11 +17,11 @@ from pathlib import Path
 from equiv_bench.errors import EquivBenchError, OutputError, OutputExistsError
 
 #: The example folders, as they appear in the repository and in ``DIR``.
-FOLDERS: tuple[str, ...] = ("experiments", "models")
+FOLDERS: tuple[str, ...] = ("experiments", "models", "docs")
 
 
 def examples_root() -> Path:
-    """The folder holding ``experiments/`` and ``models/``: inside the installed package, or the
+    """The folder holding ``experiments/``, ``models/`` and ``docs/``: inside the installed package, or the
     repository of a source checkout."""
     package = Path(__file__).resolve().parent
     for root in (package / "_examples", package.parent):

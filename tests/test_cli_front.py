@@ -104,10 +104,10 @@ def _files(root: Path) -> list[Path]:
 
 
 def test_examples_writes_the_repository_files_and_they_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys) -> None:
-    """`equiv-bench examples x` gives experiments/ and models/ byte for byte; `cd x && equiv-bench run ...` works there."""
+    """`equiv-bench examples x` gives experiments/, models/ and docs/ byte for byte; `cd x && equiv-bench run ...` works there."""
     monkeypatch.chdir(tmp_path)
     assert main(["examples", "x"]) == 0
-    for folder, source in (("experiments", EXPERIMENTS), ("models", MODELS)):
+    for folder, source in (("experiments", EXPERIMENTS), ("models", MODELS), ("docs", ROOT / "docs")):
         assert _files(tmp_path / "x" / folder) == _files(source)
         _, mismatch, errors = filecmp.cmpfiles(source, tmp_path / "x" / folder, [str(p) for p in _files(source)], shallow=False)
         assert not mismatch and not errors
@@ -130,7 +130,7 @@ def test_examples_never_overwrites_without_force(tmp_path: Path, capsys: pytest.
     assert edited.read_text() == "# my own edit\n"
     assert main(["examples", str(dest), "--force"]) == 0
     assert edited.read_text() == (EXPERIMENTS / "rigid_arm_pid.yaml").read_text()
-    assert sorted(p.name for p in dest.iterdir()) == ["experiments", "models"]  # no staging folder left
+    assert sorted(p.name for p in dest.iterdir()) == ["docs", "experiments", "models"]  # no staging folder left
 
 
 @pytest.mark.parametrize("case", ["missing_parent", "parent_is_a_file", "read_only"])

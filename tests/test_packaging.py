@@ -48,7 +48,7 @@ def test_the_wheel_ships_every_example_file_unchanged(wheel) -> None:
     whl, _, _ = wheel
     with zipfile.ZipFile(whl) as z:
         names = set(z.namelist())
-        for folder, source in (("experiments", EXPERIMENTS), ("models", MODELS)):
+        for folder, source in (("experiments", EXPERIMENTS), ("models", MODELS), ("docs", ROOT / "docs")):
             for path in source.rglob("*"):
                 if path.is_file():
                     member = f"equiv_bench/_examples/{folder}/{path.relative_to(source)}"
