@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from conftest import EXPERIMENTS
 
 from equiv_bench.cli import main
@@ -173,3 +174,16 @@ def test_commands_refuse_what_they_cannot_use(tmp_path: Path, capsys: pytest.Cap
         assert main([*argv, "--results", str(tmp_path / "r")]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and text in err, (argv, err)
+
+
+def test_make_log_writes_both_files_readable_by_others(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The log was written with its temporary file's private mode (0600), the truth beside it 0644."""
+    from equiv_bench.files import FILE_MODE
+
+    data = yaml.safe_load((EXPERIMENTS / "prototype_logs" / "rigid_arm_earth_excitation.yaml").read_text())
+    recipe = tmp_path / "recipe.yaml"
+    recipe.write_text(yaml.safe_dump(data | {"system": str(EARTH), "duration": "0.5 s"}))
+    assert main(["make-log", str(recipe), "-o", str(tmp_path / "logs" / "log.csv")]) == 0
+    for name in ("log.csv", "log.truth.yaml"):
+        assert (tmp_path / "logs" / name).stat().st_mode & 0o777 == FILE_MODE, name
+    assert sorted(p.name for p in (tmp_path / "logs").iterdir()) == ["log.csv", "log.truth.yaml"]
