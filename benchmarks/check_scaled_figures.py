@@ -1,5 +1,6 @@
 """`equiv-bench check-scaled` with its default excitation on the shipped models and dm_control's
-suite: the deviation, how much each model alone amplifies a 1e-12 perturbation, and the verdict.
+suite: the deviation, how much each model alone amplifies a 1e-12 relative perturbation, the
+largest ratio of the deviation to that amplified rounding of the state, and the verdict.
 Prints the Markdown table of docs/scaling_models.md (mass x2.5, length x0.4, gravity 1.62 m/s^2;
 swimmer and fish, which have no gravity, time x0.37).
 
@@ -31,8 +32,8 @@ STEPS = 1000
 
 def main() -> int:
     capture_mujoco_warnings()
-    print("| model | contacts (max) | max deviation | amplification of 1e-12 | verdict | solver to convergence | explanation |")
-    print("|---|---|---|---|---|---|---|")
+    print("| model | contacts (max) | max deviation | amplification of 1e-12 | state size | / rounding | verdict | solver to convergence | explanation |")
+    print("|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp, warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for path in MODELS:
@@ -51,7 +52,11 @@ def main() -> int:
             why = "-" if r.equivalent else "solver" if r.exact_solver_deviation is not None and r.exact_solver_deviation <= r.tol else (
                 "sensitive dynamics" if r.sensitive else "not a scaled copy"
             )
-            print(f"| {path.stem} | {r.max_contacts} | {r.max_deviation:.1e} | {r.amplification:.1e} | {r.verdict} | {exact} | {why} |", flush=True)
+            print(
+                f"| {path.stem} | {r.max_contacts} | {r.max_deviation:.1e} | {r.amplification:.1e} | {r.state_size:.2g} | "
+                f"{r.rounding_ratio:.2g} | {r.verdict} | {exact} | {why} |",
+                flush=True,
+            )
     return 0
 
 

@@ -6,7 +6,8 @@ way (:func:`staged_run_dir`). An existing file is replaced only by a
 complete new one. Any :class:`OSError` (a missing or read-only directory, a destination that is
 a directory, a full disk) becomes one :class:`OutputError` naming the path and the reason, and
 what was half-written is removed. :func:`check_output_file` and :func:`check_output_dir` test a
-destination before the work starts, so a run does not simulate for minutes and then fail to write.
+destination before the work starts, so a run does not simulate for minutes and then fail to write;
+:func:`check_distinct_outputs` that two outputs of one command are not one file.
 """
 
 from __future__ import annotations
@@ -125,6 +126,22 @@ def check_output_file(path: str | Path, *, force: bool = False, what: str = "out
     if problem is not None:
         raise OutputError(f"{path}: cannot write the {what} ({problem})")
     return path
+
+
+def check_distinct_outputs(outputs: dict[str, str | Path], inputs: dict[str, str | Path] | None = None) -> None:
+    """Check that no two of one command's ``outputs`` (what -> path, e.g. ``{"-o": ..., "--json": ...}``)
+    name the same file, and that none names one of its ``inputs``: one would silently replace the
+    other. Symbolic links and relative paths are resolved; hard links are compared when both exist."""
+    seen = [(f"the input {what}", Path(p)) for what, p in (inputs or {}).items()]
+    for what, raw in outputs.items():
+        path = Path(raw)
+        for other_what, other in seen:
+            same = os.path.realpath(path) == os.path.realpath(other)
+            if not same and path.exists() and other.exists():
+                same = os.path.samefile(path, other)
+            if same:
+                raise OutputError(f"{path}: {what} names the same file as {other_what}; give each output its own path")
+        seen.append((what, path))
 
 
 def _temp_beside(path: Path) -> Path:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import dm_control
@@ -18,6 +19,7 @@ import pytest
 from equiv_bench import mjcf as ms
 from equiv_bench.cli import main
 from equiv_bench.errors import InputError, OutputExistsError
+from equiv_bench.mjcf.check import EPS, ROUNDING_MARGIN, CheckResult
 from equiv_bench.mjcf.elements import Pristine, Scaler
 from equiv_bench.similitude.design import load_design
 from equiv_bench.similitude.scaling import ScaleFactors
@@ -403,6 +405,117 @@ def test_negative_control_wrong_gravity(capsys: pytest.CaptureFixture[str], tmp_
         capsys, "check-scaled", SUITE / "pendulum.xml", out, "--gravity", "1.7 m/s^2", "--length", 0.4, "--mass", 2.5, "--perturb", 0.2
     )
     assert rc == 1 and "NOT equivalent" in text
+
+
+# ------------------------------------------- a sensitive arm (tried as a new user would)
+#: Three hinges in degrees, position servos whose ctrlrange (+-170, uniform random controls) swings
+#: the arm through hundreds of nondimensional units, damping, armature, friction loss on the elbow,
+#: joint limits and one link's mass from its density: chaotic enough that model 1 alone amplifies a
+#: 1e-12 perturbation about 1e11-fold over 1000 steps.
+ARM3_XML = """
+<mujoco model="arm3">
+  <compiler angle="degree"/>
+  <option timestep="0.001"/>
+  <worldbody>
+    <body name="upper" pos="0 0 0.5">
+      <joint name="shoulder" axis="0 0 1" damping="0.5" armature="0.01" range="-150 150" limited="true"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.04" density="1000"/>
+      <body name="fore" pos="0.3 0 0">
+        <joint name="elbow" axis="0 1 0" damping="0.3" armature="0.01" frictionloss="0.2" range="-120 120" limited="true"/>
+        <geom type="capsule" fromto="0 0 0 0.25 0 0" size="0.03" mass="1.2"/>
+        <body name="hand" pos="0.25 0 0">
+          <joint name="wrist" axis="0 1 0" damping="0.1" armature="0.005" range="-90 90" limited="true"/>
+          <geom type="capsule" fromto="0 0 0 0.2 0 0" size="0.02" mass="0.5"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <position joint="shoulder" kp="20" ctrlrange="-170 170"/>
+    <position joint="elbow" kp="10" ctrlrange="-170 170"/>
+    <position joint="wrist" kp="10" ctrlrange="-170 170"/>
+  </actuator>
+</mujoco>
+"""
+
+
+def _check_json(capsys: pytest.CaptureFixture[str], *argv: object) -> dict:
+    rc, text, _ = run(capsys, "check-scaled", *argv, "--json")
+    data = json.loads(text)
+    assert rc == (0 if data["verdict"] == "equivalent" else 1)
+    return data
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [
+        ["--length", 0.5, "--mass", 0.25, "--time", 0.51],  # the trial's transform (0.5 would be exact bit for bit)
+        ["--gravity", "1.62 m/s^2", "--length", 0.4, "--mass", 2.5],
+        ["--length", 2, "--mass", 8, "--time", 1.3],
+    ],
+)
+def test_correct_scale_of_a_sensitive_arm_is_sensitive_dynamics(capsys: pytest.CaptureFixture[str], tmp_path: Path, flags: list) -> None:
+    """A correct scale of a chaotic arm with a large state is "sensitive dynamics", never "not a scaled copy".
+
+    The deviation (about 1e-2) follows eps x the state's size (about 800) x model 1's own
+    amplification step by step (measured: at most 5x it; the bound is ROUNDING_MARGIN = 100x).
+    Before the test became scale-aware it compared with 100 eps x the amplification, ignored the
+    state's size, and blamed the scale.
+    """
+    arm, out = tmp_path / "arm3.xml", tmp_path / "arm3_n.xml"
+    arm.write_text(ARM3_XML)
+    assert run(capsys, "scale", arm, "-o", out, *flags)[0] == 0
+    data = _check_json(capsys, arm, out)
+    assert data["verdict"] == "not equivalent" and data["sensitive_dynamics"], data["explanation"]
+    assert "sensitive" in data["explanation"] and "not a scaled copy" not in data["explanation"]
+    assert data["state_size"] > 100 and data["amplification_of_1e-12"] > 1e6  # the case the check got wrong
+    assert data["rounding_ratio"] <= ROUNDING_MARGIN
+
+
+@pytest.mark.parametrize(
+    ("element", "name", "field", "factor"),
+    [
+        ("joint", "elbow", "damping", 1.1),  # the trial's negative control: one damping 10% off
+        ("joint", "wrist", "armature", 1.01),
+        ("joint", "elbow", "frictionloss", 1.1),
+        ("geom", "hand", "mass", 1.001),
+    ],
+)
+def test_wrong_field_of_a_sensitive_arm_is_not_a_scaled_copy(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, element: str, name: str, field: str, factor: float
+) -> None:
+    """Negative control: one field of the correctly scaled arm off by 0.1% .. 10% is "not a scaled copy"
+    (its deviation is 1e10 times and more what amplified rounding explains), however sensitive the arm."""
+    arm, out, bad = tmp_path / "arm3.xml", tmp_path / "arm3_n.xml", tmp_path / "arm3_bad.xml"
+    arm.write_text(ARM3_XML)
+    ms.scale_file(arm, out, length=0.5, mass=0.25, time=0.51)
+    spec = ms.load_spec(out)
+    target = spec.joint(name) if element == "joint" else spec.body(name).first_geom()
+    value = getattr(target, field)  # a float, or an array (a joint's polynomial damping) whose first entry is the linear one
+    setattr(target, field, value * factor if np.ndim(value) == 0 else np.concatenate(([value[0] * factor], value[1:])))
+    bad.write_text(ms.scaled_xml(spec))
+    data = _check_json(capsys, arm, bad)
+    assert data["verdict"] == "not equivalent" and not data["sensitive_dynamics"], data["explanation"]
+    assert data["rounding_ratio"] > 1e6 and "not a scaled copy" in data["explanation"]
+
+
+@pytest.mark.parametrize("amplification", [1.0, 1e3])
+def test_rounding_is_one_rounding_per_step_amplified(amplification: float) -> None:
+    """Closed form of CheckResult.rounding: with model 1 amplifying nothing, ``k eps |x|`` after k steps
+    (a rounding of the state per step); with a constant amplification A from step 1, ``eps |x| k``
+    again (each step's rounding is amplified by A_k/A_j = 1); a probe that grows shows as A_k."""
+    steps, size, probe = 50, 300.0, 1e-12 * 300.0
+    growth = np.full(steps, probe * amplification)
+    result = CheckResult(
+        steps, 0.0, 0.0, "", 0, 1e-8, ms.model_factors(1, 1, 1), ms.model_factors(1, 1, 1), 0,
+        deviation=np.zeros(steps), growth=growth, size=np.full(steps, size), probe=probe,
+    )  # fmt: skip
+    k = np.arange(1, steps + 1)
+    np.testing.assert_allclose(result.rounding, EPS * size * k, rtol=1e-12)
+    grows = replace(result, growth=probe * np.geomspace(1, 1e6, steps))
+    amp = np.geomspace(1, 1e6, steps)
+    np.testing.assert_allclose(grows.rounding, EPS * size * amp * np.cumsum(1 / amp), rtol=1e-12)
+    assert grows.amplification == pytest.approx(1e6, rel=1e-12)
 
 
 # -------------------------------------------------------------- bad input

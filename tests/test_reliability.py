@@ -134,6 +134,91 @@ def test_scale_json_unwritable_leaves_no_model_behind(tmp_path: Path, capsys: py
     assert out.is_file() and (tmp_path / "new" / "f.json").is_file()
 
 
+ARM6 = ROOT / "models" / "arm6.xml"
+SCALE = ["--length", 2, "--mass", 8, "--time", 3]
+
+
+def scaled_arm6(tmp_path: Path) -> Path:
+    out = tmp_path / "arm6_scaled.xml"
+    assert main(["scale", str(ARM6), "-o", str(out), *map(str, SCALE)]) == 0
+    return out
+
+
+@pytest.mark.parametrize("target", ["read_only", "parent_is_file", "onto_folder", "no_image_suffix", "onto_an_input"])
+def test_check_scaled_plot_to_a_bad_path_fails_before_simulating(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, target: str
+) -> None:
+    """--plot into a read-only folder was a traceback after the whole simulation; now one line before it."""
+    scaled = scaled_arm6(tmp_path)
+    (tmp_path / "afile").write_text("x")
+    path = {"read_only": READ_ONLY / "x.png", "parent_is_file": tmp_path / "afile" / "x.png", "onto_folder": tmp_path,
+            "no_image_suffix": tmp_path / "x.txt", "onto_an_input": scaled}[target]  # fmt: skip
+    monkeypatch.setattr("equiv_bench.commands.scaling_cli.check_scaled", _must_not_run("the check"))
+    err = one_line(capsys, "check-scaled", ARM6, scaled, "--plot", path, "--force")
+    assert str(path if target != "parent_is_file" else tmp_path / "afile") in err, err
+    assert leftovers(tmp_path) == [] and scaled.read_text().startswith("<mujoco")
+
+
+def test_check_scaled_plot_on_a_full_disk_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """ENOSPC while the plot is written (after the simulation): one line, no partial file, the old plot kept."""
+    from matplotlib.figure import Figure
+
+    scaled, plot = scaled_arm6(tmp_path), tmp_path / "deviation.png"
+    plot.write_bytes(b"old plot")
+
+    def full(self: Figure, fname: object, *args: object, **kwargs: object) -> None:
+        Path(str(fname)).write_bytes(b"half")
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(fname))
+
+    monkeypatch.setattr(Figure, "savefig", full)
+    err = one_line(capsys, "check-scaled", ARM6, scaled, "--steps", 50, "--plot", plot, "--force")
+    assert "no space left" in err and plot.read_bytes() == b"old plot" and leftovers(tmp_path) == []
+
+
+def test_check_scaled_plot_into_a_missing_folder_creates_it(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    scaled, plot = scaled_arm6(tmp_path), tmp_path / "new" / "deeper" / "deviation.png"
+    assert main(["check-scaled", str(ARM6), str(scaled), "--steps", "50", "--plot", str(plot)]) in (0, 1)
+    assert plot.read_bytes().startswith(b"\x89PNG") and leftovers(tmp_path) == []
+
+
+@pytest.mark.parametrize("same", ["same_name", "same_file_another_way", "json_onto_the_input", "output_onto_the_input"])
+def test_scale_outputs_on_one_path_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], same: str) -> None:
+    """`scale -o s2.xml --json s2.xml` wrote the JSON over the model; two outputs on one file (or an output
+    on the input) are one line, with --force too, and nothing is written."""
+    model = tmp_path / "arm6.xml"
+    model.write_text(ARM6.read_text())
+    out = tmp_path / "s2.xml"
+    json_path = {"same_name": out, "same_file_another_way": tmp_path / "sub" / ".." / "s2.xml", "json_onto_the_input": model,
+                 "output_onto_the_input": tmp_path / "f.json"}[same]  # fmt: skip
+    if same == "output_onto_the_input":
+        out = model
+    err = one_line(capsys, "scale", model, "-o", out, *SCALE, "--json", json_path, "--force")
+    assert "same file" in err
+    assert model.read_text() == ARM6.read_text() and not (tmp_path / "s2.xml").exists() and not (tmp_path / "f.json").exists()
+
+
+@pytest.mark.parametrize("which", ["scale -o", "scale --json", "check-scaled --plot"])
+def test_every_existing_output_needs_force(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, which: str
+) -> None:
+    """An existing -o, --json PATH or --plot is kept unless --force (scale --json and check-scaled --plot replaced it)."""
+    scaled = scaled_arm6(tmp_path)
+    keep = tmp_path / {"scale -o": "keep.xml", "scale --json": "keep.json", "check-scaled --plot": "keep.png"}[which]
+    keep.write_text("keep")
+    argv: list[object] = {
+        "scale -o": ["scale", ARM6, "-o", keep, *SCALE],
+        "scale --json": ["scale", ARM6, "-o", tmp_path / "new.xml", *SCALE, "--json", keep],
+        "check-scaled --plot": ["check-scaled", ARM6, scaled, "--steps", 50, "--plot", keep],
+    }[which]
+    with monkeypatch.context() as m:
+        m.setattr("equiv_bench.commands.scaling_cli.check_scaled", _must_not_run("the check"))
+        m.setattr("equiv_bench.commands.scaling_cli.scaled_text", _must_not_run("the transform"))
+        err = one_line(capsys, *argv)
+    assert "--force" in err and keep.read_text() == "keep" and not (tmp_path / "new.xml").exists()
+    assert main([str(a) for a in argv] + ["--force"]) in (0, 1)
+    assert keep.read_bytes() != b"keep" and leftovers(tmp_path) == []
+
+
 # ------------------------------------------------------------------ overwrites that destroy
 @pytest.mark.render
 def test_failed_render_force_leaves_the_old_video(tmp_path: Path) -> None:

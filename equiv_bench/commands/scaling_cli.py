@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.files import check_output_file, json_text, staged_files
+from equiv_bench.files import atomic_path, check_distinct_outputs, check_output_file, json_text, staged_files
 from equiv_bench.mjcf import (
     SCALE_FIELDS,
     CheckResult,
@@ -35,7 +35,7 @@ from equiv_bench.mjcf import (
     resolve_factors,
     spec_actuator_units,
 )
-from equiv_bench.mjcf.check import EPS, PROBE
+from equiv_bench.mjcf.check import ROUNDING_MARGIN
 from equiv_bench.mjcf.transform import scaled_text
 from equiv_bench.output.tables import format_table, print_json
 from equiv_bench.similitude.scaling import NAMED_DIMENSIONS
@@ -67,7 +67,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="NAME=UNIT",
         help="dimension of a <custom><numeric> field the transform does not know, e.g. control_timestep=s (repeatable)",
     )
-    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files (-o and --json PATH)")
     p.add_argument(
         "--json",
         nargs="?",
@@ -113,7 +113,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="TOL",
         help="override both models' constraint-solver tolerance for the check (0 disables early termination; see docs/scaling_models.md)",
     )
-    p.add_argument("--plot", type=Path, metavar="PNG", help="plot the deviation over time, beside the growth of a 1e-12 perturbation, into PNG")
+    p.add_argument(
+        "--plot",
+        type=Path,
+        metavar="PNG",
+        help="plot the deviation over time, beside the rounding of the state amplified as model 1 amplifies a 1e-12 perturbation, "
+        f"into PNG (or {', '.join(PLOT_SUFFIXES[1:])})",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite an existing --plot file")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_check_scaled)
 
@@ -150,9 +157,11 @@ def cmd_scale(args: argparse.Namespace) -> int:
     choices = _factor_args(args)
     numeric = parse_numeric_dimensions(args.numeric)
     json_path = Path(args.json) if args.json not in (None, "-") else None
-    check_output_file(args.output, force=args.force, what="scaled model")  # both outputs checked before the work
+    # every output checked before the work: distinct, not over an input, not there unless --force, writable
+    check_distinct_outputs({"-o": args.output} | ({"--json": json_path} if json_path is not None else {}), {"model": args.model})
+    check_output_file(args.output, force=args.force, what="scaled model")
     if json_path is not None:
-        check_output_file(json_path, force=True, what="JSON of the scale factors")
+        check_output_file(json_path, force=args.force, what="JSON of the scale factors")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         xml, report = scaled_text(args.model, args.output, name=args.name, numeric_dimensions=numeric, **choices)  # type: ignore[arg-type]
@@ -230,8 +239,23 @@ def _controls(args: argparse.Namespace, model: mujoco.MjModel, units: list, step
 _SAID = {"equivalent": "equivalent", "not equivalent": "NOT equivalent", "not exercised": "not exercised (NOT equivalent)"}
 
 
+#: File types ``check-scaled --plot`` writes (matplotlib chooses the format by the suffix).
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def check_plot_path(path: Path, *, force: bool) -> Path:
+    """Check ``--plot PATH`` before the work: a suffix matplotlib writes, and a writable destination."""
+    if path.suffix.lower() not in PLOT_SUFFIXES:
+        raise InputError("<argument>", "--plot", str(path), f"a file ending in {', '.join(PLOT_SUFFIXES)}")
+    return check_output_file(path, force=force, what="plot")
+
+
 def plot_check(result: CheckResult, path: Path, title: str) -> Path:
-    """The deviation over time, beside the growth of a 1e-12 perturbation of model 1 alone (scaled to rounding level)."""
+    """The deviation over time, beside what rounding of the state can grow to as model 1 alone amplifies a
+    perturbation (:attr:`CheckResult.rounding`), and ROUNDING_MARGIN times that (the "sensitive dynamics" bound).
+
+    Written through :func:`equiv_bench.files.atomic_path`: complete or not at all; an ``OSError`` is one line.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -240,22 +264,20 @@ def plot_check(result: CheckResult, path: Path, title: str) -> Path:
     steps = np.arange(1, result.steps + 1)
     fig, ax = plt.subplots(figsize=(8, 4.5))
     ax.semilogy(steps, np.maximum(result.deviation, 1e-18), label="|model 2 - model 1|, nondimensional")  # type: ignore[arg-type]
-    growth = np.maximum(result.growth * (EPS / PROBE), 1e-18)  # type: ignore[operator]
-    ax.semilogy(steps, growth, "--", label="rounding (eps) amplified as model 1 amplifies a 1e-12 perturbation")
+    rounding = np.maximum(result.rounding, 1e-18)  # type: ignore[arg-type]
+    ax.semilogy(steps, rounding, "--", label="rounding of the state (eps |x|), amplified as model 1 amplifies a 1e-12 perturbation")
+    ax.semilogy(steps, ROUNDING_MARGIN * rounding, ":", color="grey", label=f"{ROUNDING_MARGIN:g} x that: above it, not a scaled copy")
     ax.axhline(result.tol, color="r", ls=":", label=f"tolerance {result.tol:g}")
     ax.set_xlabel("step")
     ax.set_ylabel("largest nondimensional deviation")
-    ax.set_title(f"{title}: {result.verdict}", fontsize=10)
+    why = " (sensitive dynamics)" if result.exercised and not result.equivalent and result.sensitive else ""
+    ax.set_title(f"{title}: {result.verdict}{why}", fontsize=10)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.partial.png")
     try:
-        fig.savefig(tmp, dpi=110)
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise InputError("<argument>", "--plot", str(path), f"a writable PNG path ({exc.strerror or exc})") from None
+        with atomic_path(path) as tmp:  # the temporary name keeps the suffix, so savefig writes the right format
+            fig.savefig(tmp, dpi=110)
     finally:
         plt.close(fig)
     return path
@@ -267,6 +289,9 @@ def cmd_check_scaled(args: argparse.Namespace) -> int:
     seed = int(_number(args.seed, "--seed", positive=False, integer=True))  # type: ignore[arg-type]
     tol = float(_number(args.tol, "--tol", positive=False))  # type: ignore[arg-type]
     solver_tol = _number(args.solver_tol, "--solver-tol", positive=False)
+    if args.plot is not None:  # before the simulation: a plot that cannot be written fails now, not after it
+        check_distinct_outputs({"--plot": args.plot}, {"model1": args.model1, "model2": args.model2})
+        check_plot_path(args.plot, force=args.force)
     spec1, m1 = _load_model(args.model1)
     _, m2 = _load_model(args.model2)
     choices = _factor_args(args)

@@ -94,10 +94,15 @@ class StateMap:
 #: Largest nondimensional excursion of the state below which a check is "not exercised": models
 #: that barely move agree whatever their scale (two unrelated models at rest, say).
 MIN_EXCURSION = 1e-3
-#: Size of the perturbation whose growth in model 1 alone measures how sensitive the dynamics are.
+#: Size of the perturbation whose growth in model 1 alone measures how sensitive the dynamics are,
+#: relative to the size of the nondimensional state it perturbs (``max(1, |x|)``).
 PROBE = 1e-12
-#: Machine epsilon: the rounding with which the scaled state starts.
+#: Machine epsilon: the relative rounding with which the scaled state starts and every step continues.
 EPS = float(np.finfo(float).eps)
+#: How far above :attr:`CheckResult.rounding` (rounding of the state, amplified as model 1 amplifies a
+#: perturbation) a deviation may be and still be called "sensitive dynamics": a step rounds many
+#: operations, not one, in every entry.
+ROUNDING_MARGIN = 100.0
 
 
 @dataclass(frozen=True, repr=False)
@@ -116,7 +121,9 @@ class CheckResult:
     max_constraints: int = 0  #: largest number of constraint rows (contacts, limits, equalities, friction loss)
     excursion: float = 0.0  #: largest nondimensional change of model 1's state from its start
     deviation: np.ndarray | None = None  #: (steps,) largest nondimensional deviation after each step
-    growth: np.ndarray | None = None  #: (steps,) deviation of model 1 from itself started PROBE away
+    growth: np.ndarray | None = None  #: (steps,) deviation of model 1 from itself started ``probe`` away
+    size: np.ndarray | None = None  #: (steps,) largest ``max(1, |x|)`` of model 1's nondimensional state so far
+    probe: float = PROBE  #: size of the perturbation of model 1's twin: PROBE times its starting state's size
     min_excursion: float = MIN_EXCURSION
     exact_solver_deviation: float | None = None  #: the same check with the constraint solver run to convergence
 
@@ -127,13 +134,45 @@ class CheckResult:
 
     @property
     def amplification(self) -> float:
-        """How much model 1 alone amplifies a small perturbation of its state, by the end (max over time)."""
-        return float(self.growth.max() / PROBE) if self.growth is not None and len(self.growth) else 1.0
+        """How much model 1 alone amplifies a small relative perturbation of its state, by the end (max over time)."""
+        return float(self.growth.max() / self.probe) if self.growth is not None and len(self.growth) else 1.0
+
+    @property
+    def rounding(self) -> np.ndarray | None:
+        """``(steps,)`` what rounding alone can grow to by each step ``k``: ``eps |x|_k A_k sum_{j<=k} 1/A_j``.
+
+        Every step rounds the nondimensional state to ``eps`` of its size, and what step ``j``
+        rounds is amplified by ``A_k / A_j`` until step ``k``. ``|x|_k`` is the largest size
+        ``max(1, |x|)`` of the state so far and ``A_k = max(1, max_{j<=k} growth_j / probe)`` how
+        much model 1 alone has amplified a perturbation so far. Without amplification this is
+        ``k eps |x|``, the sum of ``k`` roundings; with exponential growth the first steps dominate.
+        """
+        if self.growth is None or self.size is None:
+            return None
+        amp = np.maximum(np.maximum.accumulate(np.nan_to_num(self.growth, nan=np.inf)) / self.probe, 1.0)
+        with np.errstate(invalid="ignore"):
+            return EPS * np.maximum.accumulate(self.size) * amp * np.cumsum(1.0 / amp)
+
+    @property
+    def rounding_ratio(self) -> float:
+        """Largest ratio of the deviation to :attr:`rounding` over the steps (at most ROUNDING_MARGIN: sensitive dynamics)."""
+        rounding = self.rounding
+        if rounding is None or self.deviation is None or not len(self.deviation):
+            return math.inf
+        with np.errstate(invalid="ignore"):
+            ratio = self.deviation / rounding
+        return float(np.max(np.nan_to_num(ratio, nan=0.0)))
 
     @property
     def sensitive(self) -> bool:
-        """The deviation is within what rounding, amplified by the dynamics alone, can explain (100 eps x amplification)."""
-        return self.max_deviation <= 100 * EPS * max(self.amplification, 1.0)
+        """The deviation stays, at every step, within ROUNDING_MARGIN times what rounding of the state
+        amplified by the dynamics alone can explain (:attr:`rounding`)."""
+        return self.rounding_ratio <= ROUNDING_MARGIN
+
+    @property
+    def state_size(self) -> float:
+        """Largest ``max(1, |x|)`` of model 1's nondimensional state over the run."""
+        return float(self.size.max()) if self.size is not None and len(self.size) else 1.0
 
     @property
     def equivalent(self) -> bool:
@@ -152,7 +191,7 @@ class CheckResult:
                 f"the models barely moved (largest nondimensional change of the state {self.excursion:.1e} < {self.min_excursion:g}): "
                 "excite them (--perturb, random controls) before calling them equivalent"
             )
-        amp = f"model 1 alone amplifies a {PROBE:g} perturbation {self.amplification:.3g}-fold"
+        amp = f"model 1 alone amplifies a {PROBE:g} relative perturbation {self.amplification:.3g}-fold"
         if self.equivalent:
             return f"the deviation stays at rounding level ({amp})"
         if self.exact_solver_deviation is not None and self.exact_solver_deviation <= self.tol:
@@ -161,9 +200,13 @@ class CheckResult:
                 "the scale is right; the difference comes from the solver's early termination, whose stopping test is not "
                 "scale-invariant (docs/scaling_models.md)"
             )
+        within = f"the deviation stays within {self.rounding_ratio:.2g} x the rounding of a state of size {self.state_size:.3g} so amplified"
         if self.sensitive:
-            return f"{amp}, so rounding alone can grow to this deviation: sensitive (chaotic or contact) dynamics, not necessarily a bad scale"
-        return f"{amp}, far less than the deviation needs: the models are not a scaled copy of each other"
+            return f"{amp} and {within}: sensitive (chaotic or contact) dynamics, not necessarily a bad scale"
+        return (
+            f"{amp}, but the deviation reaches {self.rounding_ratio:.2g} x the rounding of a state of size {self.state_size:.3g} so amplified "
+            f"(at most {ROUNDING_MARGIN:g} is rounding): the models are not a scaled copy of each other"
+        )
 
     def __repr__(self) -> str:
         verdict = "equivalent" if self.equivalent else "NOT equivalent"
@@ -185,6 +228,8 @@ class CheckResult:
             "excursion": self.excursion,
             "min_excursion": self.min_excursion,
             "amplification_of_1e-12": self.amplification,
+            "state_size": self.state_size,
+            "rounding_ratio": self.rounding_ratio,
             "sensitive_dynamics": self.sensitive,
             "exact_solver_deviation": self.exact_solver_deviation,
             "max_contacts": self.max_contacts,
@@ -242,8 +287,10 @@ def check_scaled(
     take ``steps`` steps with their own timesteps; after every step the states are made
     nondimensional with :func:`reference_base` (model 2's reference is model 1's times the
     factors) and the largest absolute difference of any entry is recorded. A third run, model 1
-    again from a state ``PROBE`` away, measures how much the dynamics alone amplify a small
-    difference (:attr:`CheckResult.sensitive`). A run whose state changes by less than
+    again from a state ``PROBE`` times its size away, measures how much the dynamics alone amplify
+    a small difference; a deviation within ``ROUNDING_MARGIN`` times the rounding of the state so
+    amplified, at every step, is sensitive dynamics (:attr:`CheckResult.rounding`,
+    :attr:`CheckResult.sensitive`), one above it a bad scale. A run whose state changes by less than
     ``min_excursion`` is "not exercised". When the pair fails with constraints active and
     ``exact_solver``, the check is repeated with the constraint solver run to convergence
     (tolerance 0), whose stopping test is then out of play (:attr:`CheckResult.exact_solver_deviation`).
@@ -314,17 +361,19 @@ class _Pair:
         d2.act[:] = d1.act * fa
         d2.mocap_pos[:] = d1.mocap_pos * factors.length
         d2.mocap_quat[:] = d1.mocap_quat
-        # The twin of model 1, PROBE away in a random nondimensional direction of its hinges, slides and velocities.
+        start = _nondim(d1, n1, ref1)
+        # The twin of model 1, PROBE times the state's size away in a random nondimensional direction of
+        # its hinges, slides and velocities (an absolute 1e-12 would be lost in the rounding of a large state).
+        probe = PROBE * _size(start)
         dp.time, dp.act[:] = d1.time, d1.act
         dp.qpos[:], dp.qvel[:] = d1.qpos, d1.qvel
         direction = np.concatenate([rng.standard_normal(int(scalar.sum())), rng.standard_normal(m1.nv)])
-        direction *= PROBE / max(float(np.max(np.abs(direction))), 1e-300)
+        direction *= probe / max(float(np.max(np.abs(direction))), 1e-300)
         dp.qpos[scalar] += direction[: int(scalar.sum())] * n1[0][scalar]
         dp.qvel[:] += direction[int(scalar.sum()) :] * n1[1]
 
-        start = _nondim(d1, n1, ref1)
         names = _entry_names(m1)
-        deviation, growth = np.empty(steps), np.empty(steps)
+        deviation, growth, size = np.empty(steps), np.empty(steps), np.empty(steps)
         worst, worst_step, max_dev, max_con, max_efc, excursion = "", 0, 0.0, 0, 0, 0.0
         for k in range(steps):
             if controls is not None:
@@ -343,12 +392,13 @@ class _Pair:
             i = int(np.argmax(diff))
             deviation[k] = diff[i]
             growth[k] = float(np.max(np.abs(x1[1:] - _nondim(dp, n1, ref1)[1:]))) if np.isfinite(dp.qpos).all() else np.inf
+            size[k] = _size(x1)
             excursion = max(excursion, float(np.max(np.abs(x1[1:] - start[1:]), initial=0.0)))
             if diff[i] > max_dev:
                 max_dev, worst, worst_step = float(diff[i]), names[i], k + 1
         return CheckResult(
             steps, max_dev, initial, worst, worst_step, 0.0, ref1, factors, max_con, max_efc,
-            excursion=excursion, deviation=deviation, growth=growth,
+            excursion=excursion, deviation=deviation, growth=growth, size=size, probe=probe,
         )  # fmt: skip
 
 
@@ -385,3 +435,8 @@ def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:
 
 def _nondim(d: mujoco.MjData, norms: Sequence[np.ndarray], ref: ScaleFactors) -> np.ndarray:
     return np.concatenate(([d.time / ref.time], d.qpos / norms[0], d.qvel / norms[1], d.act / norms[2]))
+
+
+def _size(x: np.ndarray) -> float:
+    """``max(1, |x|)`` of a nondimensional state ``(time, qpos, qvel, act)``, time included: each entry is carried to ``eps`` of it."""
+    return max(1.0, float(np.max(np.abs(x), initial=0.0))) if np.isfinite(x).all() else math.inf
