@@ -41,6 +41,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
+from equiv_bench import signals
 from equiv_bench.errors import InputError
 
 EXECUTOR_KINDS: tuple[str, ...] = ("local", "process", "serial", "dask")
@@ -150,21 +151,27 @@ def local_dask(workers: int | None = None) -> Iterator[Any]:
     """A ``distributed.LocalCluster`` of single-threaded worker processes and its client, closed at exit.
 
     On an error or a signal the workers are killed at once (a graceful close waits for their
-    chunks and takes seconds)."""
+    chunks and takes seconds). A signal while the cluster starts is held until it has started
+    (:func:`equiv_bench.signals.held`), then stops it the same way: cut inside distributed's
+    start-up it could leave worker processes behind."""
     distributed = _distributed()
-    cluster = distributed.LocalCluster(
-        n_workers=workers or cpu_count(), threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
-    )
-    client = distributed.Client(cluster, set_as_default=False)
+    cluster = client = None
     try:
+        with signals.held():
+            cluster = distributed.LocalCluster(
+                n_workers=workers or cpu_count(), threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
+            )
+            client = distributed.Client(cluster, set_as_default=False)
         yield client
     except BaseException:
-        for nanny in list(cluster.workers.values()):
+        for nanny in list(cluster.workers.values()) if cluster is not None else []:
             process = getattr(getattr(nanny, "process", None), "process", None)  # the worker's multiprocessing process
             if process is not None and process.is_alive():
                 process.kill()
-        client.close(timeout=1)
-        cluster.close(timeout=1)
+        if client is not None:
+            client.close(timeout=1)
+        if cluster is not None:
+            cluster.close(timeout=1)
         raise
     else:
         client.close()
