@@ -162,3 +162,21 @@ def test_check_scaled_tells_sensitive_dynamics_from_a_bad_scale(tmp_path: Path, 
     rc, bad = check(capsys, ARM, moon, "--gravity", "1.7 m/s^2", "--length", 2, "--mass", 8)
     assert rc == 1 and bad["verdict"] == "not equivalent" and not bad["sensitive_dynamics"]
     assert "not a scaled copy" in bad["explanation"]
+
+
+def test_a_mass_error_on_a_body_whose_geoms_give_its_mass_points_to_the_geom() -> None:
+    """The body's own mass is 0 when its geoms give it (density): the error named 'it is 0 here'; now it names the geom to scale."""
+    from types import SimpleNamespace
+
+    import mujoco
+
+    from equiv_bench.errors import InputError
+    from equiv_bench.experiment.arms import apply_model_errors
+
+    xml = '<mujoco><worldbody><body name="link"><joint type="hinge"/><geom name="rod" size="0.02 0.2" type="capsule" density="2700"/></body></worldbody></mujoco>'
+    exp = SimpleNamespace(source="arm.yaml")
+    with pytest.raises(InputError, match=r"its mass comes from its geoms \(rod\): scale a geom's density or mass instead \(e\.g\. geom\.rod\.density\)"):
+        apply_model_errors(mujoco.MjSpec.from_string(xml), {"body.link.mass": 0.03}, exp, "system2")  # type: ignore[arg-type]
+    spec = mujoco.MjSpec.from_string(xml)
+    apply_model_errors(spec, {"geom.rod.density": 0.03}, exp, "system2")  # type: ignore[arg-type]
+    assert spec.geom("rod").density == pytest.approx(2700 * 1.03)

@@ -629,3 +629,20 @@ def test_check_scaled_bad_inputs(capsys: pytest.CaptureFixture[str], tmp_path: P
     assert "shape" in one_line_error(capsys, "check-scaled", SUITE / "pendulum.xml", out, "--controls", u)
     assert "keyframe" in one_line_error(capsys, "check-scaled", SUITE / "pendulum.xml", out, "--key", "nope")
     assert "MJCF" in one_line_error(capsys, "check-scaled", tmp_path / "missing.xml", out)
+
+
+def test_a_diverging_check_names_the_model_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A divergence in check-scaled said 'system 2', not which file diverged."""
+    from equiv_bench.cli import main
+
+    stiff = tmp_path / "stiff.xml"
+    stiff.write_text(
+        '<mujoco><option timestep="0.01"/><worldbody><body name="b"><joint name="j" type="hinge" stiffness="1e9"/>'
+        '<geom type="capsule" size="0.02 0.2" mass="1"/></body></worldbody><actuator><motor joint="j"/></actuator></mujoco>'
+    )
+    scaled = tmp_path / "stiff_s.xml"
+    assert main(["scale", str(stiff), "-o", str(scaled), "--length", "2", "--mass", "3", "--time", "1.5"]) == 0
+    capsys.readouterr()
+    assert main(["check-scaled", str(stiff), str(scaled)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"model 1 ({stiff}): simulation diverged" in err, err

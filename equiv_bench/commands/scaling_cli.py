@@ -308,8 +308,9 @@ def cmd_check_scaled(args: argparse.Namespace) -> int:
     if solver_tol is not None:
         m1.opt.tolerance = m2.opt.tolerance = solver_tol
     result = check_scaled(
-        m1, m2, units, factors, steps=steps, key=_key_index(m1, args.key), perturb=perturb, seed=seed, controls=controls, tol=tol
-    )
+        m1, m2, units, factors, steps=steps, key=_key_index(m1, args.key), perturb=perturb, seed=seed, controls=controls, tol=tol,
+        names=(f"model 1 ({args.model1})", f"model 2 ({args.model2})"),
+    )  # fmt: skip
     if args.plot is not None:
         plot_check(result, args.plot, f"{args.model1.name} vs {args.model2.name}")
     controls_kind = "file" if args.controls else "zero" if args.zero_controls else "random, piecewise constant"

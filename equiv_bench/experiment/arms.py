@@ -42,6 +42,8 @@ from equiv_bench.similitude.units import ACCELERATION, parse_quantity
 
 #: Element kinds an ``errors`` key may name, e.g. ``body.forearm.mass``.
 ERROR_ELEMENTS: tuple[str, ...] = ("body", "joint", "geom", "site", "actuator", "tendon")
+#: A body's attributes that its geoms give when it has no explicit inertial.
+_INERTIAL: frozenset[str] = frozenset({"mass", "inertia", "fullinertia", "ipos", "iquat"})
 
 
 def _compile(spec: mujoco.MjSpec, where: str, key: str) -> mujoco.MjModel:
@@ -76,6 +78,13 @@ def apply_model_errors(spec: mujoco.MjSpec, errors: dict[str, float], exp: Exper
         except (TypeError, ValueError):  # an orientation, a frame, an enum: not a number to scale
             raise InputError(exp.source, where, err, f"{numeric}; {attr} is a {type(value).__name__}") from None
         if not np.any(array):
+            geoms = [g.name or f"#{i}" for i, g in enumerate(element.geoms)] if kind == "body" and attr in _INERTIAL else []
+            if geoms:  # the body's mass and inertia come from its geoms (their density or mass)
+                raise InputError(
+                    exp.source, where, err,
+                    f"an attribute the body sets; its {attr} comes from its geoms ({', '.join(geoms)}): "
+                    f"scale a geom's density or mass instead (e.g. geom.{geoms[0]}.density)",
+                )  # fmt: skip
             raise InputError(exp.source, where, err, f"an attribute this {kind} sets to a nonzero value (it is 0 here)")
         setattr(element, attr, float(array) * (1 + err) if array.ndim == 0 else (array * (1 + err)).tolist())
 

@@ -277,6 +277,7 @@ def check_scaled(
     tol: float = 1e-8,
     min_excursion: float = MIN_EXCURSION,
     exact_solver: bool = True,
+    names: tuple[str, str] = ("system 1", "system 2"),
 ) -> CheckResult:
     """Simulate both models from the same nondimensional state with scaled controls.
 
@@ -294,7 +295,7 @@ def check_scaled(
     ``min_excursion`` is "not exercised". When the pair fails with constraints active and
     ``exact_solver``, the check is repeated with the constraint solver run to convergence
     (tolerance 0), whose stopping test is then out of play (:attr:`CheckResult.exact_solver_deviation`).
-    Divergence raises :class:`SimulationError`.
+    Divergence raises :class:`SimulationError` naming the model by ``names`` (the CLI: its file).
     """
     if model1.nq != model2.nq or model1.nv != model2.nv or model1.nu != model2.nu or model1.na != model2.na:
         raise InputError(
@@ -305,11 +306,11 @@ def check_scaled(
         )
     if key is not None and not 0 <= key < model1.nkey:
         raise InputError("<argument>", "--key", key, f"a keyframe index below {model1.nkey}")
-    run = _Pair(model1, model2, units, factors, steps, key, perturb, seed, controls)
+    run = _Pair(model1, model2, units, factors, steps, key, perturb, seed, controls, names=names)
     result = run.simulate()
     result = replace(result, tol=tol, min_excursion=min_excursion)
     if exact_solver and not result.equivalent and result.exercised and result.max_constraints > 0 and model1.opt.tolerance > 0:
-        exact = _Pair(model1, model2, units, factors, steps, key, perturb, seed, controls, solver_tol=0.0).simulate()
+        exact = _Pair(model1, model2, units, factors, steps, key, perturb, seed, controls, solver_tol=0.0, names=names).simulate()
         result = replace(result, exact_solver_deviation=exact.max_deviation)
     return result
 
@@ -328,6 +329,7 @@ class _Pair:
     seed: int
     controls: np.ndarray | Callable[[int], np.ndarray] | None
     solver_tol: float | None = None
+    names: tuple[str, str] = ("system 1", "system 2")
 
     def simulate(self) -> CheckResult:
         from equiv_bench.models.timestep import check_healthy, disable_autoreset
@@ -383,8 +385,8 @@ class _Pair:
             mujoco.mj_step(m1, d1)
             mujoco.mj_step(m2, d2)
             mujoco.mj_step(mp, dp)
-            check_healthy(m1, d1, "system 1")
-            check_healthy(m2, d2, "system 2")
+            check_healthy(m1, d1, self.names[0])
+            check_healthy(m2, d2, self.names[1])
             max_con = max(max_con, d1.ncon, d2.ncon)
             max_efc = max(max_efc, d1.nefc, d2.nefc)
             x1 = _nondim(d1, n1, ref1)
