@@ -22,7 +22,8 @@ example_packages = [
     name for package, folder in EXAMPLES.items() for name in [package, *(f"{package}.{sub}" for sub in find_namespace_packages(where=folder))]
 ]
 setup(
-    packages=[*find_packages(include=["equiv_bench", "equiv_bench.*"]), *example_packages],
+    # The page templates are a data folder (no __init__.py), listed so setuptools does not warn that it is left out.
+    packages=[*find_packages(include=["equiv_bench", "equiv_bench.*"]), "equiv_bench.output.templates", *example_packages],
     package_dir=EXAMPLES,
-    package_data={name: EXAMPLE_FILES for name in example_packages} | {"equiv_bench.output": ["templates/*.html"]},
+    package_data={name: EXAMPLE_FILES for name in example_packages} | {"equiv_bench.output.templates": ["*.html"]},
 )
