@@ -187,3 +187,17 @@ def test_make_log_writes_both_files_readable_by_others(tmp_path: Path, capsys: p
     for name in ("log.csv", "log.truth.yaml"):
         assert (tmp_path / "logs" / name).stat().st_mode & 0o777 == FILE_MODE, name
     assert sorted(p.name for p in (tmp_path / "logs").iterdir()) == ["log.csv", "log.truth.yaml"]
+
+
+@pytest.mark.parametrize("timestep", ["1", "0.01"])
+def test_an_identification_step_longer_than_the_logs_samples_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str], timestep: str) -> None:
+    """--timestep 1 was a plotly traceback; 0.01 (10 controller periods) gave fc1 0.73 +- 0.3 against a truth of 0.3."""
+    data = yaml.safe_load((EXPERIMENTS / "prototype_logs" / "rigid_arm_earth_excitation.yaml").read_text())
+    recipe = tmp_path / "recipe.yaml"
+    recipe.write_text(yaml.safe_dump(data | {"system": str(EARTH), "duration": "0.5 s"}))
+    assert main(["make-log", str(recipe), "-o", str(tmp_path / "log.csv")]) == 0
+    capsys.readouterr()
+    assert main(["identify", str(EARTH), str(tmp_path / "log.csv"), "--timestep", timestep, "--results", str(tmp_path / "r"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--timestep" in err and "fastest sample period (0.001 s)" in err, err
+    assert not (tmp_path / "r").exists()

@@ -568,3 +568,56 @@ def test_type_errors_are_in_plain_words(tmp_path: Path, capsys: pytest.CaptureFi
     exp = short_experiment(tmp_path, **{key: value})
     err = one_line(capsys, "run", exp, "--results", tmp_path / "r")
     assert words in err and "Input should" not in err and "String should" not in err, err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["sweep", str(EXPERIMENTS / "rigid_arm_pd_tolerances.yaml"), "--samples", "4", "--seed", "-1"],
+        ["sensitivity", str(EXPERIMENTS / "rigid_arm_pd_tolerances.yaml"), "--sobol", "2", "--seed", "-1"],
+        ["allocate", str(EXPERIMENTS / "rigid_arm_pd_tolerances.yaml"), "--seed", "-1"],
+        ["make-log", str(EXPERIMENTS / "prototype_logs" / "rigid_arm_earth_excitation.yaml"), "--seed", "-1"],
+    ],
+)
+def test_a_negative_seed_is_one_line(capsys: pytest.CaptureFixture[str], argv: list[str]) -> None:
+    """numpy refuses a negative seed; it was a traceback from inside the sampling."""
+    with pytest.raises(SystemExit) as stop:
+        main(argv)
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and err.count("\n") == 1 and "a whole number >= 0" in err, err
+
+
+def test_a_negative_seed_in_a_file_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    data = yaml.safe_load((EXPERIMENTS / "rigid_arm_pd_tolerances.yaml").read_text())
+    data["tolerances"]["seed"] = -1
+    for key in ("system1", "system2"):
+        if isinstance(data[key], str):
+            data[key] = str(EXPERIMENTS / data[key])
+        elif "design" in data[key]:
+            data[key]["design"] = str(EXPERIMENTS / data[key]["design"])
+    exp = tmp_path / "seed.yaml"
+    exp.write_text(yaml.safe_dump(data))
+    err = one_line(capsys, "sweep", exp, "--samples", "4", "--results", tmp_path / "r")
+    assert "tolerances.seed: got -1; expected greater than or equal to 0" in err, err
+
+
+@pytest.mark.parametrize(("option", "value", "words"), [
+    ("--seconds", "inf", "at most 600 s"), ("--fps", "1e9", "at most 240"), ("--height", "100000", "from 32 to 4096"),
+])  # fmt: skip
+def test_video_options_out_of_bounds_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], option: str, value: str, words: str) -> None:
+    """--seconds inf was an OverflowError; --fps 1e9 ran without end; --height 100000 blamed the OpenGL backend."""
+    err = one_line(capsys, "run", short_experiment(tmp_path), "--video", option, value, "--results", tmp_path / "r")
+    assert f"{option}: got" in err and words in err, err
+    assert not (tmp_path / "r").exists()
+
+
+def test_video_options_without_video_and_a_magnification_without_elastic_joints_fail_before_the_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`run --width 33` ignored the option silently; `run --video --magnify 3` on a rigid arm failed after the run."""
+    exp = short_experiment(tmp_path)
+    err = one_line(capsys, "run", exp, "--width", "640", "--results", tmp_path / "r")
+    assert "--width: got 640; expected --video with it" in err, err
+    err = one_line(capsys, "run", exp, "--video", "--magnify", "3", "--results", tmp_path / "r")
+    assert "--magnify: got 3.0; expected auto or 1: these models have no elastic joints" in err, err
+    assert not (tmp_path / "r").exists()

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from equiv_bench.commands.arguments import seed
 from equiv_bench.errors import InputError
 from equiv_bench.files import check_output_dir, check_output_file, json_line, staged_files
 from equiv_bench.progress import progress_bar
@@ -16,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("make-log", help="a realistic prototype log from a simulated as-built arm (a log recipe: docs/identify.md)")
     p.add_argument("recipe", type=Path, help="a log recipe (YAML): the design, the as-built errors, the motion, the sensors")
     p.add_argument("-o", "--output", type=Path, help="the log CSV to write (default: <recipe name>.csv here); the truth goes beside it")
-    p.add_argument("--seed", type=int, help="random seed (default: the recipe's)")
+    p.add_argument("--seed", type=seed, help="random seed (default: the recipe's)")
     p.add_argument("--force", action="store_true", help="replace an existing log")
     p.set_defaults(func=cmd_make_log)
 
@@ -37,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("log", type=Path, help="the prototype's log of the experiment (a CSV with units in its header, or a run folder of system 2)")
     p.add_argument("--identified", type=Path, required=True, metavar="FOLDER", help="an identify output folder (the deviations the bound comes from)")
     p.add_argument("--samples", type=int, default=32, metavar="N", help="Monte Carlo prototypes (default 32)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed, default=0)
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")

@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from equiv_bench.commands.render import add_video_options, video_options
+from equiv_bench.commands.render import add_video_options, video_options, video_options_given
+from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import load_experiment
-from equiv_bench.experiment.runner import RunResult, run
+from equiv_bench.experiment.runner import RunResult, prepare, run
 from equiv_bench.experiment.verdict import CHANNEL_LABELS
 from equiv_bench.files import check_output_dir, json_line
 from equiv_bench.output.report import write_run
@@ -51,12 +52,19 @@ def cmd_run(args: argparse.Namespace) -> int:
     exp = load_experiment(args.experiment)
     check_output_dir(args.results / exp.name, what="results folder (--results)")  # an unusable results folder fails before the simulation
     options = video_options(args) if args.video or exp.output.video else None
+    if options is None and (given := video_options_given(args)):
+        flag, value = given[0]
+        raise InputError("<argument>", flag, value, "--video with it (the video options shape the video that --video renders)")
+    prepared = prepare(exp)
     if options is not None:
-        from equiv_bench.output.video import select_backend
+        import mujoco
+
+        from equiv_bench.output.video import check_magnify, select_backend
 
         options.check()
+        check_magnify([mujoco.MjModel.from_xml_string(s.xml) for s in prepared.sides.values()], options)
         select_backend()  # no OpenGL: fail before simulating
-    result = run(exp, progress=not args.no_progress)
+    result = run(exp, progress=not args.no_progress, prepared=prepared)
     folder = write_run(result, args.results, csv=args.csv or None)
     video = None
     if options is not None:

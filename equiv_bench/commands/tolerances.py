@@ -7,6 +7,7 @@ import argparse
 import math
 from pathlib import Path
 
+from equiv_bench.commands.arguments import seed
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.files import json_line
 from equiv_bench.tolerances.executors import EXECUTOR_KINDS
@@ -49,14 +50,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help="also Sobol indices of the sweep metric over the file's tolerance ranges, from N (P + 2) runs (N a power of 2)",
     )
-    p.add_argument("--seed", type=int, metavar="S", help="seed of the Sobol sequence (default: tolerances.seed)")
+    p.add_argument("--seed", type=seed, metavar="S", help="seed of the Sobol sequence (default: tolerances.seed)")
     _executor_options(p)
     p.set_defaults(func=cmd_sensitivity)
 
     p = sub.add_parser("sweep", help="Monte Carlo sweep of the experiment's manufacturing tolerances: deviation distribution and yield")
     p.add_argument("experiment", type=Path, help="an experiment file (YAML) with a tolerances section")
     p.add_argument("--samples", type=int, metavar="N", help="number of sampled arms (default: tolerances.samples)")
-    p.add_argument("--seed", type=int, metavar="S", help="random seed (default: tolerances.seed)")
+    p.add_argument("--seed", type=seed, metavar="S", help="random seed (default: tolerances.seed)")
     p.add_argument("--target-yield", type=float, default=0.95, metavar="Y", help="the yield the page's advice aims at (default 0.95)")
     p.add_argument("--no-guidance", action="store_true", help="skip the advice (its first-order model costs one batch of sensitivity runs)")
     _executor_options(p)
@@ -70,7 +71,7 @@ def register_allocate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--yield", dest="target", type=float, default=0.95, metavar="Y", help="target yield (default 0.95)")
     p.add_argument("--budget", type=float, metavar="RAD", help="joint-angle deviation budget (rad) a sampled arm may have (default: tolerances.budget, else the experiment's joint-angle tolerance times the joint angles' scale on the nominal run)")
     p.add_argument("--samples", type=int, default=1000, metavar="N", help="arms in each verifying sweep (default 1000)")
-    p.add_argument("--seed", type=int, metavar="S", help="seed of the verifying sweeps, plus 1 (default: tolerances.seed)")
+    p.add_argument("--seed", type=seed, metavar="S", help="seed of the verifying sweeps, plus 1 (default: tolerances.seed)")
     p.add_argument("--rounds", type=int, default=3, metavar="R", help="most verifying sweeps (default 3)")
     _executor_options(p)
     p.set_defaults(func=cmd_allocate)

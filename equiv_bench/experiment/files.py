@@ -126,7 +126,7 @@ class Tolerances(_Strict):
 
     system: SystemLabel = "system2"
     samples: int = Field(default=200, ge=1)
-    seed: int = 0
+    seed: int = Field(default=0, ge=0)
     parameters: dict[str, ToleranceSpec]
     costs: dict[str, float] = Field(default_factory=dict)
     """For ``equiv-bench allocate``: the cost of halving a parameter's tolerance, relative to the

@@ -448,10 +448,10 @@ def _human_time(seconds: float) -> str:
 PROGRESS_STEPS = 2_000_000
 
 
-def run(exp: Experiment, *, progress: bool = False) -> RunResult:
-    """Prepare, simulate both systems, evaluate. ``progress``: a bar on stderr for runs of more than
-    :data:`PROGRESS_STEPS` physics steps."""
-    prepared = prepare(exp)
+def run(exp: Experiment, *, progress: bool = False, prepared: Prepared | None = None) -> RunResult:
+    """Prepare (unless ``prepared`` is given: :func:`prepare` of ``exp``), simulate both systems,
+    evaluate. ``progress``: a bar on stderr for runs of more than :data:`PROGRESS_STEPS` physics steps."""
+    prepared = prepared if prepared is not None else prepare(exp)
     steps = {label: round(s.duration / s.timestep) for label, s in prepared.sides.items()}
     trajectories, wall = {}, {}
     with progress_bar(sum(steps.values()), exp.name, progress and sum(steps.values()) > PROGRESS_STEPS,

@@ -36,6 +36,7 @@ import numpy as np
 import scipy.optimize
 from mujoco import sysid
 
+from equiv_bench.errors import InputError
 from equiv_bench.identify.fit import Problem
 from equiv_bench.identify.logs import Log
 from equiv_bench.identify.unknowns import DELAY, NOT_SEEN, Unknown, as_built, relative_change
@@ -315,6 +316,14 @@ def identify(
     start_time = time.perf_counter()
     h = timestep or build_model(design).opt.timestep
     w = window or 2.0 / design.value("Omega")
+    fastest = min(min(lg.tau.period, lg.q.period) for lg in logs)
+    if h > fastest * (1 + 1e-9):  # the model would skip commands and samples: biased, with intervals that do not say so
+        raise InputError(
+            "<argument>", "--timestep", h,
+            f"a step no longer than the logs' fastest sample period ({fastest:.4g} s), so that the model sees every command and sample",
+        )  # fmt: skip
+    if not w > 2 * h:
+        raise InputError("<argument>", "--window", w * design.value("Omega"), f"a window of several steps ({h:g} s each)")
     problem = Problem(design, logs, unknowns, timestep=h, window=w, threads=threads)
     try:
         return _identify(problem, design, start_time, progress)

@@ -103,7 +103,7 @@ class Recipe(_Strict):
     delay: str = "0 s"
     sensors: Sensors
     substeps: int = Field(default=4, ge=1, le=100)
-    seed: int = 0
+    seed: int = Field(default=0, ge=0)
     source: str = Field(default="<memory>", exclude=True)
 
 

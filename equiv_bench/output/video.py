@@ -26,6 +26,7 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -160,7 +161,7 @@ class Magnification:
     k: float
     auto: bool
     elastic_joints: int  #: of system 1
-    largest_deflection: float  #: the largest simulated deflection of a geom corner over the reference length, both systems
+    largest_deflection: float  #: the largest deflection of a geom corner in the drawn frames over the reference length, both systems
 
     def text(self) -> str:
         """Its caption ('' for models without elastic joints)."""
@@ -184,19 +185,22 @@ class Plan:
     radius_factor: float
 
 
+def check_magnify(models: Sequence[mujoco.MjModel], options: VideoOptions) -> None:
+    """Before the work: a magnification other than auto or 1 needs elastic joints to magnify."""
+    if options.magnify not in (None, 1) and not any(len(fr.elastic_joints(m)) for m in models):
+        raise InputError(
+            "<argument>", "--magnify", options.magnify,
+            "auto or 1: these models have no elastic joints (hinges or slides with a stiffness and no actuator) to magnify",
+        )  # fmt: skip
+
+
 def plan(tracks: list[Track], options: VideoOptions) -> Plan:
     """Decide the frames' taus, the magnification and the framing (see :mod:`~equiv_bench.output.framing`)."""
     taus = tau_grid(tracks, options.n_frames)
     at = [tr.at(taus) for tr in tracks]
     times, logged = [t for t, _ in at], [q for _, q in at]
     elastic = [len(fr.elastic_joints(tr.model)) for tr in tracks]
-    if options.magnify not in (None, 1) and not any(elastic):
-        raise InputError(
-            "<argument>",
-            "--magnify",
-            options.magnify,
-            "auto or 1: these models have no elastic joints (hinges or slides with a stiffness and no actuator) to magnify",
-        )
+    check_magnify([tr.model for tr in tracks], options)
     azimuth, elevation, fovy = _orientation(tracks, options.camera)
     deflections = [fr.deflection(tr.model, q, tr.length) for tr, q in zip(tracks, logged, strict=True)]
     if options.magnify is None:
@@ -410,7 +414,7 @@ def describe(res: RenderResult) -> list[str]:
         f"{100 * d['arm_pixels_one_system_only']:.2f}% (worst frame {100 * d['worst_frame_arm_pixels_one_system_only']:.2f}%)",
     ]
     if mag.elastic_joints:
-        lines.append(f"  {mag.text()}: the largest simulated deflection is {100 * mag.largest_deflection:.2g}% of the reference length")
+        lines.append(f"  {mag.text()}: the largest deflection in the drawn frames is {100 * mag.largest_deflection:.2g}% of the reference length")
     if res.keyframes:
         lines.append(f"key frames: {', '.join(str(p) for p in res.keyframes)}")
     return lines

@@ -13,6 +13,11 @@ from equiv_bench.output.framing import MAX_MAGNIFICATION
 CAMERA = "side"
 
 
+#: Largest frame side in pixels, frame rate and clip length: beyond them a render is a typo, not a video.
+MAX_PIXELS = 4096
+MAX_FPS = 240.0
+MAX_SECONDS = 600.0
+
 @dataclass(frozen=True)
 class VideoOptions:
     """What to render. ``width`` x ``height`` is the whole frame, caption band included."""
@@ -49,17 +54,21 @@ class VideoOptions:
     def check(self) -> None:
         for key in ("width", "height"):
             v = getattr(self, key)
-            if not isinstance(v, int) or v < 32 or v % 2:
-                raise InputError("<argument>", f"--{key}", v, "an even number of pixels >= 32 (h264 with yuv420p needs even sizes)")
+            if not isinstance(v, int) or v < 32 or v % 2 or v > MAX_PIXELS:
+                raise InputError(
+                    "<argument>", f"--{key}", v,
+                    f"an even number of pixels from 32 to {MAX_PIXELS} (h264 with yuv420p needs even sizes; "
+                    "an offscreen buffer larger than that is not what an OpenGL driver gives)",
+                )  # fmt: skip
         if self.layout not in LAYOUTS:
             raise InputError("<argument>", "--layout", self.layout, f"one of {', '.join(LAYOUTS)}")
         band = self.frame_layout.caption
         if self.height < band + 16:
             raise InputError("<argument>", "--height", self.height, f"at least {band + 16} pixels (a {band}-pixel caption band and the view)")
-        if not self.fps > 0:
-            raise InputError("<argument>", "--fps", self.fps, "a positive frame rate")
-        if not self.seconds > 0:
-            raise InputError("<argument>", "--seconds", self.seconds, "a positive clip length in seconds")
+        if not 0 < self.fps <= MAX_FPS:
+            raise InputError("<argument>", "--fps", self.fps, f"a frame rate above 0 and at most {MAX_FPS:g}")
+        if not 0 < self.seconds <= MAX_SECONDS:
+            raise InputError("<argument>", "--seconds", self.seconds, f"a clip length above 0 and at most {MAX_SECONDS:g} s")
         if self.magnify is not None and not 1 <= self.magnify <= MAX_MAGNIFICATION:
             raise InputError("<argument>", "--magnify", self.magnify, f"auto, or a factor from 1 (as simulated) to {MAX_MAGNIFICATION:g}")
         if not 0 <= self.min_radius < 0.1:
