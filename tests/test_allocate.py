@@ -13,7 +13,8 @@ from test_sensitivity import trimmed_yaml
 
 from equiv_bench.cli import main
 from equiv_bench.experiment.files import Experiment, load_experiment
-from equiv_bench.tolerances.allocate import allocate, clopper_pearson
+from equiv_bench.tolerances.allocate import allocate
+from equiv_bench.tolerances.metric import clopper_pearson
 from equiv_bench.tolerances.sobol import SobolResult, sobol
 
 PARAMS = {

@@ -266,3 +266,19 @@ def test_a_flexible_sweeps_verdict_judges_the_deflection(tmp_path: Path, deflect
     relative = result.channels["deflection"].max(axis=1) / result.scales["deflection"]
     assert np.all(relative > 1e-4)  # the modulus error bends the link differently
     assert summary["verdict_yield"] == (0.0 if deflection_tolerance < 1e-4 else 1.0)
+
+
+def test_the_yield_has_its_interval_and_one_sample_no_correlation(short: Experiment) -> None:
+    """A sweep's yield came without uncertainty (12 samples: '83.3%'), and one sample gave every
+    parameter a correlation of 0 where it is undefined."""
+    from equiv_bench.tolerances.guidance import guidance
+    from equiv_bench.tolerances.metric import clopper_pearson
+
+    result = sweep(short, samples=12, seed=1, progress=False)
+    k = int(result.within.sum())
+    s = result.summary()
+    assert s["yield_interval"] == list(clopper_pearson(k, 12)) and s["yield_interval"][0] <= s["yield"] <= s["yield_interval"][1]
+    assert s["yield_interval"][1] - s["yield_interval"][0] > 0.2  # twelve samples say little
+    one = sweep(short, samples=1, seed=1, progress=False)
+    assert one.summary()["yield_interval"][1] - one.summary()["yield_interval"][0] > 0.9
+    assert all(p.correlation is None for p in guidance(one, 0.95, progress=False).parameters)

@@ -141,6 +141,7 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    from equiv_bench.tolerances.metric import CONFIDENCE
     from equiv_bench.tolerances.sweep import sweep, write_sweep
 
     _check_scheduler(args)
@@ -162,6 +163,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if args.json:
         keys = (
             "yield",
+            "yield_interval",
             "within_tolerance",
             "samples",
             "seed",
@@ -175,7 +177,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(json_line({"run_dir": str(folder)} | {k: s[k] for k in keys}))
         return 0
     q = s["deviation"]["quantiles"]
-    print(f"{exp.name}: {s['samples']} as-built {result.label} arms (seed {s['seed']}): yield {s['yield']:.1%} within {s['tolerance']:g}")
+    print(f"{exp.name}: {s['samples']} as-built {result.label} arms (seed {s['seed']}): yield {s['yield']:.1%} within {s['tolerance']:g} "
+          f"({CONFIDENCE:.0%} interval {s['yield_interval'][0]:.1%} to {s['yield_interval'][1]:.1%})")  # fmt: skip
     print(
         f"  deviation: median {q['0.5']:.3e}, 95% {q['0.95']:.3e}, max {s['deviation']['max']:.3e} (nominal {s['nominal_deviation']:.1e})"
     )
@@ -194,7 +197,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_allocate(args: argparse.Namespace) -> int:
-    from equiv_bench.tolerances.allocate import CONFIDENCE, allocate, write_allocation
+    from equiv_bench.tolerances.allocate import allocate, write_allocation
+    from equiv_bench.tolerances.metric import CONFIDENCE
 
     _check_scheduler(args)
     exp = load_experiment(args.experiment)

@@ -41,7 +41,7 @@ import numpy as np
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import Experiment
 from equiv_bench.experiment.runner import prepare
-from equiv_bench.tolerances.metric import budget_of
+from equiv_bench.tolerances.metric import CONFIDENCE, budget_of, clopper_pearson
 from equiv_bench.tolerances.runs import reference_of
 from equiv_bench.tolerances.sensitivity import sensitivity
 from equiv_bench.tolerances.sweep import ParameterTolerance, SweepResult, sweep, tolerance_specs
@@ -50,17 +50,6 @@ STEP = 2 ** (-1 / 4)  #: one tightening: the width times this (a quarter of a ha
 SURROGATE_DRAWS = 4000
 SURROGATE_ROWS = 2000  #: most tau rows the surrogate evaluates (every k-th, and each sensitivity's peak)
 MAX_STEPS = 400
-CONFIDENCE = 0.95
-
-
-def clopper_pearson(k: int, n: int, level: float = CONFIDENCE) -> tuple[float, float]:
-    """The exact binomial interval of ``k`` successes in ``n``."""
-    from scipy.stats import beta
-
-    a = (1 - level) / 2
-    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
-    hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
-    return lo, hi
 
 
 @dataclass

@@ -36,7 +36,7 @@ class ParameterGuidance:
     relative: bool
     explained: float  #: the model's yield with this parameter exact, minus its yield at the file's widths
     needed: float | None  #: width alone for the target yield (None: not reachable by this parameter alone)
-    correlation: float  #: of the sampled deviation with |drawn - nominal| (from the sweep's samples)
+    correlation: float | None  #: of the sampled deviation with |drawn - nominal| (from the sweep's samples; None below 3 samples or without spread)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -103,7 +103,8 @@ def guidance(result: SweepResult, target: float = 0.95, *, executor: str | Any =
         held = widths.copy()
         held[j] = 0.0
         spread = np.abs(result.values[:, j] - p.nominal)
-        corr = float(np.corrcoef(spread, result.deviation)[0, 1]) if np.std(spread) > 0 and np.std(result.deviation) > 0 else 0.0
+        defined = len(spread) >= 3 and np.std(spread) > 0 and np.std(result.deviation) > 0  # undefined, not 0, otherwise
+        corr = float(np.corrcoef(spread, result.deviation)[0, 1]) if defined else None
         rows.append(
             ParameterGuidance(
                 p.name, p.width, p.relative, model.yield_of(held, budget) - base, _needed(model, widths, j, budget, target), corr

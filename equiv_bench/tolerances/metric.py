@@ -39,6 +39,20 @@ def deviation(errors: Mapping[str, np.ndarray]) -> np.ndarray:
     return np.max(errors["q"], axis=-1)
 
 
+#: Confidence level of the intervals of a yield (a sweep's, an allocation's verification).
+CONFIDENCE = 0.95
+
+
+def clopper_pearson(k: int, n: int, level: float = CONFIDENCE) -> tuple[float, float]:
+    """The exact binomial interval of ``k`` successes in ``n``."""
+    from scipy.stats import beta
+
+    a = (1 - level) / 2
+    lo = 0.0 if k == 0 else float(beta.ppf(a, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a, k + 1, n - k))
+    return lo, hi
+
+
 def budget_of(exp: Experiment, reference: Mapping[str, np.ndarray]) -> float:
     """The joint-angle deviation (rad) a sampled arm may have: ``tolerances.budget``, or the
     experiment's joint-angle tolerance (relative to the channel's scale, as ``run`` judges) times

@@ -51,7 +51,7 @@ from equiv_bench.similitude.parameters import find_spec
 from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
 from equiv_bench.tolerances.executors import open_executor
-from equiv_bench.tolerances.metric import budget_of, verdict_channels, verdict_passes
+from equiv_bench.tolerances.metric import CONFIDENCE, budget_of, clopper_pearson, verdict_channels, verdict_passes
 from equiv_bench.tolerances.runs import Chunk, RunContext, reference_of, run_chunk, run_path, run_plants
 
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95, 0.99)
@@ -211,6 +211,11 @@ class SweepResult:
         return float(np.mean(self.within))
 
     @property
+    def yield_interval(self) -> tuple[float, float]:
+        """The :data:`~equiv_bench.tolerances.metric.CONFIDENCE` interval of the yield (exact binomial)."""
+        return clopper_pearson(int(self.within.sum()), len(self.within))
+
+    @property
     def throughput(self) -> float:
         """Simulation steps per second over the sweep's wall time."""
         return len(self.deviation) * self.steps_per_run / self.wall_seconds if self.wall_seconds > 0 else math.inf
@@ -231,6 +236,8 @@ class SweepResult:
             "tolerance": self.tolerance,
             "budget_rad": self.budget,
             "yield": self.yield_fraction,
+            "yield_interval": list(self.yield_interval),
+            "yield_interval_meaning": f"the {CONFIDENCE:.0%} Clopper-Pearson interval of the yield from {len(d)} samples",
             "verdict_yield": float(np.mean(self.passes_verdict)) if self.passes_verdict is not None and len(self.passes_verdict) else None,
             "verdict_yield_meaning": "the fraction of samples that pass run's verdict: every channel of verdict_channels "
             "within the experiment's tolerance relative to the channel's scale (system 1's, as run takes it)",
@@ -374,6 +381,10 @@ def write_histogram(result: SweepResult, path: Path) -> Path:
     return path
 
 
+def _interval(bounds: tuple[float, float]) -> str:
+    return f"{bounds[0]:.1%} to {bounds[1]:.1%}"
+
+
 def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     """The self-contained page of a sweep: yield, histogram, scatter, and what to do (:mod:`~equiv_bench.tolerances.guidance`)."""
     from equiv_bench.output import html
@@ -382,7 +393,8 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     ok = guide is None or result.yield_fraction >= guide.target
     verdict_yield = s["verdict_yield"]
     lines = [
-        f"{s['samples']} as-built {result.label} arms (seed {s['seed']}): {s['within_tolerance']} within the joint-angle budget of {result.budget:g} rad.",
+        f"{s['samples']} as-built {result.label} arms (seed {s['seed']}): {s['within_tolerance']} within the joint-angle budget of {result.budget:g} rad; "
+        f"the yield's {CONFIDENCE:.0%} interval is {_interval(result.yield_interval)}.",
         f"Passing run's verdict ({', '.join(s['verdict_channels'])} each within the experiment's tolerance): {verdict_yield:.1%}."
         if verdict_yield is not None
         else "",
@@ -400,7 +412,7 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
                 "relative" if g.relative else "absolute (SI)",
                 f"{100 * g.explained:+.1f} points",
                 g.needed if g.needed is not None else "not alone",
-                g.correlation,
+                g.correlation if g.correlation is not None else "undefined",
             ]
             for g in guide.parameters
         ]
@@ -438,7 +450,7 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     )
     sections.append(html.section("Runs", pairs=[("path", s["path"]), ("executor", s["executor"]), ("steps per run", s["steps_per_run"]),
                                                 ("wall seconds", f"{s['wall_seconds']:.2f}"), ("steps per second", f"{s['throughput_steps_per_s']:.4g}")]))  # fmt: skip
-    head = f"YIELD {result.yield_fraction:.1%}"
+    head = f"YIELD {result.yield_fraction:.1%} ({_interval(result.yield_interval)})"
     return html.summary_page(
         f"Sweep: {result.experiment.name}", f"{s['samples']} samples", head, "ok" if ok else "bad", [x for x in lines if x], sections
     )
