@@ -25,6 +25,7 @@ torque factor between equivalent systems. Actions are clipped to the bounds.
 
 from __future__ import annotations
 
+import math
 import os
 from collections import OrderedDict
 from pathlib import Path
@@ -40,6 +41,7 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
 
+from equiv_bench.errors import InputError
 from equiv_bench.models import build_xml
 from equiv_bench.similitude.design import Design, load_design
 from equiv_bench.similitude.scaling import ScaleFactors
@@ -70,6 +72,28 @@ def default_goal(system: System) -> np.ndarray:
     return np.array([np.pi / 2 * (-1) ** j for j in range(system.n_joints)])
 
 
+def check_action(action: Any, n: int) -> np.ndarray:
+    """``action`` as ``n`` finite torques; anything else (a scalar broadcast to every joint, the
+    wrong length, NaN) is an :class:`InputError`, not a guess."""
+    try:
+        a = np.asarray(action, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("<action>", "action", action, f"{n} joint torques (numbers)") from None
+    if a.shape != (n,) or not np.isfinite(a).all():
+        raise InputError("<action>", "action", a.tolist(), f"{n} finite joint torques, one per actuated joint (shape ({n},))")
+    return a
+
+
+def _angles(value: Any, n: int, key: str) -> np.ndarray:
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("<argument>", key, value, f"{n} joint angles in rad") from None
+    if a.shape != (n,) or not np.isfinite(a).all():
+        raise InputError("<argument>", key, np.asarray(value).tolist(), f"{n} finite joint angles in rad, one per actuated joint")
+    return a
+
+
 class SetPointTask(base.Task):
     """Drive the actuated joints from ``start`` to ``goal``; reward ``exp(-|goal - q|^2 / 0.1)``."""
 
@@ -91,7 +115,7 @@ class SetPointTask(base.Task):
         return specs.BoundedArray((self.n,), np.float64, -self.bounds, self.bounds, name="torque")
 
     def before_step(self, action: np.ndarray, physics: dm_mujoco.Physics) -> None:
-        physics.set_control(np.clip(np.asarray(action, dtype=float), -self.bounds, self.bounds))
+        physics.set_control(np.clip(check_action(action, self.n), -self.bounds, self.bounds))
 
     def get_observation(self, physics: dm_mujoco.Physics) -> OrderedDict:
         q = physics.data.qpos[: self.n].copy()
@@ -109,6 +133,8 @@ def system_of(source: System | Design | str | Path, which: Literal["system1", "s
         return source
     if isinstance(source, Design):
         return source.system1 if which == "system1" else source.system2
+    if not isinstance(source, (str, os.PathLike)):
+        raise InputError("<argument>", "system", type(source).__name__, "a System, a Design, or the path of a system or design file")
     path = Path(source)
     data = read_yaml(path)
     if "fix" in data and "system" in data:
@@ -134,13 +160,22 @@ def load_environment(
     ``start`` defaults to zeros, ``goal`` to :func:`default_goal`. The action spec is bounded
     by :func:`torque_bounds`.
     """
+    if which not in ("system1", "system2"):
+        raise InputError("<argument>", "which", which, "system1 or system2")
+    for key, value in (("control_tau", control_tau), ("time_limit_tau", time_limit_tau)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
+            raise InputError("<argument>", key, value, "a positive, finite nondimensional time")
     s = system_of(system, which)
     physics = dm_mujoco.Physics.from_xml_string(build_xml(s))
     Omega = s.value("Omega")
     h = physics.model.opt.timestep
-    n_sub = max(1, round(control_tau / Omega / h))
-    start = np.zeros(s.n_joints) if start is None else start
-    goal = default_goal(s) if goal is None else goal
+    n_sub = round(control_tau / Omega / h)
+    if n_sub < 1:
+        raise InputError("<argument>", "control_tau", control_tau, f"at least one physics step ({Omega * h:.3g} in tau)")
+    if time_limit_tau < control_tau:
+        raise InputError("<argument>", "time_limit_tau", time_limit_tau, f"at least one control step (control_tau {control_tau:g})")
+    start = np.zeros(s.n_joints) if start is None else _angles(start, s.n_joints, "start")
+    goal = default_goal(s) if goal is None else _angles(goal, s.n_joints, "goal")
     task = SetPointTask(s.n_joints, start, goal, torque_bounds(s, physics), random=random)
     return control.Environment(physics, task, time_limit=time_limit_tau / Omega, n_sub_steps=n_sub)
 
@@ -169,7 +204,7 @@ class ScaledEnvironment(dm_env.Environment):
         return self._map(self.environment.reset())
 
     def step(self, action: Any) -> dm_env.TimeStep:
-        return self._map(self.environment.step(np.asarray(action, dtype=float) * self._torque))
+        return self._map(self.environment.step(check_action(action, self.environment.action_spec().shape[0]) * self._torque))
 
     def observation_spec(self) -> Any:
         return self.environment.observation_spec()
@@ -188,15 +223,22 @@ class ScaledEnvironment(dm_env.Environment):
 
 
 def paired_environments(
-    pair: Design | tuple[System, System], start: np.ndarray | None = None, goal: np.ndarray | None = None, **kwargs: Any
+    pair: Design | str | Path | tuple[System, System], start: np.ndarray | None = None, goal: np.ndarray | None = None, **kwargs: Any
 ) -> tuple[control.Environment, ScaledEnvironment]:
     """System 1's environment, and system 2's seen in system 1's units (:class:`ScaledEnvironment`).
 
-    ``pair`` is a design or two systems (the scale factors are those between their nominal base
+    ``pair`` is a design (or a design file) or two systems (the scale factors are those between their nominal base
     values). Both environments take the same actions and, for equivalent systems, give the same
     observations and rewards at every step to rounding. ``kwargs`` go to :func:`load_environment`.
     """
-    s1, s2 = (pair.system1, pair.system2) if isinstance(pair, Design) else pair
+    if isinstance(pair, (str, Path)):
+        pair = load_design(pair)
+    if isinstance(pair, Design):
+        s1, s2 = pair.system1, pair.system2
+    elif isinstance(pair, tuple) and len(pair) == 2 and all(isinstance(s, System) for s in pair):
+        s1, s2 = pair
+    else:
+        raise InputError("<argument>", "pair", type(pair).__name__, "a design, a design file, or two systems (system1, system2)")
     scales = ScaleFactors.of_systems(s1, s2)
     env1 = load_environment(s1, start, goal, **kwargs)
     env2 = load_environment(s2, start, goal, **kwargs)

@@ -209,3 +209,28 @@ def test_a_non_equivalent_pair_gives_a_different_trajectory() -> None:
     env2 = ScaledEnvironment(env2.environment, ScaleFactors.of_systems(d.system1, d.system2))  # the nominal map
     obs1, obs2 = _lockstep(env1, env2, _random_policy(env1, seed=3))
     assert _nondimensional_gap(d, obs1, obs2) > 1e-3
+
+
+@pytest.mark.parametrize(("kwargs", "key"), [
+    ({"goal": [0.3]}, "goal"), ({"start": [0, 0, 0]}, "start"), ({"control_tau": 0}, "control_tau"),
+    ({"control_tau": -1}, "control_tau"), ({"time_limit_tau": -1}, "time_limit_tau"), ({"which": "system3"}, "which"),
+])  # fmt: skip
+def test_bad_environment_arguments_are_input_errors(kwargs: dict, key: str) -> None:
+    """They were broadcast (a goal of one angle for two joints), clamped to one step, or taken as system 2."""
+    from equiv_bench.errors import InputError
+
+    with pytest.raises(InputError, match=rf"^<argument>: {key}: got "):
+        load_environment(RIGID_DESIGN, **kwargs)
+
+
+@pytest.mark.parametrize("action", [[1.0], 1.0, [np.nan, 0.0], [1.0, 2.0, 3.0]])
+def test_an_action_of_the_wrong_shape_is_refused_on_both_environments(action: object) -> None:
+    """A scalar or a one-element action was broadcast to every joint."""
+    from equiv_bench.errors import InputError
+
+    env1, env2 = paired_environments(str(RIGID_DESIGN))  # a design file works as a design does
+    for env in (env1, env2):
+        env.reset()
+        with pytest.raises(InputError, match="finite joint torques"):
+            env.step(action)
+        assert env.step(np.zeros(2)).observation["position"].shape == (2,)
