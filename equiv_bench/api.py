@@ -38,6 +38,12 @@ ExperimentLike = Experiment | str | Path | Mapping[str, Any]
 
 
 # ------------------------------------------------------------------ systems and designs
+def _expect(value: Any, kind: type | tuple[type, ...], key: str, what: str, *, optional: bool = False) -> None:
+    """An :class:`InputError` naming the argument unless ``value`` is a ``kind`` (or None when ``optional``)."""
+    if not (isinstance(value, kind) or (optional and value is None)):
+        raise InputError("<argument>", key, value if isinstance(value, (str, int, float)) else type(value).__name__, what)
+
+
 def make_system(
     kind: str,
     name: str,
@@ -56,6 +62,7 @@ def make_system(
     ``options`` and ``controller`` are what a system file's keys of those names hold.
     A bad value is an :class:`~equiv_bench.errors.InputError` naming the parameter.
     """
+    _expect(parameters, Mapping, "parameters", "a mapping of parameter names to values with units, or None", optional=True)
     data: dict[str, Any] = {"kind": kind, "name": name, "parameters": {**(parameters or {}), **more_parameters}}
     if description:
         data["description"] = description
@@ -74,6 +81,7 @@ def as_system(system: SystemLike) -> System:
         return system
     if isinstance(system, (str, Path)):
         return load_system(system)
+    _expect(system, Mapping, "system", "a System, a system file's path, or a system-file mapping")
     return system_from_dict(system, source=f"<system {system.get('name', '?')}>")
 
 
@@ -86,6 +94,9 @@ def design(
     there are base variables, e.g. ``{"g": "9.81 m/s^2", "m1": "1.27 kg", "J1xx": "0.72 kg*cm^2"}``.
     """
     s1 = as_system(system1)
+    _expect(fix, Mapping, "fix", "a mapping of system 2's fixed quantities, e.g. {'g': '9.81 m/s^2', 'm1': '1.27 kg', 'J1xx': '0.72 kg*cm^2'}")
+    if not isinstance(name, str) or not name.strip():
+        raise InputError("<argument>", "name", name, "a non-empty name for the designed system")
     source = f"<design {name}>"
     fixed = {k: v if isinstance(v, Quantity) else parse_quantity(v, file=source, key=f"fix.{k}") for k, v in fix.items()}
     return design_equivalent(s1, fixed, name, base, source=source, description=description)
@@ -129,6 +140,8 @@ def make_experiment(
     number for every channel (relative to its scale) or a mapping per channel (default: 1e-8 each).
     Relative paths are resolved against ``base_dir`` (default: the current folder).
     """
+    for key, value in (("controller", controller), ("reference", reference), ("duration", duration)):
+        _expect(value, Mapping, key, f"a mapping, as an experiment file's {key}: holds (e.g. duration={{'system2': '5 s'}})")
     data: dict[str, Any] = {
         "name": name,
         "system1": _system_ref(system1, "system1"),
@@ -150,6 +163,7 @@ def as_experiment(experiment: ExperimentLike) -> Experiment:
         return experiment
     if isinstance(experiment, (str, Path)):
         return load_experiment(experiment)
+    _expect(experiment, Mapping, "experiment", "an Experiment, an experiment file's path, or an experiment mapping")
     return experiment_from_dict(experiment, source=f"<experiment {experiment.get('name', '?')}>", base_dir=Path.cwd())
 
 
@@ -230,6 +244,7 @@ class Result:
         """Write the run folder ``results/<experiment>/<run-id>/`` (as ``equiv-bench run``); returns it."""
         from equiv_bench.output.report import write_run
 
+        _expect(results, (str, Path), "results", "the results folder (a str or a pathlib.Path)")
         return write_run(self.raw, Path(results), csv=csv)
 
     def __repr__(self) -> str:
@@ -329,6 +344,7 @@ class Sweep:
         """Write the sweep folder (as ``equiv-bench sweep``); returns it."""
         from equiv_bench.tolerances.sweep import write_sweep
 
+        _expect(results, (str, Path), "results", "the results folder (a str or a pathlib.Path)")
         return write_sweep(self.raw, Path(results))
 
     def __repr__(self) -> str:
@@ -342,6 +358,9 @@ def sweep(
     """Monte Carlo over the experiment's ``tolerances`` section (``equiv-bench sweep``)."""
     from equiv_bench.tolerances.sweep import sweep as run_sweep
 
+    for key, value, least in (("samples", samples, 1), ("seed", seed, 0)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < least):
+            raise InputError("<argument>", key, value, f"a whole number >= {least}")
     return Sweep(run_sweep(as_experiment(experiment), samples=samples, seed=seed, executor=executor, progress=progress))
 
 

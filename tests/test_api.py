@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import textwrap
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -243,3 +245,29 @@ def test_each_experiment_gets_its_own_laws_module(tmp_path: Path) -> None:
         with pytest.raises(eb.InputError) as info:
             load_controller_class(f"broken_{name}:Law", file="exp.yaml", search_dir=tmp_path)
         assert all(w in str(info.value) for w in ["controller.kind", *words]), str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("call", "key"),
+    [
+        (lambda: eb.make_system("rigid_arm", "x", "m1=60kg"), "parameters"),
+        (lambda: eb.system_from_dict(None), "<top level>"),
+        (lambda: eb.system_from_dict([1]), "<top level>"),
+        (lambda: eb.load_system(5), "path"),
+        (lambda: eb.load_experiment(None), "path"),
+        (lambda: eb.experiment_from_dict(None), "<top level>"),
+        (lambda: eb.run(None), "experiment"),
+        (lambda: eb.assert_equivalent(None), "experiment"),
+        (lambda: eb.sweep(None), "experiment"),
+        (lambda: eb.pi_groups("moon"), "system"),
+        (lambda: eb.design(EXPERIMENTS / "systems" / "rigid_arm_moon.yaml", ["g"], name="e"), "fix"),
+        (lambda: eb.design(EXPERIMENTS / "systems" / "rigid_arm_moon.yaml", {"g": "9.81 m/s^2", "m1": "1.27 kg", "J1xx": "0.72 kg*cm^2"}, name=""), "name"),
+        (lambda: eb.make_experiment("x", "a.yaml", "b.yaml", controller={"kind": "pd"}, reference={}, duration=1.0), "duration"),
+        (lambda: eb.sweep(EXPERIMENTS / "rigid_arm_pd_tolerances.yaml", samples="4"), "samples"),
+        (lambda: eb.sweep(EXPERIMENTS / "rigid_arm_pd_tolerances.yaml", seed=-1), "seed"),
+    ],
+)
+def test_wrong_python_types_are_input_errors_naming_the_argument(call: Callable[[], object], key: str) -> None:
+    """They were TypeError, AttributeError or IndexError from deep inside pathlib, numpy or the loaders."""
+    with pytest.raises(eb.InputError, match=rf": {re.escape(key)}: got "):
+        call()

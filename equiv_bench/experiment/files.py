@@ -28,6 +28,7 @@ periods with units are in the named system's own seconds; ``tau`` is nondimensio
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -376,8 +377,8 @@ _PLAIN: dict[str, str] = {
 
 def load_experiment(path: str | Path) -> Experiment:
     """Load and validate an experiment file into an :class:`Experiment`."""
-    p = Path(path)
-    return experiment_from_dict(read_yaml(p), source=p)
+    data = read_yaml(path)  # checks that path is one
+    return experiment_from_dict(data, source=Path(path))
 
 
 def experiment_from_dict(data: dict[str, Any], *, source: str | Path = "<memory>", base_dir: str | Path | None = None) -> Experiment:
@@ -388,6 +389,8 @@ def experiment_from_dict(data: dict[str, Any], *, source: str | Path = "<memory>
     Errors are :class:`InputError` naming the key, as for a file.
     """
     p = Path(source)
+    if not isinstance(data, Mapping):
+        raise InputError(p, "<top level>", type(data).__name__, "a mapping of keys to values (name, system1, system2, controller, ...)")
     data = dict(data)
     for key in ("system1", "system2"):
         if key in data:

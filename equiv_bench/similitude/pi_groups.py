@@ -146,6 +146,8 @@ def system_base(system: System, names: Sequence[str] | None = None) -> Base:
 
 def pi_groups(system: System, base: Sequence[str] | None = None) -> list[PiGroup]:
     """Pi groups of every parameter and derived quantity that is not a base variable."""
+    if not isinstance(system, System):
+        raise InputError("<argument>", "system", type(system).__name__, "a System (load_system(path) or make_system(...))")
     b = system_base(system, base)
     groups = []
     for name, (value, dim) in system.quantities().items():

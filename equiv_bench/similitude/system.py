@@ -162,6 +162,8 @@ def load_system(path: str | Path) -> System:
 
 def system_from_dict(data: Mapping[str, Any], source: str = "<memory>") -> System:
     """Validate a system mapping (as read from YAML) into a :class:`System`."""
+    if not isinstance(data, Mapping):
+        raise InputError(source, "<top level>", type(data).__name__, "a mapping of keys to values (kind, name, parameters)")
     check_keys(data, SYSTEM_KEYS, source)
     for key in ("kind", "name", "parameters"):
         if key not in data:

@@ -11,6 +11,7 @@ PyYAML's safe loader, with four bounds a config file never needs to exceed:
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -98,6 +99,8 @@ def expanded_size(root: yaml.Node, limit: int = MAX_NODES) -> int:
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """Read a YAML mapping; a missing, unreadable, oversized or malformed file is an :class:`InputError`."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputError("<argument>", "path", type(path).__name__, "the path of a YAML file (a str or a pathlib.Path)")
     p = Path(path)
     try:
         raw = p.read_bytes() if p.stat().st_size <= MAX_BYTES else None
