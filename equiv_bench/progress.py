@@ -17,6 +17,14 @@ def progress_bar(total: float | None, desc: str, enabled: bool, *, unit: str = "
     """A tqdm bar of ``total`` ``unit``s on stderr (a context manager; ``bar.update(n)`` advances it)."""
     from tqdm import tqdm
 
+    class Bar(tqdm):  # type: ignore[misc, type-arg]
+        """Never past its total: fractional advances of batched runs add up to it only to rounding."""
+
+        def update(self, n: float | None = 1) -> bool | None:
+            if self.total is not None and n is not None:
+                n = min(n, self.total - self.n)
+            return super().update(n)
+
     if total is not None and "unit_scale" not in options:
         options.setdefault("bar_format", BAR_FORMAT)
-    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=not enabled, dynamic_ncols=True, **options)
+    return Bar(total=total, desc=desc, unit=unit, file=sys.stderr, disable=not enabled, dynamic_ncols=True, **options)

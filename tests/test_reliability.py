@@ -621,3 +621,14 @@ def test_video_options_without_video_and_a_magnification_without_elastic_joints_
     err = one_line(capsys, "run", exp, "--video", "--magnify", "3", "--results", tmp_path / "r")
     assert "--magnify: got 3.0; expected auto or 1: these models have no elastic joints" in err, err
     assert not (tmp_path / "r").exists()
+
+
+def test_a_progress_bar_never_passes_its_total(recwarn: pytest.WarningsRecorder) -> None:
+    """Batched runs advance by fractions whose sum passes the total by rounding: tqdm warned 'clamping frac' and showed '<-00:00'."""
+    from equiv_bench.progress import progress_bar
+
+    with progress_bar(16, "sweep", False) as bar:
+        for _ in range(48):
+            bar.update(16 / 3 * 0.1 + 1e-12)
+        assert bar.n == 16
+    assert not [w for w in recwarn if "clamping" in str(w.message)]
