@@ -627,7 +627,7 @@ def test_a_progress_bar_never_passes_its_total(recwarn: pytest.WarningsRecorder)
     """Batched runs advance by fractions whose sum passes the total by rounding: tqdm warned 'clamping frac' and showed '<-00:00'."""
     from equiv_bench.progress import progress_bar
 
-    with progress_bar(16, "sweep", False) as bar:
+    with progress_bar(16, "sweep", True) as bar:
         for _ in range(48):
             bar.update(16 / 3 * 0.1 + 1e-12)
         assert bar.n == 16
