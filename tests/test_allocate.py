@@ -103,3 +103,21 @@ def test_costs_must_name_toleranced_parameters(tmp_path: Path, capsys: pytest.Ca
     assert main(["allocate", str(path), "--results", str(tmp_path / "r"), "--no-progress", "--executor", "serial"]) == 2
     err = capsys.readouterr().err
     assert "tolerances.costs.l1" in err and "m2" in err
+
+
+def test_the_allocated_section_sweeps_as_it_was_verified(short: Experiment, tmp_path: Path) -> None:
+    """tolerances.yaml dropped the budget: pasted into the experiment, a sweep judged against another
+    budget than the allocation's. With it, sweeping the section with the verifying seed gives the
+    verification's own yield."""
+    import yaml
+
+    from equiv_bench.experiment.files import experiment_from_dict
+    from equiv_bench.tolerances.allocate import write_allocation
+    from equiv_bench.tolerances.sweep import sweep
+
+    result = allocate(short, target=0.8, budget=2e-3, samples=40, rounds=1, executor="serial", progress=False)
+    section = yaml.safe_load((write_allocation(result, tmp_path) / "tolerances.yaml").read_text())["tolerances"]
+    assert section["budget"] == 2e-3 and section["costs"] == {"Ih1": 2}
+    pasted = experiment_from_dict(short.model_dump(mode="json") | {"tolerances": section}, source=short.source)
+    again = sweep(pasted, progress=False)
+    assert again.budget == result.budget and again.yield_fraction == result.final.measured

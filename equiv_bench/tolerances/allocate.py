@@ -116,7 +116,8 @@ class Allocation:
         return float(np.sum(self.costs * np.log2(self.file_widths / self.widths)))
 
     def tolerances_section(self) -> dict[str, Any]:
-        """The allocated ``tolerances:`` section, in the file's own form (SI units for absolute widths)."""
+        """The allocated ``tolerances:`` section, in the file's own form (SI units for absolute widths),
+        with the budget it was allocated for and the file's costs, so that a sweep of it checks the allocation."""
         params = {}
         for p, w in zip(self.parameters, self.widths, strict=True):
             entry: dict[str, Any] = {"distribution": p.distribution}
@@ -127,7 +128,9 @@ class Allocation:
             params[p.name] = entry
         tol = self.experiment.tolerances
         assert tol is not None
-        return {"system": tol.system, "samples": self.final.result.deviation.size, "seed": self.final.seed, "parameters": params}
+        section: dict[str, Any] = {"system": tol.system, "samples": self.final.result.deviation.size, "seed": self.final.seed}
+        section |= {"parameters": params, "budget": float(self.budget)}  # the budget the widths were allocated for
+        return section | ({"costs": dict(tol.costs)} if tol.costs else {})
 
     def to_dict(self) -> dict[str, Any]:
         rows = []
