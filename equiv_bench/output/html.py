@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import base64
 import json
+import re
 from collections.abc import Iterable, Mapping
 from functools import cache
 from pathlib import Path
@@ -99,11 +100,20 @@ def _settings(report: Mapping[str, Any]) -> list[tuple[str, str]]:
     return rows
 
 
+#: A number written with more digits than a reader can use (a designed system's values are
+#: computed, e.g. 0.20457818181818188): shown to 10 significant digits (report.json keeps them all).
+_LONG_NUMBER = re.compile(r"(?<![\w.])[-+]?\d*\.\d{11,}(?:[eE][-+]?\d+)?")
+
+
+def _readable(text: str) -> str:
+    return _LONG_NUMBER.sub(lambda m: format(float(m.group(0)), ".10g"), text)
+
+
 def _parameters(report: Mapping[str, Any]) -> list[dict[str, str]]:
     s1, s2 = report["systems"]["system1"], report["systems"]["system2"]
     if s1.get("parameters_as_written") is not None:
         p1, p2 = s1["parameters_as_written"], s2["parameters_as_written"]
-        return [{"name": n, "system1": p1.get(n, "-"), "system2": p2.get(n, "-")} for n in dict.fromkeys([*p1, *p2])]
+        return [{"name": n, "system1": _readable(p1.get(n, "-")), "system2": _readable(p2.get(n, "-"))} for n in dict.fromkeys([*p1, *p2])]
     rows = [{"name": "controlled joints", "system1": ", ".join(s1["joints"]), "system2": ", ".join(s2["joints"])}]
     rows.append({"name": "actuation", "system1": s1["actuation"], "system2": s2["actuation"]})
     rows.append({"name": "as-built errors", "system1": json.dumps(s1["model_errors"]), "system2": json.dumps(s2["model_errors"])})

@@ -381,6 +381,15 @@ def write_histogram(result: SweepResult, path: Path) -> Path:
     return path
 
 
+def _as_written(result: SweepResult, name: str) -> str:
+    """The width as the experiment file gives it (``2 g``, or a relative number)."""
+    tol = result.experiment.tolerances
+    spec = tol.parameters.get(name) if tol is not None else None
+    if spec is None:
+        return "-"
+    return spec.absolute if spec.absolute is not None else f"{spec.relative:g} relative"
+
+
 def _interval(bounds: tuple[float, float]) -> str:
     return f"{bounds[0]:.1%} to {bounds[1]:.1%}"
 
@@ -405,11 +414,12 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
         )
     sections = []
     if guide is not None:
+        units = {p.name: p.unit for p in result.parameters}
         rows = [
             [
                 g.name,
                 g.width,
-                "relative" if g.relative else "absolute (SI)",
+                "relative" if g.relative else f"absolute ({units.get(g.name) or 'dimensionless'})",
                 f"{100 * g.explained:+.1f} points",
                 g.needed if g.needed is not None else "not alone",
                 g.correlation if g.correlation is not None else "undefined",
@@ -443,8 +453,9 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
         html.section(
             "Tolerances drawn",
             **html.table(
-                ["parameter", "nominal", "unit", "distribution", "width", "kind"],
-                [[p.name, p.nominal, p.unit, p.distribution, p.width, "relative" if p.relative else "absolute"] for p in result.parameters],
+                ["parameter", "nominal", "unit", "distribution", "width", "kind", "as written"],
+                [[p.name, p.nominal, p.unit, p.distribution, p.width, "relative" if p.relative else "absolute", _as_written(result, p.name)]
+                 for p in result.parameters],
             ),
         )
     )
