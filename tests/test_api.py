@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import EXPERIMENTS
+from conftest import EXPERIMENTS, ROOT
 
 import equiv_bench as eb
 from equiv_bench import _EXPORTS
@@ -271,3 +271,12 @@ def test_wrong_python_types_are_input_errors_naming_the_argument(call: Callable[
     """They were TypeError, AttributeError or IndexError from deep inside pathlib, numpy or the loaders."""
     with pytest.raises(eb.InputError, match=rf": {re.escape(key)}: got "):
         call()
+
+
+def test_a_misspelt_fixed_name_and_a_check_of_no_steps_are_named() -> None:
+    """{'zz': '1 kg'} said 'expected exactly 3 quantities'; check_mjcf(steps=0) reported 'NOT equivalent over 0 steps'."""
+    with pytest.raises(eb.InputError, match=r"fix\.zz: got '1 kg'; expected a parameter of"):
+        eb.design(MOON_FILE, {"zz": "1 kg"}, name="e")
+    model = ROOT / "models" / "arm6.xml"
+    with pytest.raises(eb.InputError, match=r"steps: got 0; expected a whole number of steps >= 1"):
+        eb.check_mjcf(model, model, steps=0)

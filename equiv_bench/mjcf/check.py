@@ -297,6 +297,8 @@ def check_scaled(
     (tolerance 0), whose stopping test is then out of play (:attr:`CheckResult.exact_solver_deviation`).
     Divergence raises :class:`SimulationError` naming the model by ``names`` (the CLI: its file).
     """
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+        raise InputError("<argument>", "steps", steps, "a whole number of steps >= 1")
     if model1.nq != model2.nq or model1.nv != model2.nv or model1.nu != model2.nu or model1.na != model2.na:
         raise InputError(
             "<models>",

@@ -65,13 +65,14 @@ def design_equivalent(
     b1 = system_base(system1, base)
     k = len(b1.names)
     quantities = system1.quantities()
+    for fname, q in fixed.items():  # a misspelt name first: it would otherwise read as a count
+        if fname not in quantities:
+            raise InputError(source, f"fix.{fname}", q.text, f"a parameter of {system1.source}: {', '.join(quantities)}")
     if len(fixed) != k:
         raise InputError(source, "fix", sorted(fixed), f"exactly {k} quantities of system 2 (as many as base variables {list(b1.names)})")
     groups = {g.name: g for g in pi_groups(system1, b1.names)}
     rows, rhs = [], []
     for fname, q in fixed.items():
-        if fname not in quantities:
-            raise InputError(source, f"fix.{fname}", q.text, f"a parameter of {system1.source}: {', '.join(quantities)}")
         dim = quantities[fname][1]
         if q.dimension != dim:
             raise InputError(source, f"fix.{fname}", q.text, f"a value of dimension {dim}, not {q.dimension}")
