@@ -163,3 +163,13 @@ def test_what_pint_would_silently_multiply_is_an_error(text: str) -> None:
     """pint reads '60 kg 3' as 180 kg and 'kg' as 1 kg; a typo must not become a wrong value."""
     with pytest.raises(InputError, match=r"expected (one|a) number with a unit"):
         parse_quantity(text, file="f.yaml", key="parameters.m1")
+
+
+def test_compound_units_are_named_as_people_write_them() -> None:
+    """identify printed viscous friction as kg*m^2*s^-1 and Coulomb friction as kg*m^2*s^-2 (the files wrote N*m*s, N*m)."""
+    from equiv_bench.similitude.parameters import VISCOUS_FRICTION
+    from equiv_bench.similitude.units import INERTIA, TORQUE, parse_quantity, unit_name
+
+    assert (unit_name(VISCOUS_FRICTION), unit_name(TORQUE), unit_name(INERTIA)) == ("N*m*s", "N*m", "kg*m^2")
+    for d in (VISCOUS_FRICTION, TORQUE, INERTIA):
+        assert parse_quantity(f"1 {unit_name(d)}").dimension == d  # the name reads back as the same dimension

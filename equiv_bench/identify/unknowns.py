@@ -33,7 +33,7 @@ from equiv_bench.errors import InputError
 from equiv_bench.identify.logs import Log
 from equiv_bench.similitude.parameters import find_spec
 from equiv_bench.similitude.system import System
-from equiv_bench.similitude.units import TIME, Dimension, Quantity, format_si
+from equiv_bench.similitude.units import TIME, Dimension, Quantity, format_si, unit_name
 
 #: Parameters the planar motion never sees, by pattern, with the reason.
 NOT_SEEN: dict[str, str] = {
@@ -62,7 +62,7 @@ class Unknown:
 
     @property
     def unit(self) -> str:
-        return format_si(1.0, self.dimension).partition(" ")[2]
+        return unit_name(self.dimension)
 
 
 def _link_count(design: System) -> int:

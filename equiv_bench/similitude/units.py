@@ -240,6 +240,22 @@ def display_si(value: float, dimension: Dimension, digits: int = 6) -> str:
     return f"{value:.{digits}g}" + (f" {unit}" if unit else "")
 
 
+#: Names people write for the compound SI units of a manipulator's parameters (for display).
+NAMED_UNITS: dict[tuple[int, ...], str] = {
+    (1, 1, -2, 0, 0): "N",
+    (1, 2, -2, 0, 0): "N*m",  # a torque (and Coulomb friction torque)
+    (1, 2, -1, 0, 0): "N*m*s",  # viscous friction, Eq. 18
+    (1, -1, -2, 0, 0): "Pa",
+}
+
+
+def unit_name(dimension: Dimension) -> str:
+    """The unit of ``dimension`` as people write it: ``N*m`` for a torque, ``N*m*s`` for viscous
+    friction, else SI base units (``kg*m^2``); ``""`` when dimensionless."""
+    key = tuple(int(e) if e.denominator == 1 else None for e in dimension.exponents)
+    return NAMED_UNITS.get(key, format_si(1.0, dimension).partition(" ")[2])  # type: ignore[arg-type]
+
+
 def format_si(value: float, dimension: Dimension) -> str:
     """Write an SI value with its base units, e.g. ``7.2e-05 kg m^2``."""
     units = {"M": "kg", "L": "m", "T": "s", "A": "A", "Theta": "K"}
