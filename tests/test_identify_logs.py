@@ -70,7 +70,11 @@ BAD_LOGS = {
     "time missing": (_replace(2, ",,,1.1,2.1"), ["column t, line 3", "a time on every line"]),
     "three joints": (
         [HEADER + ",q3 [rad],tau3 [N*m]"] + [r + (",0.3,3" if r.split(",")[1] else ",,3") for r in GOOD[1:]],
-        ["3 joints", "the 2 joints of the system"],
+        ["3 joint angle columns (q1, q2, q3)", "the 2 joints of the system"],
+    ),
+    "an extra angle only": (  # was "missing tau3": the count of joints is the problem
+        [HEADER + ",q3 [rad]"] + [r + (",0.3" if r.split(",")[1] else ",") for r in GOOD[1:]],
+        ["3 joint angle columns (q1, q2, q3)", "the 2 joints of the system"],
     ),
     "empty": (["# only a comment"], ["<header>"]),
 }

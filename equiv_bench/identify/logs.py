@@ -124,7 +124,7 @@ def read_log(path: str | Path, n_joints: int | None = None) -> Log:
     if p.name in RUN_CSV_NAMES and first and first[0] == "t_s":
         log = _read_run_csv(p, body, first)
     else:
-        log = _read_csv(p, body, first, comments)
+        log = _read_csv(p, body, first, comments, n_joints)
     return _check_joints(log, n_joints, p)
 
 
@@ -168,7 +168,7 @@ def _unit_factor(file: Path, name: str, unit: str, dimension: Dimension, expecte
     return q.value
 
 
-def _read_csv(file: Path, body: list[tuple[int, str]], header: list[str], comments: tuple[str, ...]) -> Log:
+def _read_csv(file: Path, body: list[tuple[int, str]], header: list[str], comments: tuple[str, ...], n_joints: int | None = None) -> Log:
     columns: list[tuple[str, float]] = []
     for cell in header:
         m = _HEADER.match(cell)
@@ -189,6 +189,9 @@ def _read_csv(file: Path, body: list[tuple[int, str]], header: list[str], commen
     if "t" not in names:
         raise InputError(file, "column t", None, "a time column 't [s]'")
     n = sum(1 for c in names if _NAME.match(c) and _NAME.match(c).group(1) == "q")  # type: ignore[union-attr]
+    if n_joints is not None and n != n_joints:  # before the columns are paired: the count is the problem, not a missing tau
+        angles = [c for c in names if _NAME.match(c) and _NAME.match(c).group(1) == "q"]  # type: ignore[union-attr]
+        raise InputError(file, "<header>", f"{n} joint angle columns ({', '.join(angles) or 'none'})", f"the {n_joints} joints of the system: q1 .. q{n_joints}")
     for sig in ("q", "tau", "qd"):
         present = sorted(int(_NAME.match(c).group(2)) for c in names if _NAME.match(c) and _NAME.match(c).group(1) == sig)  # type: ignore[union-attr]
         if sig == "qd" and not present:
