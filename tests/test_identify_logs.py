@@ -77,6 +77,10 @@ BAD_LOGS = {
         ["3 joint angle columns (q1, q2, q3)", "the 2 joints of the system"],
     ),
     "empty": (["# only a comment"], ["<header>"]),
+    "time going back in ms": (  # the line before's time was given in s beside a cell in ms
+        ["t [ms],q1 [rad],q2 [rad],tau1 [N*m],tau2 [N*m]", "0,0,0,0,0", "7.00693,0,0,0,0", "6.036737,0,0,0,0"],
+        ["column t, line 4", "got '6.036737'", "(7.00693 in the column's unit)"],
+    ),
 }
 
 

@@ -228,7 +228,11 @@ def _read_csv(file: Path, body: list[tuple[int, str]], header: list[str], commen
             present_mask[row, c] = True
         t = data[row, names.index("t")]
         if not t > previous:
-            raise InputError(file, f"column t, line {line_no}", cells[names.index("t")], f"a time later than the line before's ({previous:g} s): times must increase")
+            t_factor = columns[names.index("t")][1]  # the message in the column's own unit, as the file writes it
+            raise InputError(
+                file, f"column t, line {line_no}", cells[names.index("t")],
+                f"a time later than the line before's ({previous / t_factor:g} in the column's unit): times must increase",
+            )  # fmt: skip
         previous = t
     if len(data) < 2:
         raise InputError(file, "<rows>", len(data), "at least two lines of samples")
