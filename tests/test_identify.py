@@ -233,7 +233,7 @@ def _cut(log: Log, start: float, end: float) -> Log:
     return dataclasses.replace(log, q=part(log.q), tau=part(log.tau), qd=None if log.qd is None else part(log.qd))
 
 
-@pytest.mark.parametrize("case", ["short", "long", "another experiment"])
+@pytest.mark.parametrize("case", ["short", "long", "another experiment", "another start"])
 def test_a_log_that_is_not_of_the_experiment_is_one_error(prediction: tuple[Prediction, Synthetic], identified: tuple[Path, dict], case: str) -> None:
     """A log shorter than the experiment, much longer (another motion), or a run of another experiment
     was judged and written ("OUTSIDE the bound, ratio 1664"): now one error naming the log."""
@@ -248,7 +248,21 @@ def test_a_log_that_is_not_of_the_experiment_is_one_error(prediction: tuple[Pred
         longer = Channel(np.concatenate([log.q.t, log.q.t[1:] + duration]), np.concatenate([log.q.values, log.q.values[1:]]))
         torque = Channel(np.concatenate([log.tau.t, log.tau.t[1:] + duration]), np.concatenate([log.tau.values, log.tau.values[1:]]))
         log, words = dataclasses.replace(log, q=longer, tau=torque, qd=None), "a different motion"
-    else:
+    elif case == "another experiment":
         log, words = dataclasses.replace(log, meta={"experiment": "rigid_arm_sliding_mode"}), "a log of the experiment rigid_arm_prototype_pd"
+    else:  # the same span, started elsewhere: judged before, its gap blamed on the identified pi groups
+        moved = Channel(log.q.t, log.q.values + np.array([0.4, -0.3]))
+        log, words = dataclasses.replace(log, q=moved, qd=None), "the experiment's start"
     with pytest.raises(InputError, match=words):
         predict(exp, log, load_identified(identified[0]), samples=2, seed=0)
+
+
+def test_predict_check_fails_a_log_outside_the_bound(identified: tuple[Path, dict], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`predict` exited 0 with 'OUTSIDE the bound'; with --check (as run's) a script can tell: exit 1."""
+    recipe = load_recipe(RECIPES / "rigid_arm_earth_pd_run.yaml")
+    other = recipe.model_copy(update={"as_built": recipe.as_built.model_copy(update={"errors": {"m2": 0.14, "J2yy": -0.05, "J2zz": -0.05}})})
+    log = tmp_path / "other.csv"
+    write_log(log, make_log(other).log)
+    argv = ["predict", str(PROTOTYPE_PD), str(log), "--identified", str(identified[0]), "--samples", "2", "--results", str(tmp_path / "r"), "--no-progress", "--json"]
+    assert main([*argv, "--check"]) == 1
+    assert json.loads(capsys.readouterr().out)["prediction"]["within_bound"] is False

@@ -632,3 +632,15 @@ def test_a_progress_bar_never_passes_its_total(recwarn: pytest.WarningsRecorder)
             bar.update(16 / 3 * 0.1 + 1e-12)
         assert bar.n == 16
     assert not [w for w in recwarn if "clamping" in str(w.message)]
+
+
+@pytest.mark.parametrize(("argv", "words"), [
+    (["build", str(EXPERIMENTS / "systems" / "flexible_link_earth.yaml"), "--segments", "100000"], "a whole number from 1 to 200"),
+    (["modes", str(EXPERIMENTS / "systems" / "flexible_link_earth.yaml"), "--segments", "100000"], "from 1 to 200"),
+    (["audit", str(MOON), str(EXPERIMENTS / "systems" / "rigid_arm_earth.yaml"), "--rtol", "nan"], "a finite relative tolerance > 0"),
+    (["audit", str(MOON), str(EXPERIMENTS / "systems" / "rigid_arm_earth.yaml"), "--rtol", "-1"], "a finite relative tolerance > 0"),
+])  # fmt: skip
+def test_numbers_that_would_hang_or_invert_a_verdict_are_refused(capsys: pytest.CaptureFixture[str], argv: list[str], words: str) -> None:
+    """--segments 100000 built for over ten minutes (the cost grows as the cube); --rtol -1 called every gain broken, nan none."""
+    err = one_line(capsys, *argv)
+    assert words in err, err

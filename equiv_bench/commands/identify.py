@@ -38,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("log", type=Path, help="the prototype's log of the experiment (a CSV with units in its header, or a run folder of system 2)")
     p.add_argument("--identified", type=Path, required=True, metavar="FOLDER", help="an identify output folder (the deviations the bound comes from)")
     p.add_argument("--samples", type=int, default=32, metavar="N", help="Monte Carlo prototypes (default 32)")
+    p.add_argument("--check", action="store_true", help="exit 1 unless every channel's prediction error is within its bound (for CI)")
     p.add_argument("--seed", type=seed, default=0)
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -186,7 +187,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     d = pred.to_dict()
     if args.json:
         print(json_line({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")}))
-        return 0
+        return 1 if args.check and not d["prediction"]["within_bound"] else 0
     p = d["prediction"]
     print(f"{exp.name}: the flight arm {p['flight_arm']} predicted from {args.log} (time x {p['time_scale_flight_over_prototype']:.6g}, torque x {p['torque_scale_flight_over_prototype']:.6g})")
     print(f"  measured prototype vs the flight arm's simulation: {pred.result.verdict.text}")
@@ -197,4 +198,4 @@ def cmd_predict(args: argparse.Namespace) -> int:
               f"(max ratio {ch['max_error_over_bound']:.2f})")  # fmt: skip
     print(f"  {pred.samples} Monte Carlo prototypes, {d['sensitivity_runs']} sensitivity runs, {pred.seconds:.1f} s")
     print(f"  written: {folder} (prediction.json, prediction.csv, prediction.png)")
-    return 0
+    return 1 if args.check and not p["within_bound"] else 0

@@ -9,7 +9,7 @@ from pathlib import Path
 from equiv_bench.errors import InputError, OutputExistsError
 from equiv_bench.files import check_output_file, write_text
 from equiv_bench.models import build_xml
-from equiv_bench.similitude.system import load_system
+from equiv_bench.similitude.system import MAX_SEGMENTS, load_system
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,8 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def cmd_build(args: argparse.Namespace) -> int:
     system = load_system(args.system)
     if args.segments is not None:
-        if system.kind != "flexible_link" or args.segments < 1:
-            raise InputError("<argument>", "--segments", args.segments, "a whole number >= 1, for a flexible_link system")
+        if system.kind != "flexible_link" or not 1 <= args.segments <= MAX_SEGMENTS:
+            raise InputError("<argument>", "--segments", args.segments, f"a whole number from 1 to {MAX_SEGMENTS}, for a flexible_link system")
         system = replace(system, options=system.options | {"segments": args.segments})
     if args.output is not None:
         check_output_file(args.output, force=True, what="model")  # before the work; overwriting is decided below

@@ -31,7 +31,7 @@ from equiv_bench.models.flexible_link import (
 from equiv_bench.models.modes import natural_frequencies
 from equiv_bench.models.timestep import integrator_name, stable_limit
 from equiv_bench.output.tables import format_table, print_json
-from equiv_bench.similitude.system import load_system
+from equiv_bench.similitude.system import MAX_SEGMENTS, load_system
 
 MODEL_SUFFIXES = (".xml",)
 SYSTEM_SUFFIXES = (".yaml", ".yml")
@@ -50,8 +50,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def load_model(path: Path, segments: int | None = None) -> mujoco.MjModel:
     """Compile an ``.xml`` model, or build the model of a ``.yaml`` system file."""
-    if segments is not None and segments < 1:
-        raise InputError("<argument>", "--segments", segments, "a whole number of segments >= 1")
+    if segments is not None and not 1 <= segments <= MAX_SEGMENTS:
+        raise InputError("<argument>", "--segments", segments, f"a whole number of segments from 1 to {MAX_SEGMENTS}")
     suffix = path.suffix.lower()
     if suffix not in MODEL_SUFFIXES + SYSTEM_SUFFIXES:
         raise InputError(path, "<file>", path.suffix or path.name, "an .xml model or a .yaml system file")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from equiv_bench.errors import InputError
@@ -145,6 +146,8 @@ def cmd_design(args: argparse.Namespace) -> int:
 
 
 def cmd_audit(args: argparse.Namespace) -> int:
+    if not 0 < args.rtol < math.inf:
+        raise InputError("<argument>", "--rtol", args.rtol, "a finite relative tolerance > 0")
     s1, s2 = load_system(args.system1), load_system(args.system2)
     rows = audit_controllers(s1, s2)
     broken = [r for r in rows if r.relative_error > args.rtol]

@@ -158,18 +158,29 @@ def _model_step_error(prepared: Prepared, ident: Identified, sensor_rate: float,
 
 #: How much longer than the experiment a log may run (logging that went on after the motion).
 LOG_OVERRUN = 0.1
+#: How far (rad) a log's first angles may be from the experiment's start (encoder noise and
+#: resolution are 1e-4 rad; a start further off is another motion).
+START_TOLERANCE = 0.01
 
 
 def check_log_of_experiment(log: Log, prepared: Prepared) -> None:
     """One error unless ``log`` can be the prototype running the experiment: it covers the
     prototype's span ``[0, duration]`` (to a sample period), runs on no more than
-    :data:`LOG_OVERRUN` of it longer, and, for a run's own output, comes from this experiment."""
+    :data:`LOG_OVERRUN` of it longer, starts where the experiment starts (:data:`START_TOLERANCE`),
+    and, for a run's own output, comes from this experiment."""
     proto, exp = prepared.sides["system2"], prepared.experiment
     made_by = log.meta.get("experiment")
     if made_by is not None and made_by != exp.name:
         raise InputError(log.source, "<log>", f"a run of {made_by}", f"a log of the experiment {exp.name} ({exp.source})")
     first, end = max(log.q.t[0], log.tau.t[0]), min(log.q.t[-1], log.tau.t[-1])
     period = max(log.q.period, log.tau.period)
+    start = np.asarray(prepared.reference.start, dtype=float)
+    off = float(np.max(np.abs(log.q.values[0] - start)))
+    if off > START_TOLERANCE:  # another motion: its gap to the flight arm would be blamed on the pi groups
+        raise InputError(
+            log.source, "column q, first row", np.round(log.q.values[0], 4).tolist(),
+            f"the experiment's start {np.round(start, 4).tolist()} rad (within {START_TOLERANCE:g} rad): a log of this experiment",
+        )  # fmt: skip
     span = f"{first:g} to {end:g} s"
     if first > period + 1e-12 or end < proto.duration - period - 1e-12:
         raise InputError(log.source, "column t", span, f"a log that covers the experiment: 0 to {proto.duration:g} s of {proto.name}")
