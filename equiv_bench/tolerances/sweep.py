@@ -87,8 +87,10 @@ def _unit(q: Quantity) -> str:
 def tolerance_specs(exp: Experiment, plant: System | None) -> list[ParameterTolerance]:
     """The ``tolerances.parameters`` of ``exp`` checked against ``plant``, in the order written."""
     if plant is None:
+        label = exp.tolerances.system if exp.tolerances is not None else "system2"
+        shown = {k: v for k, v in getattr(exp, label).model_dump(mode="json", exclude_defaults=True).items() if v not in (None, {}, [])}
         raise InputError(
-            exp.source, "tolerances", "...", "an experiment of system files (tolerances of an MJCF arm's fields are not supported)"
+            exp.source, f"tolerances (of {label})", shown, "an experiment of system files (tolerances of an MJCF arm's fields are not supported)"
         )
     if exp.tolerances is None:
         raise InputError(exp.source, "tolerances", None, "a tolerances: section (system, samples, seed, parameters) for sweep")
