@@ -72,26 +72,21 @@ def default_goal(system: System) -> np.ndarray:
     return np.array([np.pi / 2 * (-1) ** j for j in range(system.n_joints)])
 
 
-def check_action(action: Any, n: int) -> np.ndarray:
-    """``action`` as ``n`` finite torques; anything else (a scalar broadcast to every joint, the
-    wrong length, NaN) is an :class:`InputError`, not a guess."""
-    try:
-        a = np.asarray(action, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError("<action>", "action", action, f"{n} joint torques (numbers)") from None
-    if a.shape != (n,) or not np.isfinite(a).all():
-        raise InputError("<action>", "action", a.tolist(), f"{n} finite joint torques, one per actuated joint (shape ({n},))")
-    return a
-
-
-def _angles(value: Any, n: int, key: str) -> np.ndarray:
+def per_joint(value: Any, n: int, where: str, key: str, what: str) -> np.ndarray:
+    """``value`` as ``n`` finite numbers, one per actuated joint; anything else (a scalar
+    broadcast to every joint, the wrong length, NaN) is an :class:`InputError`, not a guess."""
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InputError("<argument>", key, value, f"{n} joint angles in rad") from None
+        raise InputError(where, key, value, f"{n} {what} (numbers)") from None
     if a.shape != (n,) or not np.isfinite(a).all():
-        raise InputError("<argument>", key, np.asarray(value).tolist(), f"{n} finite joint angles in rad, one per actuated joint")
+        raise InputError(where, key, a.tolist(), f"{n} finite {what}, one per actuated joint (shape ({n},))")
     return a
+
+
+def check_action(action: Any, n: int) -> np.ndarray:
+    """An action: ``n`` finite joint torques (:func:`per_joint`)."""
+    return per_joint(action, n, "<action>", "action", "joint torques")
 
 
 class SetPointTask(base.Task):
@@ -174,8 +169,8 @@ def load_environment(
         raise InputError("<argument>", "control_tau", control_tau, f"at least one physics step ({Omega * h:.3g} in tau)")
     if time_limit_tau < control_tau:
         raise InputError("<argument>", "time_limit_tau", time_limit_tau, f"at least one control step (control_tau {control_tau:g})")
-    start = np.zeros(s.n_joints) if start is None else _angles(start, s.n_joints, "start")
-    goal = default_goal(s) if goal is None else _angles(goal, s.n_joints, "goal")
+    start = np.zeros(s.n_joints) if start is None else per_joint(start, s.n_joints, "<argument>", "start", "joint angles in rad")
+    goal = default_goal(s) if goal is None else per_joint(goal, s.n_joints, "<argument>", "goal", "joint angles in rad")
     task = SetPointTask(s.n_joints, start, goal, torque_bounds(s, physics), random=random)
     return control.Environment(physics, task, time_limit=time_limit_tau / Omega, n_sub_steps=n_sub)
 

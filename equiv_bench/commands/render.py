@@ -63,19 +63,17 @@ def add_video_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
-#: The video options' destinations in the parsed arguments and their flags.
+#: The video options (fields of :class:`VideoOptions`) and their flags.
 VIDEO_FLAGS: dict[str, str] = {
     "layout": "--layout", "magnify": "--magnify", "fps": "--fps", "width": "--width", "height": "--height",
-    "video_seconds": "--seconds", "keyframes": "--keyframes", "min_radius": "--min-radius",
+    "seconds": "--seconds", "keyframes": "--keyframes", "min_radius": "--min-radius",
 }  # fmt: skip
 
 
 def video_options_given(args: argparse.Namespace) -> list[tuple[str, object]]:
-    """``(flag, value)`` of every video option set to other than its default."""
-    defaults = {"layout": _DEFAULTS.layout, "magnify": _DEFAULTS.magnify, "fps": _DEFAULTS.fps, "width": _DEFAULTS.width,
-                "height": _DEFAULTS.height, "video_seconds": _DEFAULTS.seconds, "keyframes": _DEFAULTS.keyframes,
-                "min_radius": _DEFAULTS.min_radius}  # fmt: skip
-    return [(flag, getattr(args, dest)) for dest, flag in VIDEO_FLAGS.items() if getattr(args, dest) != defaults[dest]]
+    """``(flag, value)`` of every video option set to other than its default (:class:`VideoOptions`' own)."""
+    given = video_options(args)
+    return [(flag, getattr(given, field)) for field, flag in VIDEO_FLAGS.items() if getattr(given, field) != getattr(_DEFAULTS, field)]
 
 
 def video_options(args: argparse.Namespace) -> VideoOptions:

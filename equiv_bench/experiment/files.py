@@ -105,6 +105,10 @@ class SystemRef(_Strict):
         """An MJCF source (``model`` and/or ``scale``) rather than a system or design file."""
         return self.model is not None or self.scale is not None
 
+    def as_written(self) -> dict[str, Any]:
+        """The keys the file set (for an error message that shows the entry)."""
+        return {k: v for k, v in self.model_dump(mode="json", exclude_defaults=True).items() if v not in (None, {}, [])}
+
 
 class ToleranceSpec(_Strict):
     """A manufacturing tolerance on one parameter: ``uniform`` in +-width, or ``normal`` with sigma = width."""

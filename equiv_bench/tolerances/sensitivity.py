@@ -236,10 +236,8 @@ def sensitivity(
     side = prepared.sides[system]
     plant = side.plant
     if plant is None:
-        ref = getattr(exp, system)
-        shown = {k: v for k, v in ref.model_dump(mode="json", exclude_defaults=True).items() if v not in (None, {}, [])}
         raise InputError(
-            exp.source, system, shown, "an experiment of system files (the pi groups of an MJCF arm's fields are not analysed)"
+            exp.source, system, getattr(exp, system).as_written(), "an experiment of system files (the pi groups of an MJCF arm's fields are not analysed)"
         )
     base = system_base(plant)
     groups = {g.name: g for g in pi_groups(plant)}

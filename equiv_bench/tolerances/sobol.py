@@ -34,8 +34,8 @@ from equiv_bench.experiment.runner import Prepared, prepare
 from equiv_bench.progress import progress_bar
 from equiv_bench.tolerances.executors import open_executor
 from equiv_bench.tolerances.metric import budget_of
-from equiv_bench.tolerances.runs import RunContext, reference_of, run_path, run_plants
-from equiv_bench.tolerances.sweep import ParameterTolerance, as_built, check_physical, tolerance_specs
+from equiv_bench.tolerances.runs import run_plants
+from equiv_bench.tolerances.sweep import ParameterTolerance, check_physical, sampled_runs, tolerance_specs
 
 CONFIDENCE = 0.95
 
@@ -157,10 +157,8 @@ def sobol(
     problem = problem_of(params)
     values = sample.sample(problem, base_samples, calc_second_order=False, seed=s)
     check_physical(exp, side.plant, params, values)
-    plants = [as_built(side.plant, side.nominal, {p.name: float(v) for p, v in zip(params, row, strict=True)}) for row in values]
-    path = run_path(prepared, label)
-    reference = reference_of(prepared, label)
-    context = RunContext(prepared, label, path, reference)
+    plants, context = sampled_runs(prepared, label, params, values)
+    path, reference = context.path, context.reference
     with open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan:
         with progress_bar(len(plants), f"sobol {exp.name}", progress) as bar:
             start = time.perf_counter()

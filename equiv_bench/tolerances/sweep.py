@@ -45,7 +45,7 @@ import numpy as np
 
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import Experiment, ToleranceSpec
-from equiv_bench.experiment.runner import prepare
+from equiv_bench.experiment.runner import Prepared, prepare
 from equiv_bench.progress import progress_bar
 from equiv_bench.similitude.parameters import find_spec
 from equiv_bench.similitude.system import System
@@ -88,9 +88,8 @@ def tolerance_specs(exp: Experiment, plant: System | None) -> list[ParameterTole
     """The ``tolerances.parameters`` of ``exp`` checked against ``plant``, in the order written."""
     if plant is None:
         label = exp.tolerances.system if exp.tolerances is not None else "system2"
-        shown = {k: v for k, v in getattr(exp, label).model_dump(mode="json", exclude_defaults=True).items() if v not in (None, {}, [])}
         raise InputError(
-            exp.source, f"tolerances (of {label})", shown, "an experiment of system files (tolerances of an MJCF arm's fields are not supported)"
+            exp.source, f"tolerances (of {label})", getattr(exp, label).as_written(), "an experiment of system files (tolerances of an MJCF arm's fields are not supported)"
         )
     if exp.tolerances is None:
         raise InputError(exp.source, "tolerances", None, "a tolerances: section (system, samples, seed, parameters) for sweep")
@@ -176,6 +175,14 @@ def as_built(plant: System, nominal: System, values: dict[str, float]) -> System
         q = params[name]
         params[name] = Quantity(float(v), q.dimension, format_si(float(v), q.dimension))
     return replace(plant, name=f"{nominal.name}_as_built", parameters=params, source=f"{nominal.source} (as built, sampled)")
+
+
+def sampled_runs(prepared: Prepared, label: str, params: Sequence[ParameterTolerance], values: np.ndarray) -> tuple[list[System], RunContext]:
+    """The as-built plants of ``label``, one per row of drawn ``values``, and what their runs share:
+    the path, and the other system's run as the reference their deviations are measured from."""
+    side = prepared.sides[label]
+    plants = [as_built(side.plant, side.nominal, {p.name: float(v) for p, v in zip(params, row, strict=True)}) for row in values]
+    return plants, RunContext(prepared, label, run_path(prepared, label), reference_of(prepared, label))
 
 
 # ================================================================== the sweep
@@ -291,10 +298,8 @@ def sweep(
     params = tolerance_specs(exp, side.plant)
     values = draw_values(params, n, s)
     check_physical(exp, side.plant, params, values)
-    plants = [as_built(side.plant, side.nominal, {p.name: float(v) for p, v in zip(params, row, strict=True)}) for row in values]
-    path = run_path(prepared, label)
-    reference = reference_of(prepared, label)
-    context = RunContext(prepared, label, path, reference)
+    plants, context = sampled_runs(prepared, label, params, values)
+    path, reference = context.path, context.reference
     with open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan:
         nominal = run_chunk(Chunk(context, (side.plant,), 1))[0]
         with progress_bar(n, f"sweep {exp.name}", progress) as bar:
