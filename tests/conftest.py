@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,8 @@ from equiv_bench.similitude.system import System, load_system
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "experiments"
 MODELS = ROOT / "models"
+#: The lock the setup installs (``EQUIV_BENCH_LOCK`` names another: scripts/update_lock.sh tests a new one).
+LOCK = Path(os.environ.get("EQUIV_BENCH_LOCK", ROOT / "requirements.lock"))
 
 
 @pytest.fixture(scope="session")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from xml.etree import ElementTree
 
 import mujoco
 import numpy as np
@@ -54,11 +55,63 @@ def _model_path(name: str) -> Path:
     return MODELS / f"{name}.xml"
 
 
+#: Relative difference of a number in a committed model from the regenerated one that counts as
+#: the same value: derived numbers (a timestep from the model's eigenvalues) move in their last
+#: digits between MuJoCo and scipy releases (3.902874773846765e-05 vs 3.9028747738467647e-05).
+SAME_NUMBER_RTOL = 1e-12
+
+
+def _numbers(text: str) -> list[float] | None:
+    try:
+        return [float(x) for x in text.split()]
+    except ValueError:
+        return None
+
+
+def xml_differences(committed: str, regenerated: str, path: str = "mujoco") -> list[str]:
+    """Where two MJCF texts differ: element names, attributes and text exactly, numbers to :data:`SAME_NUMBER_RTOL`."""
+    a, b = ElementTree.fromstring(committed), ElementTree.fromstring(regenerated)
+    out: list[str] = []
+
+    def walk(x: ElementTree.Element, y: ElementTree.Element, where: str) -> None:
+        if x.tag != y.tag or set(x.attrib) != set(y.attrib):
+            out.append(f"{where}: <{x.tag} {sorted(x.attrib)}> vs <{y.tag} {sorted(y.attrib)}>")
+            return
+        for key, u in x.attrib.items():
+            v = y.attrib[key]
+            nu, nv = _numbers(u), _numbers(v)
+            same = u == v if nu is None or nv is None or len(nu) != len(nv) else np.allclose(nu, nv, rtol=SAME_NUMBER_RTOL, atol=0)
+            if not same:
+                out.append(f"{where}/@{key}: {u!r} vs {v!r}")
+        if len(x) != len(y):
+            out.append(f"{where}: {len(x)} children vs {len(y)}")
+            return
+        for i, (cx, cy) in enumerate(zip(x, y, strict=True)):
+            walk(cx, cy, f"{where}/{cx.tag}[{i}]")
+
+    walk(a, b, path)
+    return out
+
+
 @pytest.mark.parametrize("name", COMMITTED)
 def test_committed_model_is_fresh(name: str) -> None:
-    """Regenerating from the system file gives the committed XML byte for byte."""
+    """Regenerating from the system file gives the committed XML: the same elements and attributes,
+    every number to 1e-12 (not byte for byte: the last digit of a derived number is the libraries')."""
     system = load_system(EXPERIMENTS / "systems" / f"{COMMITTED[name]}.yaml")
-    assert _model_path(name).read_text() == build_xml(system), f"models/{name}.xml is stale: run equiv-bench build"
+    differences = xml_differences(_model_path(name).read_text(), build_xml(system))
+    assert not differences, f"models/{name}.xml is stale (run equiv-bench build): " + "; ".join(differences[:5])
+
+
+def test_the_freshness_check_sees_a_changed_number_and_ignores_the_last_digit() -> None:
+    """The comparison's negative control: a value off by 1e-9 is stale, one off in its 16th digit is not."""
+    text = _model_path("flexible_link_earth").read_text()
+    step = ElementTree.fromstring(text).find("option").attrib["timestep"]
+
+    def nudged(rel: float) -> str:
+        return text.replace(f'timestep="{step}"', f'timestep="{float(step) * (1 + rel)!r}"')
+
+    assert xml_differences(text, nudged(1e-9)) and not xml_differences(text, nudged(4e-16))
+    assert xml_differences(text, text.replace("<geom ", '<geom group="3" ', 1))
 
 
 @pytest.mark.parametrize("name", COMMITTED)

@@ -1,11 +1,10 @@
 """A real install: the wheel built from the repository ships the examples, and a fresh venv runs them from elsewhere.
 
 Built with ``pip wheel --no-deps --no-build-isolation`` from a copy of the tracked files (so the
-worktree gets no build/ folder), installed non-editable into a fresh venv made without pip (the
-project venv's pip installs into it with ``--python``). The fresh venv reaches the dependencies
-through one ``.pth`` line naming the project venv's site-packages: no download, and the
-project's editable install is not visible there (a ``.pth`` line adds a folder to ``sys.path``
-without running the ``.pth`` files inside it).
+worktree gets no build/ folder), installed non-editable into a fresh venv with its dependencies
+resolved from the registry under the lock (``pip install -c requirements.lock WHEEL``), as a
+machine that never ran the project gets them: the project venv and its editable install are not
+visible there.
 """
 
 from __future__ import annotations
@@ -14,12 +13,11 @@ import os
 import shutil
 import subprocess
 import sys
-import sysconfig
 import zipfile
 from pathlib import Path
 
 import pytest
-from conftest import EXPERIMENTS, MODELS, ROOT
+from conftest import EXPERIMENTS, LOCK, MODELS, ROOT
 
 pytestmark = pytest.mark.slow
 
@@ -68,19 +66,22 @@ def test_building_leaves_only_ignored_files(wheel) -> None:
 
 
 def test_a_fresh_venv_runs_the_examples_from_another_folder(wheel, tmp_path: Path) -> None:
-    """pip install (non-editable) -> cd elsewhere -> equiv-bench examples x -> cd x -> equiv-bench run ... --check."""
+    """A new venv, the wheel and its dependencies at the locked versions (about a minute), cd elsewhere,
+    equiv-bench examples x, cd x, equiv-bench run ... --check."""
     whl, _, _ = wheel
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = venv / "bin" / "python"
-    site = Path(
-        subprocess.run(
-            [python, "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"], capture_output=True, text=True, check=True
-        ).stdout.strip()
+    install = [python, "-m", "pip", "install", "--quiet", "--no-compile", "-c", str(LOCK), str(whl)]
+    proc = subprocess.run(install, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    versions = subprocess.run(
+        [python, "-c", "import mujoco, scipy; print(mujoco.__version__, scipy.__version__)"], capture_output=True, text=True, check=True
     )
-    (site / "project_dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n")
-    install = [sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "--no-index", "--quiet", str(whl)]
-    subprocess.run(install, check=True, capture_output=True)
+    import mujoco
+    import scipy
+
+    assert versions.stdout.split() == [mujoco.__version__, scipy.__version__], "the fresh venv got other versions than the lock"
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")} | {"MUJOCO_GL": "egl"}
