@@ -457,6 +457,44 @@ def test_a_signal_stops_a_sweep_on_worker_processes_at_once(tmp_path: Path, exec
     assert not (tmp_path / "r").exists() or leftovers(tmp_path / "r") == []
 
 
+SLOW_CHILDREN = """
+import sys, time
+if sys.argv and sys.argv[0] == "-c":  # a child interpreter (forkserver, resource tracker, spawn, a probe), not the CLI
+    open(%r, "a").write("started\\n")
+    time.sleep(2.0)
+"""
+
+
+@pytest.mark.parametrize(("executor", "sig", "code"), [("process", signal.SIGINT, 130), ("process", signal.SIGTERM, 143), ("dask", signal.SIGINT, 130)])
+def test_a_signal_while_worker_processes_start_is_one_line(tmp_path: Path, executor: str, sig: signal.Signals, code: int) -> None:
+    """Ctrl-C to the whole process group (as a terminal sends it) or SIGTERM to the command while its
+    child interpreters are still starting (held there 2 s by a sitecustomize, as a loaded machine
+    holds them in their imports): one line, its status, no traceback or fatal error from any process.
+    (A forkserver still importing printed KeyboardInterrupt and the CLI exited with another's traceback.)"""
+    site = tmp_path / "site"
+    site.mkdir()
+    started = tmp_path / "started"
+    (site / "sitecustomize.py").write_text(SLOW_CHILDREN % str(started))
+    env = os.environ | {"PYTHONPATH": str(site)}
+    argv = ["sweep", EXPERIMENTS / "rigid_arm_sliding_mode_tolerances.yaml", "--executor", executor, "--samples", "64", "--results", tmp_path / "r", "--no-progress"]
+    proc = subprocess.Popen([sys.executable, "-m", "equiv_bench.cli", *map(str, argv)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=env, start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not started.exists():
+        time.sleep(0.01)
+    assert started.exists(), "no child interpreter started"
+    time.sleep(0.3)  # inside the child's start-up
+    if sig == signal.SIGINT:
+        os.killpg(proc.pid, sig)
+    else:
+        proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    time.sleep(2.5)  # the children's own output, if any, comes when their start-up ends
+    assert proc.returncode == code, (proc.returncode, err)
+    assert err.count("\n") == 1 and "Traceback" not in err and "Fatal" not in err, err
+    assert not (tmp_path / "r").exists() or leftovers(tmp_path / "r") == []
+
+
 # ------------------------------------------------------------------ strict JSON
 def test_json_outputs_are_strict_json() -> None:
     """Non-finite numbers are written as null (JSON has no Infinity), numpy values as plain numbers."""

@@ -39,6 +39,7 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
+from multiprocessing import forkserver, resource_tracker
 from typing import Any
 
 from equiv_bench import signals
@@ -98,10 +99,19 @@ def _ignore_interrupts() -> None:
 
 
 def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
-    """A process pool whose workers fork from a clean server process (no threads inherited)."""
+    """A process pool whose workers fork from a clean server process (no threads inherited).
+
+    The server process and the pool's resource tracker start here, so they and every worker forked
+    from the server ignore Ctrl-C from their first instruction, their interpreter start-up and
+    imports included (:func:`equiv_bench.signals.ignored_by_children`; the initializer alone left
+    a window in which the server, still importing, printed a KeyboardInterrupt traceback)."""
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(["equiv_bench.tolerances.runs"])
-    return ProcessPoolExecutor(max_workers=workers or cpu_count(), mp_context=ctx, initializer=_ignore_interrupts)
+    with signals.ignored_by_children():
+        pool = ProcessPoolExecutor(max_workers=workers or cpu_count(), mp_context=ctx, initializer=_ignore_interrupts)
+        forkserver.ensure_running()
+        resource_tracker.ensure_running()
+    return pool
 
 
 @contextmanager
@@ -157,7 +167,7 @@ def local_dask(workers: int | None = None) -> Iterator[Any]:
     distributed = _distributed()
     cluster = client = None
     try:
-        with signals.held():
+        with signals.held(), signals.ignored_by_children():  # its processes ignore Ctrl-C from their start
             cluster = distributed.LocalCluster(
                 n_workers=workers or cpu_count(), threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
             )
