@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 from equiv_bench import __version__, signals
 from equiv_bench.errors import EquivBenchError, Terminated
+from equiv_bench.files import inputs_tracked
 
 
 @dataclass(frozen=True)
@@ -235,7 +236,8 @@ def _main(argv: list[str]) -> int:
         return 2
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with inputs_tracked():  # no command writes onto a file it reads
+            return int(args.func(args) or 0)
     except EquivBenchError as exc:
         print(f"equiv-bench: error: {exc}", file=sys.stderr)
         return exc.exit_code

@@ -44,10 +44,12 @@ def example_files() -> list[Path]:
 def write_examples(destination: str | Path, *, force: bool = False) -> list[Path]:
     """Write the examples into ``destination`` (created if absent; its parent must exist).
 
-    An existing ``destination/experiments`` or ``destination/models`` is an
-    :class:`~equiv_bench.errors.OutputExistsError` unless ``force`` (then it is replaced whole).
-    The files are staged in a hidden folder beside their place and renamed in, so an error
-    leaves nothing half-written. Returns the written files.
+    An existing ``destination/experiments``, ``models`` or ``docs`` is an
+    :class:`~equiv_bench.errors.OutputExistsError` unless ``force``. With ``force`` each shipped
+    file replaces the file of its name, and nothing else in those folders is touched (a file of
+    your own beside the examples stays). The files are staged in a hidden folder and renamed in
+    together: an error puts back every file that was replaced, so nothing is half-written.
+    Returns the written files.
     """
     dest = Path(destination)
     parent = dest.parent if str(dest.parent) else Path(".")
@@ -57,36 +59,51 @@ def write_examples(destination: str | Path, *, force: bool = False) -> list[Path
         raise OutputError(f"{dest}: its parent folder {parent} does not exist")
     existing = [dest / f for f in FOLDERS if (dest / f).exists()]
     if existing and not force:
-        raise OutputExistsError(f"{', '.join(map(str, existing))} exist; pass --force to replace them")
+        raise OutputExistsError(f"{', '.join(map(str, existing))} exist; pass --force to replace the example files in them")
     root, files = examples_root(), example_files()
+    blocked = [dest / rel for rel in files if (dest / rel).is_dir()] + [
+        dest / p for rel in files for p in list(rel.parents)[:-1] if (dest / p).exists() and not (dest / p).is_dir()
+    ]
+    if blocked:
+        raise OutputError(f"{blocked[0]}: is in the way of an example file (a {'folder' if blocked[0].is_dir() else 'file'} of that name)")
     stage_in = dest if dest.exists() else parent
     try:
         stage = Path(tempfile.mkdtemp(prefix=f".{dest.name or 'examples'}.partial-", dir=stage_in))
     except OSError as exc:
         raise OutputError(f"{dest}: cannot write there ({exc.strerror or exc})") from None
     try:
-        new = stage / "new"
+        new, old = stage / "new", stage / "old"
         for rel in files:
             (new / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(root / rel, new / rel)
         if not dest.exists():
             new.rename(dest)
         else:
-            old = stage / "old"
-            old.mkdir()
-            try:
-                for f in FOLDERS:
-                    if (dest / f).exists():
-                        (dest / f).rename(old / f)
-                    (new / f).rename(dest / f)
-            except OSError:
-                for f in FOLDERS:  # put back what was there
-                    if (old / f).exists():
-                        shutil.rmtree(dest / f, ignore_errors=True)
-                        (old / f).rename(dest / f)
-                raise
+            _swap_in(new, old, dest, files)
     except OSError as exc:
         raise OutputError(f"{dest}: cannot write there ({exc.strerror or exc})") from None
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return [dest / rel for rel in files]
+
+
+def _swap_in(new: Path, old: Path, dest: Path, files: list[Path]) -> None:
+    """Move each staged file to its place in ``dest``, the file it replaces into ``old``; on an error, undo."""
+    done: list[tuple[Path, bool]] = []  # (file, whether it replaced one)
+    try:
+        for rel in files:
+            target = dest / rel
+            target.parent.mkdir(parents=True, exist_ok=True)
+            replaced = target.exists()
+            if replaced:
+                (old / rel).parent.mkdir(parents=True, exist_ok=True)
+                target.rename(old / rel)
+            done.append((rel, replaced))
+            (new / rel).rename(target)
+    except OSError:
+        for rel, replaced in reversed(done):  # put back what was there
+            if not (new / rel).exists():  # the new file went in
+                (dest / rel).unlink(missing_ok=True)
+            if replaced:
+                (old / rel).rename(dest / rel)
+        raise

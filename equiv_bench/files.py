@@ -8,6 +8,11 @@ a directory, a full disk) becomes one :class:`OutputError` naming the path and t
 what was half-written is removed. :func:`check_output_file` and :func:`check_output_dir` test a
 destination before the work starts, so a run does not simulate for minutes and then fail to write;
 :func:`check_distinct_outputs` that two outputs of one command are not one file.
+
+**Inputs are never outputs.** Inside :func:`inputs_tracked` (every command of the CLI runs in
+it) the readers of input files (YAML files, MJCF models, logs) record what they read
+(:func:`note_input`); a destination that is one of them is refused, ``--force`` or not, by
+:func:`check_output_file` before the work and by :func:`staged_files` when writing.
 """
 
 from __future__ import annotations
@@ -81,6 +86,53 @@ def output_error(path: str | Path, exc: OSError, what: str = "write") -> OutputE
     return OutputError(f"{where}: cannot {what} ({reason(exc)})")
 
 
+#: The input files of the current command (device and inode, and the real path), while tracked.
+_INPUTS: list[dict[object, str]] = []
+
+
+@contextmanager
+def inputs_tracked() -> Iterator[None]:
+    """Record the input files read inside the block (:func:`note_input`), and refuse to write onto any of them."""
+    _INPUTS.append({})
+    try:
+        yield
+    finally:
+        _INPUTS.pop()
+
+
+def _identity(path: str | Path) -> list[object]:
+    """What makes two paths one file: the real path, and the device and inode where it exists (a hard link)."""
+    keys: list[object] = [os.path.realpath(path)]
+    try:
+        st = os.stat(path)
+        keys.append((st.st_dev, st.st_ino))
+    except OSError:
+        pass
+    return keys
+
+
+def note_input(path: str | Path) -> None:
+    """``path`` is an input of the current command (no-op outside :func:`inputs_tracked`)."""
+    if _INPUTS:
+        for key in _identity(path):
+            _INPUTS[-1].setdefault(key, str(path))
+
+
+def input_named_by(path: str | Path) -> str | None:
+    """The input of the current command that ``path`` names (the path as read), or ``None``."""
+    if not _INPUTS:
+        return None
+    return next((_INPUTS[-1][k] for k in _identity(path) if k in _INPUTS[-1]), None)
+
+
+def check_not_input(path: str | Path, what: str = "output file") -> None:
+    """Refuse a destination that is one of the command's inputs (:func:`note_input`), ``--force`` or not."""
+    read = input_named_by(path)
+    if read is not None:
+        same = "" if os.path.realpath(read) == os.path.realpath(path) else f" ({read})"
+        raise OutputError(f"{path}: the {what} would replace a file this command reads{same}; an input is never overwritten, --force or not: give the output another path")
+
+
 def _folder_problem(folder: Path) -> str | None:
     """Why ``folder`` cannot take a new file (``None`` if it can), creating nothing.
 
@@ -117,6 +169,7 @@ def check_output_file(path: str | Path, *, force: bool = False, what: str = "out
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"{path}: cannot write the {what} (it is a folder)")
+    check_not_input(path, what)
     if path.exists() and not force:
         raise OutputExistsError(f"{path} exists; pass --force to overwrite it")
     problem = _folder_problem(path.parent)
@@ -162,6 +215,8 @@ def staged_files(*paths: str | Path) -> Iterator[list[Path]]:
     it (matplotlib, numpy) write the right one.
     """
     targets = [Path(p) for p in paths]
+    for path in targets:
+        check_not_input(path)
     temps: list[Path] = []
     try:
         for path in targets:

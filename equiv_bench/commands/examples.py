@@ -11,7 +11,7 @@ from equiv_bench.examples import FOLDERS, write_examples
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("examples", help="write the shipped systems, designs, experiments and models into a folder")
     p.add_argument("folder", type=Path, metavar="DIR", help="where to write experiments/, models/ and docs/ (created if absent)")
-    p.add_argument("--force", action="store_true", help="replace an existing DIR/experiments and DIR/models")
+    p.add_argument("--force", action="store_true", help="replace the example files in an existing DIR/experiments, DIR/models and DIR/docs (your other files there stay)")
     p.set_defaults(func=cmd_examples)
 
 

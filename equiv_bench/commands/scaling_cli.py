@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.files import atomic_path, check_distinct_outputs, check_output_file, json_text, staged_files
+from equiv_bench.files import atomic_path, check_distinct_outputs, check_output_file, json_text, note_input, staged_files
 from equiv_bench.mjcf import (
     SCALE_FIELDS,
     CheckResult,
@@ -224,6 +224,7 @@ def _controls(args: argparse.Namespace, model: mujoco.MjModel, units: list, step
         seed = _number(args.random_controls, "--random-controls", positive=False, integer=True)
         hold = _number(args.hold, "--hold", integer=True) if args.hold is not None else max(1, steps // 20)
         return random_controls(model, units, steps, int(seed), hold=int(hold))  # type: ignore[arg-type]
+    note_input(args.controls)
     try:
         u = np.load(args.controls, allow_pickle=False)
     except (OSError, ValueError) as exc:

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from equiv_bench.errors import InputError
+from equiv_bench.files import note_input
 from equiv_bench.similitude.units import DIMENSIONLESS, FREQUENCY, TIME, TORQUE, Dimension, parse_quantity
 
 #: Signal -> (dimension, what its unit must be, SI unit written by :func:`write_log`).
@@ -109,6 +110,7 @@ def read_log(path: str | Path, n_joints: int | None = None) -> Log:
         raise InputError(p, "<file>", str(p), "a log file, or a run folder (with report.json and trajectories.npz)")
     if p.name in RUN_CSV_NAMES and not p.exists() and (p.parent / "trajectories.npz").is_file():
         return _check_joints(_read_run_npz(p.parent, p.stem), n_joints, p)
+    note_input(p)
     try:
         text = p.read_text()
     except FileNotFoundError:

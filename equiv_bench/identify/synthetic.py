@@ -104,6 +104,9 @@ class Recipe(_Strict):
     sensors: Sensors
     substeps: int = Field(default=4, ge=1, le=100)
     seed: int = Field(default=0, ge=0)
+    max_steps: int = Field(default=20_000_000, ge=1)
+    """Budget of physics steps: a longer log is refused before it starts, with its estimate (as an
+    experiment's ``simulation.max_steps``)."""
     source: str = Field(default="<memory>", exclude=True)
 
 
@@ -236,8 +239,55 @@ class Synthetic:
     info: dict[str, Any]
 
 
-def make_log(recipe: Recipe) -> Synthetic:
-    """Simulate the recipe's as-built arm and record what its sensors and controller would have logged."""
+@dataclass
+class LogPlan:
+    """A recipe made ready to simulate: every file read and every value checked, the cost known
+    (:func:`plan_log`); :meth:`run` simulates it."""
+
+    recipe: Recipe
+    design: System
+    truth: System
+    delay: float  #: s
+    steps: int  #: physics steps the log takes
+    step: float  #: s, the physics step of the reality
+    _simulate: Any  #: () -> (Timed, Trajectory, description)
+
+    def run(self) -> Synthetic:
+        """Simulate the as-built arm and record what its sensors and controller would have logged."""
+        timed, traj, describe = self._simulate()
+        log = replace(timed.log(self.recipe.source), source=self.recipe.source)
+        q_sensor, qd_sensor = timed.timing.q, timed.timing.qd
+        info = {
+            "recipe": self.recipe.source,
+            "seed": self.recipe.seed,
+            "motion": describe,
+            "delay_s": self.delay,
+            "physics_step_s": traj.timestep,
+            "controller_period_s": timed.timing.period,
+            "sensors": {"q": vars(q_sensor) if q_sensor else None, "qd": vars(qd_sensor) if qd_sensor else None},
+        }
+        return Synthetic(log, self.truth, self.design, self.delay, traj, info)
+
+
+def _check_rates(recipe: Recipe, h: float, period: float | None, q_sensor: Sensor) -> None:
+    """A law or a sensor faster than the physics step cannot be simulated (each step would run it many times)."""
+    if period is not None and period < h * (1 - 1e-9):
+        raise InputError(recipe.source, "controller_period", recipe.controller_period, f"a period of at least the physics step {h:.4g} s (the law runs at most once a step)")
+    if q_sensor.rate * h > 1 + 1e-9:
+        raise InputError(recipe.source, "sensors.q.rate", recipe.sensors.q.rate, f"a rate of at most {1 / h:.4g} Hz, one reading per physics step of {h:.4g} s")
+
+
+def _check_budget(recipe: Recipe, steps: int, h: float) -> None:
+    if steps > recipe.max_steps:
+        raise InputError(
+            recipe.source, "duration", recipe.duration or "the experiment's",
+            f"a log within the budget of max_steps = {recipe.max_steps:.3g} physics steps; this one needs {steps:.3g} "
+            f"(steps of {h:.3g} s): shorten it, or raise max_steps if you mean it",
+        )  # fmt: skip
+
+
+def plan_log(recipe: Recipe) -> LogPlan:
+    """Read and check everything the recipe names, and what the log will cost, before any simulation."""
     rng = np.random.default_rng(recipe.seed)
     base = Path(recipe.source).parent
     delay = _quantity(recipe, "delay", recipe.delay, TIME, "a delay, e.g. '2 ms'")
@@ -246,45 +296,53 @@ def make_log(recipe: Recipe) -> Synthetic:
     if motion.experiment is not None:
         exp = load_experiment(base / motion.experiment)
         prepared = prepare(exp)
-        design = prepared.sides["system2"].nominal
+        side = prepared.sides["system2"]
+        design = side.nominal
         truth = true_system(recipe, design)
-        run = run_prototype(prepared, truth, Timing(None, delay, q_sensor, qd_sensor), substeps=recipe.substeps, rng=rng)
-        timed, traj = run.controller, run.trajectory
-        describe = f"experiment {exp.name} ({exp.source}), system2 side"
-    else:
-        design = load_system(base / str(recipe.system))
-        truth = true_system(recipe, design)
-        reference = multisine(recipe, design, rng)
-        exc = motion.excitation
-        assert exc is not None
-        cls = load_controller_class(exc.controller.kind, file=recipe.source, key="motion.excitation.controller.kind")
-        try:
-            gains = parse_gains(cls, _GainsView(exc.controller, recipe.source), design.n_joints)  # type: ignore[arg-type]
-        except InputError as err:  # its keys are an experiment's: name them as the recipe writes them
-            raise InputError(err.file, f"motion.excitation.{err.key}", err.value, err.expected) from None
-        model = build_model(truth)
-        h = model.opt.timestep / recipe.substeps
-        model.opt.timestep = h
+        h = side.timestep / recipe.substeps
+        _check_rates(recipe, h, None, q_sensor)
+        steps = round(side.duration / side.timestep) * recipe.substeps
+        _check_budget(recipe, steps, h)
+
+        def simulate_experiment() -> tuple[Timed, Trajectory, str]:
+            run = run_prototype(prepared, truth, Timing(None, delay, q_sensor, qd_sensor), substeps=recipe.substeps, rng=rng)
+            return run.controller, run.trajectory, f"experiment {exp.name} ({exp.source}), system2 side"
+
+        return LogPlan(recipe, design, truth, delay, steps, h, simulate_experiment)
+    design = load_system(base / str(recipe.system))
+    truth = true_system(recipe, design)
+    reference = multisine(recipe, design, rng)
+    exc = motion.excitation
+    assert exc is not None
+    cls = load_controller_class(exc.controller.kind, file=recipe.source, key="motion.excitation.controller.kind")
+    try:
+        gains = parse_gains(cls, _GainsView(exc.controller, recipe.source), design.n_joints)  # type: ignore[arg-type]
+    except InputError as err:  # its keys are an experiment's: name them as the recipe writes them
+        raise InputError(err.file, f"motion.excitation.{err.key}", err.value, err.expected) from None
+    model = build_model(truth)
+    h = model.opt.timestep / recipe.substeps
+    model.opt.timestep = h
+    period = _quantity(recipe, "controller_period", recipe.controller_period, TIME, "a period", True) if recipe.controller_period else None
+    duration = _quantity(recipe, "duration", recipe.duration, TIME, "a duration, e.g. '20 s'", True)
+    _check_rates(recipe, h, period, q_sensor)
+    steps = math.ceil(duration / h) if math.isfinite(duration / h) else recipe.max_steps + 1
+    _check_budget(recipe, steps, h)
+
+    def simulate_excitation() -> tuple[Timed, Trajectory, str]:
         inner = cls(gains, design.n_joints, build_model(design) if cls.NEEDS_MODEL else None)
-        period = _quantity(recipe, "controller_period", recipe.controller_period, TIME, "a period", True) if recipe.controller_period else None
         timed = Timed(inner, Timing(period, delay, q_sensor, qd_sensor), h, rng)
-        duration = _quantity(recipe, "duration", recipe.duration, TIME, "a duration, e.g. '20 s'", True)
         traj = simulate(
             model, timed, reference.target, reference.target(0.0).q, duration,
             log_stride=max(1, math.ceil(duration / h / 20000)), where=f"{recipe.source}: {truth.name}",
         )  # fmt: skip
-        describe = f"multi-sine excitation under {exc.controller.kind}"
-    log = replace(timed.log(recipe.source), source=recipe.source)
-    info = {
-        "recipe": recipe.source,
-        "seed": recipe.seed,
-        "motion": describe,
-        "delay_s": delay,
-        "physics_step_s": traj.timestep,
-        "controller_period_s": timed.timing.period,
-        "sensors": {"q": vars(q_sensor), "qd": vars(qd_sensor) if qd_sensor else None},
-    }
-    return Synthetic(log, truth, design, delay, traj, info)
+        return timed, traj, f"multi-sine excitation under {exc.controller.kind}"
+
+    return LogPlan(recipe, design, truth, delay, steps, h, simulate_excitation)
+
+
+def make_log(recipe: Recipe) -> Synthetic:
+    """Simulate the recipe's as-built arm and record what its sensors and controller would have logged."""
+    return plan_log(recipe).run()
 
 
 class _GainsView:

@@ -19,6 +19,7 @@ The readings and commands it records are the log (:meth:`Timed.log`).
 from __future__ import annotations
 
 import bisect
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -26,6 +27,16 @@ import numpy as np
 
 from equiv_bench.control.base import Controller, Target
 from equiv_bench.identify.logs import Channel, Log
+
+
+def _next_instant(instant: float, period: float, now: float) -> float:
+    """The first of ``instant + k period`` (k = 1, 2, ...) after ``now``: the next sample instant
+    on the same grid, found in one step however many periods ``now`` is past ``instant``."""
+    k = max(1, math.floor((now - instant) / period) + 1)
+    nxt = instant + k * period
+    while nxt <= now:  # rounding of the floor
+        nxt += period
+    return nxt
 
 
 @dataclass(frozen=True)
@@ -99,8 +110,7 @@ class Timed(Controller):
             self.q_v.append(self._q_read)
             self.qd_v.append(self._qd_read)
             period = 1.0 / qs.rate if qs.rate > 0 else self.h
-            while self._next_sensor <= t + tol:
-                self._next_sensor += period
+            self._next_sensor = _next_instant(self._next_sensor, period, t + tol)
 
     def _held_average(self, a: float, b: float) -> np.ndarray:
         """Mean of the held command over ``[a, b]``; before the first command, the first (the law
@@ -126,8 +136,7 @@ class Timed(Controller):
             self.cmd_t.append(t)
             self.cmd_u.append(u)
             self.last = {"command": u}
-            while self._next_cmd <= t + tol:
-                self._next_cmd += period
+            self._next_cmd = _next_instant(self._next_cmd, period, t + tol)
         d = self.timing.delay
         return self._held_average(t - d, t - d + self.h)
 

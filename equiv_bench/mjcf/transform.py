@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.files import check_output_file, write_text
+from equiv_bench.files import check_output_file, note_input, write_text
 from equiv_bench.mjcf.dimensions import (
     DENSITY,
     SAME_RTOL,
@@ -415,6 +415,7 @@ def load_spec(path: str | Path) -> mujoco.MjSpec:
     p = Path(path)
     if not p.is_file():
         raise InputError(p, "file", str(p), "an existing MJCF .xml file")
+    note_input(p)
     try:
         return mujoco.MjSpec.from_file(str(p))
     except ValueError as exc:

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import base64
 import json
+import math
 import re
+import sys
 from collections.abc import Iterable, Mapping
 from functools import cache
 from pathlib import Path
@@ -224,62 +226,83 @@ def write_run_page(folder: Path) -> Path:
 
 
 # ------------------------------------------------------------------ the index
-def _index_row(folder: Path, root: Path) -> dict[str, str] | None:
-    """One row of the index from a result folder's JSON (a run's report, a sweep's or sensitivity's summary)."""
+class _ForeignFolderError(ValueError):
+    """A result folder's JSON that is not what equiv-bench writes (the index skips the folder)."""
+
+
+def _text(data: dict[str, Any], key: str, default: str = "") -> str:
+    value = data.get(key, default)
+    if not isinstance(value, str):
+        raise _ForeignFolderError(f"{key} is not text")
+    return value
+
+
+def _when(data: dict[str, Any]) -> tuple[str, float]:
+    order = data.get("created_unix", 0.0)
+    if isinstance(order, bool) or not isinstance(order, (int, float)) or not math.isfinite(order):
+        raise _ForeignFolderError("created_unix is not a number")
+    return _text(data, "created")[:19].replace("T", " "), float(order)
+
+
+def _index_row(folder: Path, root: Path) -> dict[str, Any] | None:
+    """One row of the index from a result folder's JSON (a run's report, a sweep's or sensitivity's summary);
+    ``None`` for a folder without one. A JSON file that is not what equiv-bench writes is :class:`_ForeignFolderError`."""
     for name, kind in (("report.json", "run"), (DESCRIPTOR, None)):
         path = folder / name
         if not path.is_file():
             continue
         try:
             data = json.loads(path.read_text())
-        except (OSError, ValueError):
-            return None
+        except (OSError, ValueError) as exc:
+            raise _ForeignFolderError(f"{name} cannot be read ({type(exc).__name__})") from None
+        if not isinstance(data, dict):
+            raise _ForeignFolderError(f"{name} holds a {type(data).__name__}, not a mapping")
+        created, order = _when(data)
+        page = folder / PAGE
+        row = {
+            "created": created,
+            "order": order,
+            "experiment": _text(data, "experiment", folder.parent.name),
+            "href": (page if page.exists() else path).relative_to(root).as_posix(),
+            "run_id": folder.name,
+        }
         if kind == "run":
             verdict = data.get("verdict", {})
-            equivalent = bool(data.get("equivalent"))
-            motion = bool(verdict.get("motion_equivalent"))
-            figures = ", ".join(f"{c} {v['relative']:.1e}" for c, v in verdict.get("channels", {}).items())
-            text = banner(equivalent, motion)
-            return {
-                "created": str(data.get("created", ""))[:19].replace("T", " "),
-                "order": float(data.get("created_unix", 0.0)),
-                "experiment": str(data.get("experiment", folder.parent.name)),
-                "kind": "run",
-                "verdict": text["head"],
-                "css": text["css"],
-                "figures": figures,
-                "href": (folder / PAGE).relative_to(root).as_posix()
-                if (folder / PAGE).exists()
-                else (folder / name).relative_to(root).as_posix(),
-                "run_id": folder.name,
-            }
-        kind = str(data.get("kind", folder.name.split("-", 1)[0]))
-        page = folder / PAGE
-        return {
-            "css": str(data.get("css", "")),
-            **{
-                "created": str(data.get("created", ""))[:19].replace("T", " "),
-                "order": float(data.get("created_unix", 0.0)),
-                "experiment": str(data.get("experiment", folder.parent.name)),
-                "kind": kind,
-                "verdict": str(data.get("headline", "")),
-                "figures": str(data.get("figures", "")),
-                "href": (page if page.exists() else path).relative_to(root).as_posix(),
-                "run_id": folder.name,
-            },
+            channels = verdict.get("channels", {}) if isinstance(verdict, dict) else None
+            if not isinstance(channels, dict) or not all(isinstance(v, dict) and isinstance(v.get("relative"), (int, float)) for v in channels.values()):
+                raise _ForeignFolderError(f"{name} has no verdict of channels")
+            text = banner(bool(data.get("equivalent")), bool(verdict.get("motion_equivalent")))
+            figures = ", ".join(f"{c} {v['relative']:.1e}" for c, v in channels.items())
+            return row | {"kind": "run", "verdict": text["head"], "css": text["css"], "figures": figures}
+        return row | {
+            "kind": _text(data, "kind", folder.name.split("-", 1)[0]),
+            "verdict": _text(data, "headline"),
+            "css": _text(data, "css"),
+            "figures": _text(data, "figures"),
         }
     return None
 
 
 def write_index(root: Path) -> Path:
-    """``root/index.html``: every result folder under ``root`` (``root/<experiment>/<run-id>``), newest first."""
+    """``root/index.html``: every result folder under ``root`` (``root/<experiment>/<run-id>``), newest first.
+
+    The results root is shared ground: a folder whose JSON is not what equiv-bench writes (another
+    tool's, a corrupt or truncated one) is left out, named in one warning line on stderr, and never
+    fails the command that wrote its own result."""
     root = Path(root)
-    rows = []
-    for folder in root.glob("*/*"):
+    rows, skipped = [], []
+    for folder in sorted(root.glob("*/*")):
         if folder.is_dir() and not folder.name.startswith("."):
-            row = _index_row(folder, root)
+            try:
+                row = _index_row(folder, root)
+            except _ForeignFolderError as exc:
+                skipped.append(f"{folder} ({exc})")
+                continue
             if row is not None:
                 rows.append(row)
+    if skipped:
+        shown = "; ".join(skipped[:3]) + (f"; and {len(skipped) - 3} more" if len(skipped) > 3 else "")
+        print(f"equiv-bench: warning: {root / INDEX} leaves out {len(skipped)} folder{'s' * (len(skipped) > 1)} it cannot read: {shown}", file=sys.stderr)
     rows.sort(key=lambda r: (r["order"], r["created"], r["run_id"]), reverse=True)
     from equiv_bench import __version__
 

@@ -18,6 +18,7 @@ from typing import Any
 import yaml
 
 from equiv_bench.errors import InputError
+from equiv_bench.files import note_input
 
 #: Largest input file, in bytes.
 MAX_BYTES = 1_000_000
@@ -130,6 +131,7 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
         loader.dispose()
     if not isinstance(data, dict):
         raise InputError(p, "<top level>", type(data).__name__, "a mapping of keys to values")
+    note_input(p)
     return data
 
 
