@@ -44,6 +44,21 @@ def _expect(value: Any, kind: type | tuple[type, ...], key: str, what: str, *, o
         raise InputError("<argument>", key, value if isinstance(value, (str, int, float)) else type(value).__name__, what)
 
 
+def _number(value: Any, key: str, *, integer: bool = False, least: float | None = None, positive: bool = False, optional: bool = True) -> None:
+    """An :class:`InputError` naming the argument unless ``value`` is a finite real number (a whole
+    one with ``integer``), ``> 0`` with ``positive``, ``>= least``; ``None`` passes when ``optional``.
+    Checked before any work: ``tolerance=math.nan`` made every comparison false, so a negative
+    control passed on an equivalent pair, and ``tolerance="x"`` was a TypeError after the whole run."""
+    if value is None and optional:
+        return
+    kind = "a whole number" if integer else "a finite number"
+    bounds = " > 0" if positive else (f" >= {least:g}" if least is not None else "")
+    ok = not isinstance(value, bool) and isinstance(value, (int, np.integer) if integer else (int, float, np.integer, np.floating))
+    ok = ok and bool(np.isfinite(value)) and (not positive or value > 0) and (least is None or value >= least)
+    if not ok:
+        raise InputError("<argument>", key, value if isinstance(value, (str, int, float)) else type(value).__name__, kind + bounds)
+
+
 def make_system(
     kind: str,
     name: str,
@@ -297,6 +312,7 @@ def assert_equivalent(experiment_or_result: ExperimentLike | Result | RunResult,
     """For a test suite: run (if need be) and raise ``AssertionError`` with the verdict's
     explanation unless the two systems are equivalent (the run's verdict on every channel; with
     ``tolerance``, every channel's relative error within that instead). Returns the result."""
+    _number(tolerance, "tolerance", positive=True)
     result = _result_of(experiment_or_result)
     if not _equivalent(result, tolerance):
         note = "" if tolerance is None else f"\n  (asked: every channel within {tolerance:g} of its scale)"
@@ -306,6 +322,7 @@ def assert_equivalent(experiment_or_result: ExperimentLike | Result | RunResult,
 
 def assert_not_equivalent(experiment_or_result: ExperimentLike | Result | RunResult, *, tolerance: float | None = None) -> Result:
     """The negative control of :func:`assert_equivalent`: raise unless the verdict is NOT equivalent."""
+    _number(tolerance, "tolerance", positive=True)
     result = _result_of(experiment_or_result)
     if _equivalent(result, tolerance):
         raise AssertionError(result.explanation + "\n  (expected NOT equivalent)")
@@ -356,11 +373,14 @@ def sweep(
     experiment: ExperimentLike, *, samples: int | None = None, seed: int | None = None, executor: str = "local", progress: bool = False
 ) -> Sweep:
     """Monte Carlo over the experiment's ``tolerances`` section (``equiv-bench sweep``)."""
+    from equiv_bench.tolerances.executors import EXECUTOR_KINDS
     from equiv_bench.tolerances.sweep import sweep as run_sweep
 
-    for key, value, least in (("samples", samples, 1), ("seed", seed, 0)):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < least):
-            raise InputError("<argument>", key, value, f"a whole number >= {least}")
+    _number(samples, "samples", integer=True, least=1)
+    _number(seed, "seed", integer=True, least=0)
+    if executor not in EXECUTOR_KINDS:
+        raise InputError("<argument>", "executor", executor if isinstance(executor, str) else type(executor).__name__, f"one of {', '.join(EXECUTOR_KINDS)}")
+    _expect(progress, bool, "progress", "True or False")
     return Sweep(run_sweep(as_experiment(experiment), samples=samples, seed=seed, executor=executor, progress=progress))
 
 
@@ -386,6 +406,12 @@ def scale_mjcf(
 
     from equiv_bench.mjcf import parse_gravity, scale_file
 
+    for key, value in (("length", length), ("mass", mass), ("time", time)):
+        _number(value, key, positive=True)
+    if not isinstance(gravity, str):
+        _number(gravity, "gravity", positive=True)
+    _expect(source, (str, Path), "source", "the MJCF file to scale (a str or a pathlib.Path)")
+    _expect(output, (str, Path), "output", "the MJCF file to write (a str or a pathlib.Path)")
     g = parse_gravity(gravity, key="gravity") if isinstance(gravity, str) else gravity
     with warnings.catch_warnings():  # MuJoCo's compiler warnings on user models are not ours to print
         warnings.simplefilter("ignore")
@@ -401,6 +427,10 @@ def check_mjcf(model1: str | Path, model2: str | Path, *, steps: int = 1000, ran
     from equiv_bench.mjcf import check_scaled, factors_between, load_spec, spec_actuator_units
     from equiv_bench.mjcf import random_controls as draw_controls
 
+    _number(random_controls, "random_controls", integer=True, least=0)
+    _number(tol, "tol", positive=True, optional=False)
+    for key, value in (("model1", model1), ("model2", model2)):
+        _expect(value, (str, Path), key, "an MJCF file (a str or a pathlib.Path)")
     spec1, spec2 = load_spec(model1), load_spec(model2)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 import subprocess
 import sys
@@ -269,6 +270,31 @@ def test_each_experiment_gets_its_own_laws_module(tmp_path: Path) -> None:
 )
 def test_wrong_python_types_are_input_errors_naming_the_argument(call: Callable[[], object], key: str) -> None:
     """They were TypeError, AttributeError or IndexError from deep inside pathlib, numpy or the loaders."""
+    with pytest.raises(eb.InputError, match=rf": {re.escape(key)}: got "):
+        call()
+
+
+@pytest.mark.parametrize("tolerance", [math.nan, math.inf, -1.0, 0.0, "x", True, [1e-9]])
+@pytest.mark.parametrize("check", ["assert_equivalent", "assert_not_equivalent"])
+def test_a_tolerance_that_is_no_number_is_refused_before_the_run(monkeypatch: pytest.MonkeyPatch, check: str, tolerance: object) -> None:
+    """tolerance=nan made every comparison false: assert_not_equivalent returned normally on an
+    equivalent pair (a negative control that passes); 'x' was a TypeError after the whole run."""
+    monkeypatch.setattr("equiv_bench.api.run", lambda *a, **k: pytest.fail("the run started before the argument was checked"))
+    with pytest.raises(eb.InputError, match=r": tolerance: got .*expected a finite number > 0"):
+        getattr(eb, check)(EXPERIMENTS / "rigid_arm_sliding_mode.yaml", tolerance=tolerance)
+
+
+@pytest.mark.parametrize(
+    ("call", "key"),
+    [
+        (lambda: eb.sweep(EXPERIMENTS / "rigid_arm_pd_tolerances.yaml", executor="threads"), "executor"),
+        (lambda: eb.scale_mjcf(ROOT / "models" / "arm6.xml", "x.xml", length=math.nan, mass=2, time=1), "length"),
+        (lambda: eb.scale_mjcf(ROOT / "models" / "arm6.xml", "x.xml", gravity=math.inf, mass=2, time=1), "gravity"),
+        (lambda: eb.check_mjcf(ROOT / "models" / "arm6.xml", ROOT / "models" / "arm6.xml", tol=math.nan), "tol"),
+        (lambda: eb.check_mjcf(ROOT / "models" / "arm6.xml", ROOT / "models" / "arm6.xml", random_controls=1.5), "random_controls"),
+    ],
+)
+def test_the_api_checks_numbers_before_the_work(call: Callable[[], object], key: str) -> None:
     with pytest.raises(eb.InputError, match=rf": {re.escape(key)}: got "):
         call()
 
