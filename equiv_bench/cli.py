@@ -138,7 +138,7 @@ def _import_mujoco() -> str | None:
     try:
         # Importing mujoco starts a child process (GLFW's library probe, when MUJOCO_GL is unset):
         # Ctrl-C must not cut it, nor a signal orphan it halfway (its BrokenPipeError traceback).
-        with warnings.catch_warnings(), signals.blocked(), signals.ignored_by_children():  # GLFW warns (to stderr) before the failure reported below
+        with warnings.catch_warnings(), signals.blocked():  # GLFW warns (to stderr) before the failure reported below
             warnings.simplefilter("ignore")
             import mujoco  # noqa: F401
     except OSError as exc:  # a file that cannot be read: say which (not the OpenGL backend)

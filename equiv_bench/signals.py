@@ -7,15 +7,15 @@ removal, or a zip member opened by :mod:`zipfile` (an exception there leaves the
 to close, and its ``ValueError`` would replace the signal). :func:`held` defers the exception to
 the end of such a step. Outside the CLI (no handler installed) it changes nothing.
 
-:func:`blocked` defers a signal in the kernel (the thread's signal mask), for steps inside
-which a signal must not land at all; :func:`ignored_by_children` is for steps that start other
-processes: a child started inside it ignores SIGINT from its first instruction (a disposition of
-SIG_IGN survives fork and exec, and Python then installs no KeyboardInterrupt handler), so
-Ctrl-C, which the whole process group receives and only the parent answers, cannot cut it in its
-interpreter start-up or imports (a ``Fatal Python error`` or a ``KeyboardInterrupt`` traceback
-from a child, seen under load: MuJoCo's GLFW probe as ``mujoco`` is imported, a process pool's
-forkserver, a dask cluster's processes). The parent takes a signal that arrives meanwhile when
-the step ends.
+:func:`blocked` goes further, for steps that start other processes: the signals are blocked
+in this thread's signal mask, which a child inherits through fork and exec (and threads started
+inside, through ``pthread_create``). A child started inside with SIGINT blocked never answers
+Ctrl-C, which the whole process group receives and only the parent answers, so Ctrl-C cannot cut
+it in its interpreter start-up or imports (a ``Fatal Python error`` or a ``KeyboardInterrupt``
+traceback from a child, seen under load: MuJoCo's GLFW probe as ``mujoco`` is imported, a process
+pool's forkserver, a dask cluster's processes); the parent takes the signal when the step ends.
+(The mask, not a SIG_IGN disposition: an ignored signal is discarded if it reaches one of the
+process's other threads, such as a BLAS worker, and the parent would never stop.)
 """
 
 from __future__ import annotations
@@ -55,8 +55,11 @@ STOP_SIGNALS: frozenset[signal.Signals] = frozenset({signal.SIGINT, signal.SIGTE
 
 @contextmanager
 def blocked(signals: frozenset[signal.Signals] = STOP_SIGNALS) -> Iterator[None]:
-    """Run the block with ``signals`` blocked in this thread's signal mask (and that of threads it
-    starts); one that arrives inside it is taken when it ends."""
+    """Run the block with ``signals`` blocked in this thread's signal mask (inherited by the threads
+    and processes it starts); one that arrives inside it is taken when it ends.
+
+    ``multiprocessing.resource_tracker.ensure_running`` unblocks SIGINT and SIGTERM in its caller
+    when it starts the tracker: start it before the block (:func:`start_resource_tracker`)."""
     previous = signal.pthread_sigmask(signal.SIG_BLOCK, signals)
     try:
         yield
@@ -64,31 +67,9 @@ def blocked(signals: frozenset[signal.Signals] = STOP_SIGNALS) -> Iterator[None]
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
-@contextmanager
-def ignored_by_children() -> Iterator[None]:
-    """Processes started inside the block ignore SIGINT for their whole life; this process takes a
-    SIGINT that arrives meanwhile when the block ends.
+def start_resource_tracker() -> None:
+    """Start multiprocessing's resource tracker now, outside any :func:`blocked` step (it blocks and
+    then unblocks the stop signals in its caller while it starts, which would undo the block)."""
+    from multiprocessing import resource_tracker
 
-    SIGINT is blocked here first, so one that arrives while its disposition is SIG_IGN stays
-    pending (Linux never discards a blocked signal) instead of being lost; one already pending is
-    taken before anything starts (setting SIG_IGN would discard it). Threads started inside
-    inherit the block, so the signal cannot be taken, and dropped, by one of them. Outside the
-    main thread (where the disposition cannot be changed) the block runs as it is.
-    """
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        if signal.SIGINT in signal.sigpending():
-            signal.pthread_sigmask(signal.SIG_SETMASK, previous)  # take it now: its handler runs here
-            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
-        try:
-            yield
-        finally:
-            signal.signal(signal.SIGINT, handler)
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+    resource_tracker.ensure_running()

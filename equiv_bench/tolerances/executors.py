@@ -31,6 +31,7 @@ Kinds (``--executor``):
 
 from __future__ import annotations
 
+import contextlib
 import math
 import multiprocessing
 import os
@@ -39,7 +40,7 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
-from multiprocessing import forkserver, resource_tracker
+from multiprocessing import forkserver
 from typing import Any
 
 from equiv_bench import signals
@@ -101,16 +102,16 @@ def _ignore_interrupts() -> None:
 def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
     """A process pool whose workers fork from a clean server process (no threads inherited).
 
-    The server process and the pool's resource tracker start here, so they and every worker forked
-    from the server ignore Ctrl-C from their first instruction, their interpreter start-up and
-    imports included (:func:`equiv_bench.signals.ignored_by_children`; the initializer alone left
-    a window in which the server, still importing, printed a KeyboardInterrupt traceback)."""
+    The server process starts here with SIGINT blocked (:func:`equiv_bench.signals.blocked`), so it
+    and every worker forked from it never answer Ctrl-C, from their first instruction on: their
+    interpreter start-up and imports included (the initializer alone left a window in which the
+    server, still importing its preload, printed a KeyboardInterrupt traceback)."""
     ctx = multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(["equiv_bench.tolerances.runs"])
-    with signals.ignored_by_children():
+    signals.start_resource_tracker()
+    with signals.blocked(frozenset({signal.SIGINT})):
         pool = ProcessPoolExecutor(max_workers=workers or cpu_count(), mp_context=ctx, initializer=_ignore_interrupts)
         forkserver.ensure_running()
-        resource_tracker.ensure_running()
     return pool
 
 
@@ -167,7 +168,8 @@ def local_dask(workers: int | None = None) -> Iterator[Any]:
     distributed = _distributed()
     cluster = client = None
     try:
-        with signals.held(), signals.ignored_by_children():  # its processes ignore Ctrl-C from their start
+        signals.start_resource_tracker()
+        with signals.held(), signals.blocked(frozenset({signal.SIGINT})):  # its processes never answer Ctrl-C, from their start
             cluster = distributed.LocalCluster(
                 n_workers=workers or cpu_count(), threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=50
             )
@@ -178,10 +180,12 @@ def local_dask(workers: int | None = None) -> Iterator[Any]:
             process = getattr(getattr(nanny, "process", None), "process", None)  # the worker's multiprocessing process
             if process is not None and process.is_alive():
                 process.kill()
-        if client is not None:
-            client.close(timeout=1)
-        if cluster is not None:
-            cluster.close(timeout=1)
+        # Closing after the kill is best effort: under load it can time out, and that must not
+        # replace the error or signal being raised (a TimeoutError traceback instead of exit 143).
+        for closable in (client, cluster):
+            if closable is not None:
+                with contextlib.suppress(Exception):
+                    closable.close(timeout=1)
         raise
     else:
         client.close()
