@@ -249,15 +249,21 @@ def write_text(path: str | Path, text: str) -> Path:
     return Path(path)
 
 
+def check_results_folder(results_root: str | Path, name: str) -> Path:
+    """``results_root/name``, checked before the work: ``name`` is one folder name (a system's name
+    with ``/`` would leave the root) and the folder can take new files."""
+    if Path(name).name != name or name in {"", ".", ".."}:  # it would leave results_root
+        raise OutputError(f"{name!r}: cannot name a folder inside {results_root} (a name without '/', not '.' or '..')")
+    return check_output_dir(Path(results_root) / name)
+
+
 def new_run_dir(results_root: Path, experiment: str, prefix: str = "") -> tuple[Path, Path]:
     """``(temporary dir, final dir)`` for a new run under ``results_root/experiment``; the final
     name is never reused (an earlier result is never overwritten). ``prefix`` starts the run id
     (``sensitivity-``, ``sweep-``)."""
     from equiv_bench.errors import OutputExistsError
 
-    if Path(experiment).name != experiment or experiment in {"", ".", ".."}:  # it would leave results_root
-        raise OutputError(f"{experiment!r}: cannot name a folder inside {results_root} (a name without '/', not '.' or '..')")
-    parent = check_output_dir(Path(results_root) / experiment)
+    parent = check_results_folder(results_root, experiment)
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
 from equiv_bench.commands.arguments import seed
 from equiv_bench.errors import InputError
-from equiv_bench.files import check_distinct_outputs, check_output_dir, check_output_file, json_line, staged_files
+from equiv_bench.files import check_distinct_outputs, check_output_dir, check_output_file, check_results_folder, json_line, staged_files
 from equiv_bench.progress import progress_bar
 
 
@@ -28,6 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--experiment", type=Path, help="an experiment whose system 1 is the flight arm: pi groups against it, ranked by effect, and the compensation check")
     p.add_argument("--timestep", metavar="SECONDS", type=float, help="the identification model's step (default: the design model's)")
     p.add_argument("--window", metavar="TAU", type=float, default=2.0, help="window length in nondimensional time (default 2: 2 / Omega seconds)")
+    p.add_argument("--max-seconds", metavar="S", type=float, help="wall-time budget of the fit (default 1800 s): past it, one line and no result")
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -103,6 +105,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         raise InputError(args.system, "<file>", str(args.system), "a rigid_arm system file (YAML); identifying an MJCF design is not supported yet")
     design = load_system(args.system)
     root = check_output_dir(args.results, what="results folder (--results)")
+    check_results_folder(root, design.name)  # where the identification goes, before the fit
     if args.timestep is not None and not args.timestep > 0:
         raise InputError("<argument>", "--timestep", args.timestep, "a positive step in seconds")
     if not args.window > 0:
@@ -111,7 +114,9 @@ def cmd_identify(args: argparse.Namespace) -> int:
     unknowns = parse_free(args.free, design, logs)
     exp = load_experiment(args.experiment) if args.experiment else None
     with progress_bar(None, "identify", not args.no_progress, unit="iteration") as bar:
-        ident = identify(design, logs, unknowns, timestep=args.timestep, window=args.window / design.value("Omega"), progress=bar.update)
+        say = (lambda line: bar.write(line, file=sys.stderr)) if not args.no_progress else None
+        ident = identify(design, logs, unknowns, timestep=args.timestep, window=args.window / design.value("Omega"), progress=bar.update,
+                         max_seconds=args.max_seconds, say=say)  # fmt: skip
     flight = _flight(exp, ident, not args.no_progress) if exp is not None else None
     folder = write_identification(ident, root, flight)
     if args.json:

@@ -168,7 +168,43 @@ class Identification:
 
 
 # ------------------------------------------------------------------ solving
-def _solve(problem: Problem, x0: np.ndarray, free: np.ndarray, trace: dict[str, list[Any]], progress: Any = None) -> tuple[np.ndarray, int]:
+#: Default wall-time budget of one identification (s): ``--max-seconds``.
+MAX_SECONDS = 1800.0
+
+
+@dataclass
+class WallBudget:
+    """The wall time an identification may take; checked at every iteration of the fit."""
+
+    seconds: float
+    start: float = field(default_factory=time.perf_counter)
+
+    def check(self) -> None:
+        elapsed = time.perf_counter() - self.start
+        if elapsed > self.seconds:
+            raise InputError(
+                "<argument>", "--max-seconds", self.seconds,
+                f"a fit that ends within it: stopped after {elapsed:.0f} s, not converged (a log of another arm or design, "
+                "or too many windows: --window longer, a shorter log; or raise --max-seconds if you mean it)",
+            )  # fmt: skip
+
+    def estimate(self, problem: Problem, free: int) -> str:
+        """One line: the measured cost of a Jacobian and what the fit may take at most, against the budget."""
+        t0 = time.perf_counter()
+        x = problem.start_vector()
+        problem.jacobian(x, problem.residual(x))
+        per = time.perf_counter() - t0
+        worst = per * MAX_ITERATIONS * max(free, 1)
+        if per * 3 > self.seconds:  # not even three iterations fit
+            raise InputError("<argument>", "--max-seconds", self.seconds, f"at least {per * 3:.0f} s: one iteration of this fit takes {per:.1f} s "
+                             f"({problem.W} windows, {free} unknowns)")  # fmt: skip
+        return (f"identify: {problem.W} windows, {free} unknowns; an iteration takes {per:.2g} s, at most {MAX_ITERATIONS} per fit "
+                f"(at worst about {worst:.0f} s with every refit; budget --max-seconds {self.seconds:g})")  # fmt: skip
+
+
+def _solve(
+    problem: Problem, x0: np.ndarray, free: np.ndarray, trace: dict[str, list[Any]], progress: Any = None, budget: WallBudget | None = None
+) -> tuple[np.ndarray, int]:
     """Least squares over the ``free`` entries of the vector (the others fixed at ``x0``)."""
     scale = problem.scale_vector()[free]
     lo, hi = (b[free] for b in problem.bounds())
@@ -196,6 +232,8 @@ def _solve(problem: Problem, x0: np.ndarray, free: np.ndarray, trace: dict[str, 
         trace.setdefault("candidate", []).append(np.asarray(logs[-1].candidate).ravel()[: int(np.sum(free[: problem.P]))].copy())
         if progress is not None:
             progress(1)
+        if budget is not None:
+            budget.check()
 
     z0 = np.clip(x0[free], lo + 1e-12 * (hi - lo), hi - 1e-12 * (hi - lo))
     z, log = mujoco.minimize.least_squares(
@@ -309,8 +347,13 @@ def identify(
     window: float | None = None,
     threads: int | None = None,
     progress: Any = None,
+    max_seconds: float | None = None,
+    say: Any = None,
 ) -> Identification:
-    """Identify ``unknowns`` of ``design`` from ``logs`` (see the module docstring); ``progress(1)`` per iteration."""
+    """Identify ``unknowns`` of ``design`` from ``logs`` (see the module docstring); ``progress(1)`` per iteration.
+
+    The fit stops with an :class:`InputError` past ``max_seconds`` of wall time (default
+    :data:`MAX_SECONDS`); ``say(line)`` gets the up-front estimate of what it costs."""
     from equiv_bench.models import build_model
 
     start_time = time.perf_counter()
@@ -324,14 +367,21 @@ def identify(
         )  # fmt: skip
     if not w > 2 * h:
         raise InputError("<argument>", "--window", w * design.value("Omega"), f"a window of several steps ({h:g} s each)")
+    max_seconds = MAX_SECONDS if max_seconds is None else max_seconds
+    if not (max_seconds > 0 and math.isfinite(max_seconds)):
+        raise InputError("<argument>", "--max-seconds", max_seconds, "a positive number of seconds")
+    budget = WallBudget(max_seconds, start_time)
     problem = Problem(design, logs, unknowns, timestep=h, window=w, threads=threads)
     try:
-        return _identify(problem, design, start_time, progress)
+        line = budget.estimate(problem, len(unknowns))
+        if say is not None:
+            say(line)
+        return _identify(problem, design, start_time, progress, budget)
     finally:
         problem.close()
 
 
-def _identify(problem: Problem, design: System, start_time: float, progress: Any) -> Identification:
+def _identify(problem: Problem, design: System, start_time: float, progress: Any, budget: WallBudget | None = None) -> Identification:
     P = problem.P
     x = problem.start_vector()
     x_design = x.copy()
@@ -341,7 +391,7 @@ def _identify(problem: Problem, design: System, start_time: float, progress: Any
     partners: dict[str, list[str]] = {}
     held = _structural(problem, x, free, partners)
     while True:
-        x, its = _solve(problem, x, free, trace, progress)
+        x, its = _solve(problem, x, free, trace, progress, budget)
         iterations += its
         fits += 1
         r = problem.residual(x)

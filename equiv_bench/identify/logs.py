@@ -200,7 +200,7 @@ def _read_csv(file: Path, body: list[tuple[int, str]], header: list[str], commen
             continue
         want = list(range(1, max(n, 1) + 1))
         if present != want:
-            missing = next((f"{sig}{j}" for j in want if j not in present), f"{sig}{max(present)}")
+            missing = next((f"{sig}{j}" for j in want if j not in present), None) or f"{sig}{max(present)}"  # else an index beyond the angles'
             if missing in names:  # an index beyond the angles'
                 raise InputError(file, f"column {missing}", None, f"{sig}1 .. {sig}{n}, one per joint as q1 .. q{n}")
             unit = SIGNALS[sig][2]

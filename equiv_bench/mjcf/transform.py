@@ -417,9 +417,19 @@ def load_spec(path: str | Path) -> mujoco.MjSpec:
         raise InputError(p, "file", str(p), "an existing MJCF .xml file")
     note_input(p)
     try:
-        return mujoco.MjSpec.from_file(str(p))
+        spec = mujoco.MjSpec.from_file(str(p))
     except ValueError as exc:
         raise InputError(p, "model", " ".join(str(exc).split()), "an MJCF model MuJoCo can parse") from None
+    # MuJoCo's own reason when the model does not compile. Compiled from a second parse: a copy of
+    # the spec (what the stages compile) silently drops an actuator whose joint does not exist, so
+    # its error showed only later as "no actuator on that joint".
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            mujoco.MjSpec.from_file(str(p)).compile()
+        except ValueError as exc:
+            raise InputError(p, "model", " ".join(str(exc).split()), "an MJCF model MuJoCo compiles") from None
+    return spec
 
 
 def model_gravity(spec: mujoco.MjSpec) -> float:

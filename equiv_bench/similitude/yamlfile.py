@@ -6,7 +6,9 @@ PyYAML's safe loader, with four bounds a config file never needs to exceed:
   lines, never "the last one wins" (a merge key ``<<`` may still be overridden, as YAML says);
 - at most :data:`MAX_BYTES` of text and :data:`MAX_ALIASES` aliases;
 - at most :data:`MAX_NODES` nodes once aliases are expanded, so an alias bomb ("billion laughs")
-  is refused when loaded instead of hanging whatever walks the data afterwards.
+  is refused when loaded instead of hanging whatever walks the data afterwards;
+- lists and mappings nested at most :data:`MAX_DEPTH` deep (100,000 nested ``[`` was a
+  3,000-line RecursionError from the parser).
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ MAX_BYTES = 1_000_000
 MAX_ALIASES = 100
 #: Most nodes (scalars, lists, mappings) with every alias expanded.
 MAX_NODES = 100_000
+#: Deepest nesting of lists and mappings (the deepest a shipped file goes is 5).
+MAX_DEPTH = 50
 
 
 class _RefusedError(Exception):
@@ -42,6 +46,7 @@ class StrictLoader(yaml.SafeLoader):
     def __init__(self, stream: str) -> None:
         super().__init__(stream)
         self.aliases = 0
+        self.depth = 0
 
     def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node:  # type: ignore[override]
         if self.check_event(yaml.AliasEvent):
@@ -49,7 +54,14 @@ class StrictLoader(yaml.SafeLoader):
             if self.aliases > MAX_ALIASES:
                 mark = self.peek_event().start_mark
                 raise _RefusedError(f"line {mark.line + 1}", f"{self.aliases} aliases", f"at most {MAX_ALIASES} aliases (*name) in one file")
-        return super().compose_node(parent, index)
+        self.depth += 1
+        try:
+            if self.depth > MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise _RefusedError(f"line {mark.line + 1}", f"lists or mappings nested over {MAX_DEPTH} deep", f"at most {MAX_DEPTH} levels of nesting")
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         seen: dict[Any, int] = {}

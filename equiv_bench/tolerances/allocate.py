@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,7 +41,8 @@ import numpy as np
 
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import Experiment
-from equiv_bench.experiment.runner import prepare
+from equiv_bench.experiment.runner import prepare, run
+from equiv_bench.progress import progress_bar
 from equiv_bench.tolerances.metric import CONFIDENCE, budget_of, clopper_pearson
 from equiv_bench.tolerances.runs import reference_of
 from equiv_bench.tolerances.sensitivity import sensitivity
@@ -239,13 +241,16 @@ def surrogate(
 
 
 def greedy(
-    model: Surrogate, widths0: np.ndarray, costs: np.ndarray, budget: float, target: float, source: str
+    model: Surrogate, widths0: np.ndarray, costs: np.ndarray, budget: float, target: float, source: str,
+    progress: Callable[[int], object] | None = None,
 ) -> tuple[np.ndarray, float, list[dict[str, Any]]]:
     """Tighten the best yield per cost (ties: most sensitive) until the predicted yield reaches ``target``; loosen back what is not needed."""
     w = widths0.copy()
     y = model.yield_of(w, budget)
     steps: list[dict[str, Any]] = [{"start": "the file's widths", "predicted_yield": y}]
     while y < target:
+        if progress is not None:
+            progress(1)
         if len(steps) > MAX_STEPS:
             raise InputError(source, "--yield", target, f"a yield reachable by tightening (predicted {y:.3f} after {MAX_STEPS} steps)")
         gains = []
@@ -303,6 +308,13 @@ def allocate(
         b = exp.tolerances.budget
     else:
         b = budget_of(exp, reference_of(prepared, exp.tolerances.system))
+    nominal = run(exp, prepared=prepared).comparison.errors["q"].max_abs  # the pair with no manufacturing error at all
+    if nominal > b:
+        raise InputError(
+            "<argument>" if budget is not None else exp.source, "--budget" if budget is not None else "tolerances.budget", b,
+            f"a budget above the nominal pair's own deviation {nominal:.3g} rad (with every tolerance at 0 it is not met: "
+            "no allocation can reach any yield)",
+        )  # fmt: skip
     exp_b = exp.model_copy(update={"tolerances": exp.tolerances.model_copy(update={"budget": b})})
     params = tolerance_specs(exp_b, prepared.sides[exp.tolerances.system].plant)
     costs = _costs(exp_b, params)
@@ -311,7 +323,8 @@ def allocate(
         zero = params[int(np.argmax(widths0 <= 0))].name
         raise InputError(exp.source, f"tolerances.parameters.{zero}", 0, "a width > 0 to allocate from")
     model, runs = surrogate(exp_b, params, executor=executor, scheduler=scheduler, progress=progress)
-    widths, predicted, steps = greedy(model, widths0, costs, b, target, exp.source)
+    with progress_bar(None, "allocating", progress, unit="step") as bar:
+        widths, predicted, steps = greedy(model, widths0, costs, b, target, exp.source, progress=bar.update)
     for step in steps:  # parameters by name in the record
         for key in ("tighten", "loosen"):
             if key in step:
