@@ -53,9 +53,10 @@ sys.path.insert(0, str(ROOT))
 from equiv_bench.experiment.batched import simulate_batch  # noqa: E402
 from equiv_bench.experiment.files import load_experiment  # noqa: E402
 from equiv_bench.experiment.runner import Prepared, make_controller, plant_model, prepare  # noqa: E402
+from equiv_bench.tolerances.draws import as_built, draw_values, tolerance_specs  # noqa: E402
 from equiv_bench.tolerances.executors import cpu_count  # noqa: E402
 from equiv_bench.tolerances.runs import NATIVE, RunContext, batch_model, compensates, native_pd_model, run_path  # noqa: E402
-from equiv_bench.tolerances.sweep import as_built, draw_values, sweep, tolerance_specs  # noqa: E402
+from equiv_bench.tolerances.sweep import sweep  # noqa: E402
 
 EXPERIMENTS = ROOT / "experiments"
 _VEL = mujoco.mjtStage.mjSTAGE_VEL

@@ -18,8 +18,8 @@ from equiv_bench.experiment.batched import simulate_batch
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.experiment.runner import Prepared, prepare
 from equiv_bench.similitude.system import System
+from equiv_bench.tolerances.draws import as_built
 from equiv_bench.tolerances.runs import BATCH, LOOP, Chunk, RunContext, batch_model, run_chunk, run_path
-from equiv_bench.tolerances.sweep import as_built
 
 #: Largest difference accepted between the batch and the loop, relative to the channel's largest
 #: nondimensional value (at least 1): rounding (1e-16 to 1e-15 seen).

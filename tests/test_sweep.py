@@ -18,8 +18,9 @@ from equiv_bench.experiment.files import Experiment, load_experiment
 from equiv_bench.experiment.runner import load_side, prepare
 from equiv_bench.models import build_spec, build_xml
 from equiv_bench.similitude.system import System
+from equiv_bench.tolerances.draws import as_built, draw_values, tolerance_specs
 from equiv_bench.tolerances.runs import BATCH, LOOP, NATIVE, Chunk, RunContext, run_chunk, run_path
-from equiv_bench.tolerances.sweep import as_built, draw_values, sweep, tolerance_specs
+from equiv_bench.tolerances.sweep import sweep
 
 TOLERANCES = {
     "system": "system2",

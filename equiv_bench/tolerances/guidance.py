@@ -2,7 +2,7 @@
 
 From the sweep's own samples: the deviation against each parameter's drawn value (a scatter per
 parameter). From the first-order model of the deviation that ``allocate`` uses
-(:func:`equiv_bench.tolerances.allocate.surrogate`: the Sec. IV.A sensitivity of the
+(:func:`equiv_bench.tolerances.surrogate.surrogate`: the Sec. IV.A sensitivity of the
 trajectory to each parameter, one batch of runs, ``dev(e) = max_tau |d0 + sum_j A_j e_j|``):
 
 - **explained**: how much yield the parameter costs: the model's yield with that parameter held
@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from equiv_bench.tolerances.surrogate import surrogate
 from equiv_bench.tolerances.sweep import SweepResult
 
 #: Bisection steps for the width a parameter alone needs (a relative precision of 2^-30).
@@ -91,8 +92,6 @@ def _needed(model: Any, widths: np.ndarray, j: int, budget: float, target: float
 
 def guidance(result: SweepResult, target: float = 0.95, *, executor: str | Any = "local", progress: bool = False) -> Guidance:
     """Rank the sweep's parameters by the yield they cost and find the width each alone would need for ``target``."""
-    from equiv_bench.tolerances.allocate import surrogate
-
     params = result.parameters
     model, runs = surrogate(result.experiment, params, executor=executor, scheduler=None, progress=progress)
     widths = np.array([p.width for p in params], dtype=float)
@@ -112,36 +111,3 @@ def guidance(result: SweepResult, target: float = 0.95, *, executor: str | Any =
         )
     rows.sort(key=lambda g: -g.explained)
     return Guidance(target, budget, base, result.yield_fraction, rows, runs)
-
-
-def write_scatter(result: SweepResult, path: Any) -> Any:
-    """The deviation of every sample against each toleranced parameter's drawn value, with the budget (SVG)."""
-    import matplotlib
-    from matplotlib.backends.backend_svg import FigureCanvasSVG
-    from matplotlib.figure import Figure
-
-    params = result.parameters
-    cols = min(4, len(params))
-    rows = -(-len(params) // cols)
-    with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": "equiv-bench"}):
-        fig = Figure(figsize=(3.2 * cols, 2.6 * rows))
-        axes = fig.subplots(rows, cols, squeeze=False)
-        ok = result.within
-        for k, p in enumerate(params):
-            ax = axes[k // cols, k % cols]
-            x = result.values[:, k]
-            ax.scatter(x[ok], result.deviation[ok], s=6, color="#4c72b0", label="within budget")
-            ax.scatter(x[~ok], result.deviation[~ok], s=6, color="#c44e52", label="outside")
-            ax.axhline(result.budget, color="0.3", ls=":", lw=1)
-            ax.set_title(f"{p.name} [{p.unit}]" if p.unit else p.name, fontsize=9)
-            ax.tick_params(labelsize=7)
-            ax.set_yscale("log")
-            ax.grid(alpha=0.3)
-        for k in range(len(params), rows * cols):
-            axes[k // cols, k % cols].set_visible(False)
-        axes[0, 0].legend(fontsize=6)
-        fig.supylabel("max joint-angle deviation (rad)", fontsize=9)
-        fig.suptitle(f"{result.experiment.name}: deviation of each sampled arm against each drawn parameter (budget dotted)", fontsize=10)
-        fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.88, hspace=0.55, wspace=0.35)
-        FigureCanvasSVG(fig).print_svg(path, metadata={"Date": None})
-    return path

@@ -32,10 +32,10 @@ from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import Experiment
 from equiv_bench.experiment.runner import Prepared, prepare
 from equiv_bench.progress import progress_bar
+from equiv_bench.tolerances.draws import ParameterTolerance, check_physical, sampled_runs, tolerance_specs
 from equiv_bench.tolerances.executors import open_executor
 from equiv_bench.tolerances.metric import budget_of
 from equiv_bench.tolerances.runs import run_plants
-from equiv_bench.tolerances.sweep import ParameterTolerance, check_physical, sampled_runs, tolerance_specs
 
 CONFIDENCE = 0.95
 

@@ -36,153 +36,22 @@ from __future__ import annotations
 import csv
 import math
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.experiment.files import Experiment, ToleranceSpec
-from equiv_bench.experiment.runner import Prepared, prepare
+from equiv_bench.experiment.files import Experiment
+from equiv_bench.experiment.runner import prepare
 from equiv_bench.progress import progress_bar
-from equiv_bench.similitude.parameters import find_spec
-from equiv_bench.similitude.system import System
-from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
+from equiv_bench.tolerances.draws import ParameterTolerance, check_physical, draw_values, sampled_runs, tolerance_specs
 from equiv_bench.tolerances.executors import open_executor
 from equiv_bench.tolerances.metric import CONFIDENCE, budget_of, clopper_pearson, verdict_channels, verdict_passes
-from equiv_bench.tolerances.runs import Chunk, RunContext, reference_of, run_chunk, run_path, run_plants
+from equiv_bench.tolerances.runs import Chunk, run_chunk, run_plants
 
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95, 0.99)
-
-
-# ================================================================== drawing the samples
-@dataclass(frozen=True)
-class ParameterTolerance:
-    """One toleranced parameter: its as-built value, distribution and width in SI."""
-
-    name: str
-    nominal: float  #: SI, the experiment's as-built value the draws centre on
-    unit: str  #: SI unit text
-    distribution: str
-    relative: bool
-    width: float  #: relative, or SI absolute (uniform half-width, or normal sigma)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "parameter": self.name,
-            "nominal": self.nominal,
-            "unit": self.unit,
-            "distribution": self.distribution,
-            "width": self.width,
-            "width_kind": "relative" if self.relative else f"absolute ({self.unit or 'dimensionless'})",
-        }
-
-
-def _unit(q: Quantity) -> str:
-    return format_si(1.0, q.dimension).partition(" ")[2]
-
-
-def tolerance_specs(exp: Experiment, plant: System | None) -> list[ParameterTolerance]:
-    """The ``tolerances.parameters`` of ``exp`` checked against ``plant``, in the order written."""
-    if plant is None:
-        label = exp.tolerances.system if exp.tolerances is not None else "system2"
-        raise InputError(
-            exp.source, f"tolerances (of {label})", getattr(exp, label).as_written(), "an experiment of system files (tolerances of an MJCF arm's fields are not supported)"
-        )
-    if exp.tolerances is None:
-        raise InputError(exp.source, "tolerances", None, "a tolerances: section (system, samples, seed, parameters) for sweep")
-    if not exp.tolerances.parameters:
-        raise InputError(exp.source, "tolerances.parameters", {}, "at least one parameter with a tolerance")
-    out = []
-    for name, spec in exp.tolerances.parameters.items():
-        key = f"tolerances.parameters.{name}"
-        if name not in plant.parameters:
-            raise InputError(exp.source, key, name, f"a parameter of {plant.name}: {', '.join(plant.parameters)}")
-        if name == "Omega":
-            raise InputError(exp.source, key, name, "a manufactured property (Omega is the time scale of the pi groups)")
-        q = plant.parameters[name]
-        out.append(_one_tolerance(exp, key, name, q, spec))
-    return out
-
-
-def _one_tolerance(exp: Experiment, key: str, name: str, q: Quantity, spec: ToleranceSpec) -> ParameterTolerance:
-    if spec.relative is not None:
-        if q.value == 0:
-            raise InputError(exp.source, f"{key}.relative", spec.relative, f"an absolute width ({name} is 0, a relative one does nothing)")
-        return ParameterTolerance(name, q.value, _unit(q), spec.distribution, True, float(spec.relative))
-    w = parse_quantity(spec.absolute, file=exp.source, key=f"{key}.absolute")
-    if w.dimension != q.dimension:
-        raise InputError(exp.source, f"{key}.absolute", spec.absolute, f"a width of {name}'s dimension {q.dimension}, not {w.dimension}")
-    if not w.value >= 0:
-        raise InputError(exp.source, f"{key}.absolute", spec.absolute, "a width >= 0")
-    return ParameterTolerance(name, q.value, _unit(q), spec.distribution, False, w.value)
-
-
-def draw_values(params: Sequence[ParameterTolerance], samples: int, seed: int) -> np.ndarray:
-    """``(samples, len(params))`` SI values: sample by sample, parameter by parameter, from ``default_rng(seed)``."""
-    rng = np.random.default_rng(seed)
-    values = np.empty((samples, len(params)))
-    for i in range(samples):
-        for j, p in enumerate(params):
-            e = rng.uniform(-p.width, p.width) if p.distribution == "uniform" else rng.normal(0.0, p.width)
-            values[i, j] = p.nominal * (1.0 + e) if p.relative else p.nominal + e
-    return values
-
-
-def check_physical(exp: Experiment, plant: System, params: Sequence[ParameterTolerance], values: np.ndarray) -> None:
-    """InputError for the first draw that no real arm has (the catalogue's signs, real-body inertias)."""
-    names = [p.name for p in params]
-    for j, p in enumerate(params):
-        constraint = find_spec(plant.kind, p.name)[0].constraint  # type: ignore[index]
-        bad = values[:, j] <= 0 if constraint == "positive" else values[:, j] < 0
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise InputError(
-                exp.source,
-                f"tolerances.parameters.{p.name}",
-                f"sample {i}: {float(values[i, j])!r} {p.unit}".strip(),
-                f"a width narrow enough that every draw is {'> 0' if constraint == 'positive' else '>= 0'} (draws are not clipped)",
-            )
-    if plant.kind != "rigid_arm":
-        return
-    for link in range(1, plant.n_links + 1):
-        axes = [f"J{link}{a}" for a in ("xx", "yy", "zz")]
-        if not any(a in names for a in axes):
-            continue
-        J = np.stack([values[:, names.index(a)] if a in names else np.full(len(values), plant.value(a)) for a in axes], axis=1)
-        for c in range(3):
-            a, b = J[:, (c + 1) % 3], J[:, (c + 2) % 3]
-            bad = a + b < J[:, c] * (1 - 1e-12)
-            if bad.any():
-                i = int(np.argmax(bad))
-                culprit = next(x for x in (axes[c], axes[(c + 1) % 3], axes[(c + 2) % 3]) if x in names)
-                raise InputError(
-                    exp.source,
-                    f"tolerances.parameters.{culprit}",
-                    f"sample {i}: {', '.join(f'{x} = {float(v)!r}' for x, v in zip(axes, J[i], strict=True))}",
-                    f"the principal inertias of a real body in every draw ({axes[(c + 1) % 3]} + {axes[(c + 2) % 3]} >= {axes[c]}); "
-                    f"a thin link's J_yy and J_zz differ by at most J_xx, so they cannot vary independently by more than that",
-                )
-
-
-def as_built(plant: System, nominal: System, values: dict[str, float]) -> System:
-    """``plant`` with ``values`` (SI) replacing parameters: what ``runner.load_side`` builds from
-    ``set: {name: '<repr(value)> <SI unit>'}``, without re-parsing every unit (tested equal)."""
-    params = dict(plant.parameters)
-    for name, v in values.items():
-        q = params[name]
-        params[name] = Quantity(float(v), q.dimension, format_si(float(v), q.dimension))
-    return replace(plant, name=f"{nominal.name}_as_built", parameters=params, source=f"{nominal.source} (as built, sampled)")
-
-
-def sampled_runs(prepared: Prepared, label: str, params: Sequence[ParameterTolerance], values: np.ndarray) -> tuple[list[System], RunContext]:
-    """The as-built plants of ``label``, one per row of drawn ``values``, and what their runs share:
-    the path, and the other system's run as the reference their deviations are measured from."""
-    side = prepared.sides[label]
-    plants = [as_built(side.plant, side.nominal, {p.name: float(v) for p, v in zip(params, row, strict=True)}) for row in values]
-    return plants, RunContext(prepared, label, run_path(prepared, label), reference_of(prepared, label))
 
 
 # ================================================================== the sweep
@@ -479,7 +348,6 @@ def write_sweep(result: SweepResult, results_root: Path, guide: Any = None) -> P
     (written whole, then renamed); with ``guide`` (:func:`~equiv_bench.tolerances.guidance.guidance`), what to do."""
     from equiv_bench.files import json_text, staged_run_dir
     from equiv_bench.output.html import write_index, write_summary
-    from equiv_bench.tolerances.guidance import write_scatter
 
     with staged_run_dir(results_root, result.experiment.name, prefix="sweep-") as (tmp, final):
         write_samples_csv(result, tmp / "samples.csv")
@@ -492,3 +360,36 @@ def write_sweep(result: SweepResult, results_root: Path, guide: Any = None) -> P
                       figures=f"{len(result.deviation)} samples, budget {result.budget:g} rad")  # fmt: skip
     write_index(results_root)
     return final
+
+
+def write_scatter(result: SweepResult, path: Any) -> Any:
+    """The deviation of every sample against each toleranced parameter's drawn value, with the budget (SVG)."""
+    import matplotlib
+    from matplotlib.backends.backend_svg import FigureCanvasSVG
+    from matplotlib.figure import Figure
+
+    params = result.parameters
+    cols = min(4, len(params))
+    rows = -(-len(params) // cols)
+    with matplotlib.rc_context({"svg.fonttype": "none", "svg.hashsalt": "equiv-bench"}):
+        fig = Figure(figsize=(3.2 * cols, 2.6 * rows))
+        axes = fig.subplots(rows, cols, squeeze=False)
+        ok = result.within
+        for k, p in enumerate(params):
+            ax = axes[k // cols, k % cols]
+            x = result.values[:, k]
+            ax.scatter(x[ok], result.deviation[ok], s=6, color="#4c72b0", label="within budget")
+            ax.scatter(x[~ok], result.deviation[~ok], s=6, color="#c44e52", label="outside")
+            ax.axhline(result.budget, color="0.3", ls=":", lw=1)
+            ax.set_title(f"{p.name} [{p.unit}]" if p.unit else p.name, fontsize=9)
+            ax.tick_params(labelsize=7)
+            ax.set_yscale("log")
+            ax.grid(alpha=0.3)
+        for k in range(len(params), rows * cols):
+            axes[k // cols, k % cols].set_visible(False)
+        axes[0, 0].legend(fontsize=6)
+        fig.supylabel("max joint-angle deviation (rad)", fontsize=9)
+        fig.suptitle(f"{result.experiment.name}: deviation of each sampled arm against each drawn parameter (budget dotted)", fontsize=10)
+        fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.88, hspace=0.55, wspace=0.35)
+        FigureCanvasSVG(fig).print_svg(path, metadata={"Date": None})
+    return path
