@@ -48,9 +48,9 @@ def test_six_joint_negative_control_names_the_field(arm6: dict[str, RunResult]) 
     r = arm6["negative_control"]
     assert not r.equivalent
     assert r.comparison.relative_error("q") > 1e-6
-    assert [m.label for m in r.prepared.mismatches] == ["body 'forearm' mass[0]"]
+    assert [m.label for m in r.prepared.mismatches] == ["body 'forearm' mass"]
     assert r.prepared.mismatches[0].relative == pytest.approx(0.05, rel=1e-9)
-    assert "body 'forearm' mass[0] +5.00%" in r.verdict.text
+    assert "body 'forearm' mass +5.00%" in r.verdict.text
 
 
 def arm_experiment(tmp_path: Path, name: str = "arm", **changes: object) -> Path:
@@ -94,7 +94,7 @@ def test_over_determined_or_inconsistent_scale_is_one_error(
         ({"system2": {"scale": {"gravity": "1.62 m/s^2", "length": 2, "mass": 8}, "errors": {"body.forarm.mass": 0.1}}}, ["system2.errors.body.forarm.mass", "name of a body"]),
         ({"system2": {"scale": {"gravity": "1.62 m/s^2", "length": 2, "mass": 8}, "errors": {"forearm.mass": 0.1}}}, ["element.name.attribute"]),
         ({"system2": {"scale": {"gravity": "1.62 m/s^2", "length": 2, "mass": 8}, "errors": {"body.forearm.alt": 0.1}}}, ["body.forearm.alt", "numeric attribute", "MjsOrientation"]),
-        ({"system2": {"scale": {"gravity": "1.62 m/s^2", "length": 2, "mass": 8}, "errors": {"body.forearm.pos.x": 0.1}}}, ["body.forearm.pos.x", "one attribute", "body.forearm.pos"]),
+        ({"system2": {"scale": {"gravity": "1.62 m/s^2", "length": 2, "mass": 8}, "errors": {"body.forearm.pos.x": 0.1}}}, ["body.forearm.pos.x", "one attribute", "body.forearm.pos[0]"]),
         ({"controller": {"joints": ["shoulder_pan", "elbo"]}}, ["controller.joints[1]", "elbo"]),
         ({"controller": {"kind": "pd", "actuators": "model", "gains": {"Kp": "1 N*m/rad", "Kd": "1 N*m*s/rad"}}}, ["controller.actuators", "plain torque motor"]),
         ({"controller": {"kind": "sliding_mode", "joints": ["elbow"], "gains": {"lambda": "1 1/s", "K": "1 1/s^2", "Delta": "1 1/s"}}}, ["controller.joints", "every degree of freedom"]),

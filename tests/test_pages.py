@@ -39,7 +39,7 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, P
     [
         ("rigid_arm_sliding_mode", ["EQUIVALENT", "joint angles", "actuator torques", "Reproduces the paper's Fig. 3", "Pi_J1yy"]),
         ("rigid_arm_negative_control", ["NOT EQUIVALENT", "Pi_M2 +10.00%", "differs"]),
-        ("arm6_negative_control", ["NOT EQUIVALENT", "Model fields that break the common scale", "body 'forearm' mass[0]"]),
+        ("arm6_negative_control", ["NOT EQUIVALENT", "Model fields that break the common scale", "body 'forearm' mass"]),
         ("rigid_arm_friction_compensated", ["NOT EQUIVALENT (the motion agrees)", "compensation effort", "Reproduces the paper's Fig. 10"]),
     ],
 )

@@ -34,16 +34,12 @@ from equiv_bench.control.native_pd import is_plain_motor
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.compare import References
 from equiv_bench.experiment.files import Experiment, ScaleChoice, SystemRef
-from equiv_bench.experiment.sources import LABELS, FieldMismatch, ModelPair, ModelSide, experiment_dir
+from equiv_bench.experiment.sources import LABELS, SPATIAL_FIELDS, FieldMismatch, ModelPair, ModelSide, experiment_dir
 from equiv_bench.mjcf import factors_between, load_spec, model_gravity, read_scale_fields, resolve_factors, scale_spec, scaled_xml
 from equiv_bench.mjcf.check import reference_base
+from equiv_bench.mjcf.fields import FieldAddress, FieldError, element_label, parse_address, read_field, write_field
 from equiv_bench.similitude.scaling import ScaleFactors
 from equiv_bench.similitude.units import ACCELERATION, parse_quantity
-
-#: Element kinds an ``errors`` key may name, e.g. ``body.forearm.mass``.
-ERROR_ELEMENTS: tuple[str, ...] = ("body", "joint", "geom", "site", "actuator", "tendon")
-#: A body's attributes that its geoms give when it has no explicit inertial.
-_INERTIAL: frozenset[str] = frozenset({"mass", "inertia", "fullinertia", "ipos", "iquat"})
 
 
 def _compile(spec: mujoco.MjSpec, where: str, key: str) -> mujoco.MjModel:
@@ -55,38 +51,30 @@ def _compile(spec: mujoco.MjSpec, where: str, key: str) -> mujoco.MjModel:
             raise InputError(where, key, " ".join(str(exc).split())[:200], "an MJCF model MuJoCo compiles") from None
 
 
+def model_address(exp: Experiment, key: str, text: str, value: object) -> FieldAddress:
+    """An ``errors`` or ``tolerances.parameters`` key parsed (:func:`equiv_bench.mjcf.fields.parse_address`), or the error naming it."""
+    try:
+        return parse_address(text)
+    except FieldError as exc:
+        raise InputError(exp.source, key, value, exc.expected) from None
+
+
+def read_model_field(spec: mujoco.MjSpec, addr: FieldAddress, exp: Experiment, key: str, value: object, *, nonzero: bool = True) -> np.ndarray:
+    """The values an address names in ``spec`` (:func:`~equiv_bench.mjcf.fields.read_field`), or the error naming the key."""
+    try:
+        return read_field(spec, addr, nonzero=nonzero)
+    except FieldError as exc:
+        raise InputError(exp.source, key, value, exc.expected) from None
+
+
 def apply_model_errors(spec: mujoco.MjSpec, errors: dict[str, float], exp: Experiment, label: str) -> None:
-    """Multiply each named attribute by ``1 + e`` (``body.forearm.mass: 0.05`` is 5% heavy), in place."""
+    """Multiply each addressed attribute by ``1 + e`` (``body.forearm.mass: 0.05`` is 5% heavy; a whole
+    vector is scaled as one, ``body.forearm.ipos[2]`` is one component), in place."""
     for key, err in errors.items():
         where = f"{label}.errors.{key}"
-        kind, _, rest = key.partition(".")
-        name, _, attr = rest.rpartition(".")
-        if kind not in ERROR_ELEMENTS or not name or not attr:
-            raise InputError(exp.source, where, err, f"a key element.name.attribute, element one of {', '.join(ERROR_ELEMENTS)} (e.g. body.forearm.mass)")
-        element = getattr(spec, kind)(name)
-        if element is None:
-            head = name.partition(".")[0]
-            if "." in name and getattr(spec, kind)(head) is not None:  # body.upper_arm.pos.x: a sub-field
-                raise InputError(exp.source, where, err, f"one attribute after the {kind}'s name (a whole vector is scaled, e.g. {kind}.{head}.{name.partition('.')[2].partition('.')[0]})")
-            raise InputError(exp.source, where, err, f"the name of a {kind} of the model")
-        value = getattr(element, attr, None)
-        numeric = f"a numeric attribute of a {kind} (e.g. mass, inertia, damping, armature)"
-        if attr.startswith("_") or value is None or isinstance(value, (str, bool)) or callable(value):
-            raise InputError(exp.source, where, err, numeric)
-        try:
-            array = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):  # an orientation, a frame, an enum: not a number to scale
-            raise InputError(exp.source, where, err, f"{numeric}; {attr} is a {type(value).__name__}") from None
-        if not np.any(array):
-            geoms = [g.name or f"#{i}" for i, g in enumerate(element.geoms)] if kind == "body" and attr in _INERTIAL else []
-            if geoms:  # the body's mass and inertia come from its geoms (their density or mass)
-                raise InputError(
-                    exp.source, where, err,
-                    f"an attribute the body sets; its {attr} comes from its geoms ({', '.join(geoms)}): "
-                    f"scale a geom's density or mass instead (e.g. geom.{geoms[0]}.density)",
-                )  # fmt: skip
-            raise InputError(exp.source, where, err, f"an attribute this {kind} sets to a nonzero value (it is 0 here)")
-        setattr(element, attr, float(array) * (1 + err) if array.ndim == 0 else (array * (1 + err)).tolist())
+        addr = model_address(exp, where, key, err)
+        values = read_model_field(spec, addr, exp, where, err)
+        write_field(spec, addr, values * (1 + err))
 
 
 def _scale_choice(choice: ScaleChoice, exp: Experiment, spec1: mujoco.MjSpec) -> ScaleFactors:
@@ -221,11 +209,11 @@ FIELD_RTOL = 1e-9
 
 
 def _element(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
+    """``body 'forearm'``, or ``geom #4`` for an element without a name (the address ``geom.#4``)."""
     if obj == mujoco.mjtObj.mjOBJ_DOF:
-        j = int(model.dof_jntid[i])
-        return f"joint '{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or j}'"
+        obj, i = mujoco.mjtObj.mjOBJ_JOINT, int(model.dof_jntid[i])
     kind = obj.name.removeprefix("mjOBJ_").lower()
-    return f"{kind} '{mujoco.mj_id2name(model, obj, i) or i}'"
+    return element_label(kind, mujoco.mj_id2name(model, obj, i) or "", i)
 
 
 def field_mismatches(expected: mujoco.MjModel, actual: mujoco.MjModel, rtol: float = FIELD_RTOL) -> list[FieldMismatch]:
@@ -240,12 +228,16 @@ def field_mismatches(expected: mujoco.MjModel, actual: mujoco.MjModel, rtol: flo
             continue
         a2, b2 = a.reshape(a.shape[0], -1), b.reshape(b.shape[0], -1)
         bad = np.abs(a2 - b2) > rtol * np.maximum(np.abs(a2), np.abs(b2))
+        spatial = name in SPATIAL_FIELDS
         for i, k in zip(*np.nonzero(bad), strict=True):
-            out.append(FieldMismatch(name, _element(expected, obj, int(i)), int(k), float(a2[i, k]), float(b2[i, k])))
+            vectors = (tuple(map(float, a2[i])), tuple(map(float, b2[i]))) if spatial else ((), ())
+            out.append(FieldMismatch(name, _element(expected, obj, int(i)), int(k), float(a2[i, k]), float(b2[i, k]), a2.shape[1] == 1, *vectors))
     for name, a, b in (("opt_gravity", expected.opt.gravity, actual.opt.gravity), ("opt_timestep", [expected.opt.timestep], [actual.opt.timestep])):
-        for k, (x, y) in enumerate(zip(np.atleast_1d(a), np.atleast_1d(b), strict=True)):
+        a1, b1 = np.atleast_1d(a).astype(float), np.atleast_1d(b).astype(float)
+        vectors = (tuple(map(float, a1)), tuple(map(float, b1))) if name in SPATIAL_FIELDS else ((), ())
+        for k, (x, y) in enumerate(zip(a1, b1, strict=True)):
             if abs(x - y) > rtol * max(abs(x), abs(y)):
-                out.append(FieldMismatch(name, "option", k, float(x), float(y)))
+                out.append(FieldMismatch(name, "option", k, float(x), float(y), a1.size == 1, *vectors))
     return out
 
 

@@ -12,8 +12,11 @@ module holds what both kinds share: the system-file loader and the records of an
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from equiv_bench.control.joints import JointMap
 from equiv_bench.errors import InputError
@@ -75,15 +78,24 @@ class ModelSide:
     gravity: float  #: |g|, m/s^2
 
 
+#: Compiled fields that are vectors in space: a change of one is told by its magnitude and direction.
+SPATIAL_FIELDS: frozenset[str] = frozenset({"body_pos", "body_ipos", "jnt_pos", "jnt_axis", "geom_pos", "site_pos", "opt_gravity"})
+#: An angle below this (rad) is rounding: the vector kept its direction.
+_SAME_DIRECTION = 1e-9
+
+
 @dataclass(frozen=True)
 class FieldMismatch:
     """A compiled model field of system 2 that differs from the transform of system 1's."""
 
     field: str  #: e.g. ``body_mass``
-    element: str  #: e.g. ``body 'forearm'``
+    element: str  #: e.g. ``body 'forearm'``, or ``geom #4`` for an element without a name
     index: int  #: component within the element's row
     expected: float  #: the transform of system 1's value
     actual: float  #: system 2's value
+    scalar: bool = False  #: the field is one number per element (``body 'forearm' mass``, no component)
+    expected_vector: tuple[float, ...] = ()  #: a spatial field's whole vector, expected (:data:`SPATIAL_FIELDS`)
+    actual_vector: tuple[float, ...] = ()  #: ... and system 2's
 
     @property
     def relative(self) -> float:
@@ -94,17 +106,79 @@ class FieldMismatch:
 
     @property
     def label(self) -> str:
-        return f"{self.element} {self.field.split('_', 1)[1]}[{self.index}]"
+        """``body 'forearm' mass``, ``body 'forearm' ipos[2]``: the field as an address names it (``body.forearm.ipos[2]``)."""
+        name = self.field.split("_", 1)[1]
+        return f"{self.element} {name}" if self.scalar else f"{self.element} {name}[{self.index}]"
+
+    @property
+    def vector_label(self) -> str:
+        """A spatial field's whole vector: ``gravity``, ``body 'link3' ipos``."""
+        name = self.field.split("_", 1)[1]
+        return name if self.element == "option" else f"{self.element} {name}"
+
+    @property
+    def change(self) -> str:
+        """How the field changed, in words: ``+5.00%``, or a spatial vector's :func:`vector_change`."""
+        if self.expected_vector:
+            return vector_change(self).removeprefix(self.vector_label + " ")
+        return _signed(self.relative) if self.expected != 0 else f"0 -> {self.actual:.4g}"
 
     def to_dict(self) -> dict[str, object]:
         return {
             "field": self.field,
             "element": self.element,
             "index": self.index,
+            "label": self.label,
             "expected": self.expected,
             "actual": self.actual,
             "relative_difference": self.relative,
+            "change": self.change,
         }
+
+
+def _signed(x: float) -> str:
+    return f"{x:+.2%}" if abs(x) >= 1e-4 else f"{x:+.1e}"
+
+
+def _amount(x: float) -> str:
+    return f"{abs(x):.2%}" if abs(x) >= 1e-4 else f"{abs(x):.1e}"
+
+
+def vector_change(m: FieldMismatch) -> str:
+    """A spatial vector's change by magnitude and direction: ``gravity 1.23% stronger``, ``body 'link3' ipos
+    0.85% longer, turned 0.31 deg`` (never a signed percentage of one component, which reads backwards
+    for a negative one: -1.64 against -1.62 is stronger, not -1.23%)."""
+    a, b = np.asarray(m.expected_vector, dtype=float), np.asarray(m.actual_vector, dtype=float)
+    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    if na == 0:
+        return f"{m.vector_label} 0 -> [{' '.join(f'{x:.4g}' for x in b)}]"
+    if nb == 0:
+        return f"{m.vector_label} [{' '.join(f'{x:.4g}' for x in a)}] -> 0"
+    words = ("stronger", "weaker") if m.field == "opt_gravity" else ("longer", "shorter")
+    rel = (nb - na) / na
+    parts = [f"{_amount(rel)} {words[0] if rel > 0 else words[1]}"] if abs(rel) > 1e-12 else []
+    angle = math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
+    if angle > _SAME_DIRECTION:
+        parts.append(f"turned {math.degrees(angle):.3g} deg")
+    return f"{m.vector_label} {', '.join(parts) or 'unchanged'}"
+
+
+def mismatch_causes(mismatches: Sequence[FieldMismatch], limit: int = 8) -> list[str]:
+    """The verdict's causes from the fields that break the common scale: a number by its signed relative
+    change (``body 'forearm' mass +5.00%``), a spatial vector once, by :func:`vector_change`; at most ``limit``."""
+    out: list[str] = []
+    seen: set[tuple[str, str]] = set()
+    for m in mismatches:
+        if m.expected_vector:
+            if (m.field, m.element) in seen:
+                continue
+            seen.add((m.field, m.element))
+            out.append(vector_change(m))
+        else:
+            out.append(f"{m.label} {m.change}")
+    if len(out) > limit:
+        return [*out[:limit], f"and {len(out) - limit} more model fields"]
+    return out
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from equiv_bench.experiment.compare import Comparison
+from equiv_bench.experiment.sources import mismatch_causes
 from equiv_bench.similitude.scaling import PiMismatch
 
 if TYPE_CHECKING:
@@ -174,9 +175,7 @@ def decide(prepared: Prepared, comparison: Comparison, differing: list[PiMismatc
     command = comparison.errors["command"].relative if "command" in comparison.errors else None
     explanation = _explain(channels, model_based, compensated, command)
     causes: list[str] = [pi_difference(m) for m in differing]
-    causes += [f"{m.label} {signed(m.relative)}" if m.expected != 0 else f"{m.label} 0 -> {m.actual:.4g}" for m in prepared.mismatches[:8]]
-    if len(prepared.mismatches) > 8:
-        causes.append(f"and {len(prepared.mismatches) - 8} more model fields")
+    causes += mismatch_causes(prepared.mismatches)
     if not equivalent and not causes:
         causes = diagnose(prepared)
     return Verdict(equivalent, channels, explanation, tuple(causes))

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from equiv_bench.mjcf import fields
 from equiv_bench.mjcf.dimensions import (
     AREAL_DENSITY,
     DENSITY,
@@ -76,8 +77,9 @@ def short_value(v: object) -> str:
 
 
 def element_label(kind: str, obj: object, index: int | None = None) -> str:
+    """``geom 'rod'``, or ``geom #4`` for an element without a name (:func:`equiv_bench.mjcf.fields.element_label`)."""
     name = getattr(obj, "name", "") or ""
-    return f"{kind} '{name}'" if name else f"{kind} #{index}" if index is not None else kind
+    return fields.element_label(kind, name, index) if name or index is not None else kind
 
 
 @dataclass

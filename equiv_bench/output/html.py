@@ -186,7 +186,8 @@ def run_page(report: Mapping[str, Any], folder: Path) -> str:
             parameters=_parameters(report),
             pi_groups=_pi_groups(report),
             fields=[
-                {"label": f"{m['element']} {m['field'].split('_', 1)[1]}[{m['index']}]", **m} | {"relative": m["relative_difference"]}
+                {"label": f"{m['element']} {m['field'].split('_', 1)[1]}[{m['index']}]", "change": f"{100 * m['relative_difference']:+.2f}%", **m}
+                | {"relative": m["relative_difference"]}
                 for m in report.get("differing_model_fields", [])
             ],
             scales=[(k, sc["system2_over_system1"][k], sc["system1_over_system2"][k]) for k in sc["system2_over_system1"]],
