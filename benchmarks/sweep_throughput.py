@@ -126,7 +126,7 @@ def experiment(folder: Path, shipped: str, law: Law, duration: dict[str, object]
 def sampled_plants(prepared: Prepared, samples: int) -> list:  # type: ignore[type-arg]
     exp = prepared.experiment
     side = prepared.sides[exp.tolerances.system]  # type: ignore[union-attr]
-    params = tolerance_specs(exp, side.plant)
+    params = tolerance_specs(exp, side)
     values = draw_values(params, samples, exp.tolerances.seed)  # type: ignore[union-attr]
     return [as_built(side.plant, side.nominal, {p.name: float(v) for p, v in zip(params, row, strict=True)}) for row in values]
 

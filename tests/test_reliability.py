@@ -684,15 +684,14 @@ def test_numbers_that_would_hang_or_invert_a_verdict_are_refused(capsys: pytest.
     assert words in err, err
 
 
-def test_sensitivity_and_sweep_of_an_mjcf_arm_are_refused_naming_the_system(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """Not supported yet, and said so with the system's own entry (it showed got '...')."""
-    err = one_line(capsys, "sensitivity", EXPERIMENTS / "arm6_pd.yaml", "--results", tmp_path / "r")
-    assert "system2: got {'scale': {" in err and "not analysed" in err, err
+def test_a_system_file_parameter_on_an_mjcf_arm_is_refused_naming_the_address_form(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """An MJCF arm's tolerances take field addresses (issue 22; before, any tolerance was 'not supported'):
+    a system file's parameter name is one line naming the key and the form an address takes."""
     data = yaml.safe_load((EXPERIMENTS / "arm6_pd.yaml").read_text())
     data["system1"]["model"] = str((EXPERIMENTS / data["system1"]["model"]).resolve())
     data["tolerances"] = {"system": "system2", "samples": 4, "parameters": {"m1": {"relative": 0.01}}}
     exp = tmp_path / "arm6_sweep.yaml"
     exp.write_text(yaml.safe_dump(data))
     err = one_line(capsys, "sweep", exp, "--results", tmp_path / "r")
-    assert "tolerances (of system2): got {'scale': {" in err and "not supported" in err, err
+    assert "tolerances.parameters.m1: got 'm1'" in err and "element.name.attribute" in err and "body.forearm.ipos[2]" in err, err
     assert not (tmp_path / "r").exists()

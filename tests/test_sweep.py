@@ -94,7 +94,7 @@ def test_any_executor_instance_works(short: Experiment) -> None:
 
 def test_seeded_draws(short: Experiment) -> None:
     """Same seed: the same draws; sample i does not depend on the sweep's size; another seed differs."""
-    params = tolerance_specs(short, prepare(short).sides["system2"].plant)
+    params = tolerance_specs(short, prepare(short).sides["system2"])
     a, b = draw_values(params, 200, 1), draw_values(params, 200, 1)
     assert np.array_equal(a, b)
     assert np.array_equal(draw_values(params, 50, 1), a[:50])
@@ -125,7 +125,7 @@ def test_sampled_plant_is_what_load_side_builds(short: Experiment) -> None:
     """as_built() equals load_side with ``set`` (values, MJCF); the MjSpec compile equals the MJCF's."""
     prepared = prepare(short)
     side = prepared.sides["system2"]
-    params = tolerance_specs(short, side.plant)
+    params = tolerance_specs(short, side)
     row = draw_values(params, 3, 7)[2]
     values = {p.name: float(v) for p, v in zip(params, row, strict=True)}
     mine = as_built(side.plant, side.nominal, values)

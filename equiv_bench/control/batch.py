@@ -12,7 +12,8 @@ velocities only: the mass matrix and the bias and passive forces, no acceleratio
 
 exactly what the per-sample laws compute with ``mj_forward`` and ``mj_fullM`` on their own
 ``MjData`` (the values are copied, not recomputed: every entry is bit-identical). As there,
-only the actuated joints are set; every other coordinate stays at the model's ``qpos0`` and
+only the actuated joints are set (at their addresses, :class:`~equiv_bench.control.joints.JointMap`;
+the generated models' first ``n``); every other coordinate stays at the model's ``qpos0`` and
 rests (a flexible link's design model is evaluated with the beam straight).
 
 A law that needs each run's as-built plant terms (the compensation of Eq. 25: ``Mbar``,
@@ -37,6 +38,8 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from equiv_bench.control.joints import JointMap
+
 _VEL = mujoco.mjtStage.mjSTAGE_VEL
 #: Switched off in the copy that evaluates the terms: what only constraint rows and sensors need.
 _TERMS_ONLY = (
@@ -51,7 +54,7 @@ _CHECK_STATES = 8
 _METADATA = ("name_", "text_", "names", "paths", "numeric_")
 
 
-def _constraint_free(model: mujoco.MjModel) -> bool:
+def constraint_free(model: mujoco.MjModel) -> bool:
     """Whether no step of ``model`` can ever have a constraint row (so the solver, and ``stat``, are never used).
 
     Conservative: no equality, limit, friction loss, flex or contact pair, and no two geoms
@@ -92,7 +95,7 @@ def load_models(batch: mujoco.batch.Batch, models: Sequence[mujoco.MjModel]) -> 
         return "one model"
     names = [f for f in dir(base) if not f.startswith(("_", *_METADATA)) and isinstance(getattr(base, f, None), np.ndarray)]
     differing: dict[str, np.ndarray] = {}
-    expandable = _constraint_free(base)
+    expandable = constraint_free(base)
     for name in names:
         ref = getattr(base, name)
         values = [getattr(m, name) for m in models]
@@ -115,19 +118,22 @@ def load_models(batch: mujoco.batch.Batch, models: Sequence[mujoco.MjModel]) -> 
     return "set_models"
 
 
-def dense_index(model: mujoco.MjModel, n: int) -> np.ndarray:
-    """Indices into ``MjData.M`` (CSR) of the dense ``n x n`` block, ``model.nM`` for a structural zero.
+def dense_index(model: mujoco.MjModel, n: int, dofs: Sequence[int] | None = None) -> np.ndarray:
+    """Indices into ``MjData.M`` (CSR) of the dense ``n x n`` block of the controlled dofs (default the
+    first ``n``, in the controller's order), ``model.nM`` for a structural zero.
 
     ``M_rowadr``, ``M_rownnz`` and ``M_colind`` hold the lower triangle row by row; ``mj_fullM``
     mirrors it, and so does this index.
     """
+    order = list(dofs) if dofs is not None else list(range(n))
+    where = {d: k for k, d in enumerate(order)}
     idx = np.full((n, n), model.nM, dtype=np.intp)
-    for i in range(min(n, model.nv)):
+    for i in range(model.nv):
         start = model.M_rowadr[i]
         for a in range(model.M_rownnz[i]):
             j = model.M_colind[start + a]
-            if j < n:
-                idx[i, j] = idx[j, i] = start + a
+            if i in where and j in where:
+                idx[where[i], where[j]] = idx[where[j], where[i]] = start + a
     return idx
 
 
@@ -173,10 +179,13 @@ class BatchDynamics:
         Threads of the batch (the caller's included).
     """
 
-    def __init__(self, models: mujoco.MjModel | Sequence[mujoco.MjModel], nsim: int, n: int, nthread: int = 1) -> None:
+    def __init__(
+        self, models: mujoco.MjModel | Sequence[mujoco.MjModel], nsim: int, n: int, nthread: int = 1, joints: JointMap | None = None
+    ) -> None:
         per_run = not isinstance(models, mujoco.MjModel)
         first = models[0] if per_run else models  # type: ignore[index]
         self.n, self.nsim = n, nsim
+        self.joints = joints if joints is not None else JointMap.first(n)
         self.batch = mujoco.batch.Batch(terms_model(first, n), nsim, nthread)  # per-run models: their fields on it
         if per_run:
             if len(models) != nsim:  # type: ignore[arg-type]
@@ -185,22 +194,22 @@ class BatchDynamics:
         self.batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)  # qpos0, at rest: as a new MjData
         self._qpos, self._qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
         self._M, self._bias, self._passive = self.batch.bind("M"), self.batch.bind("qfrc_bias"), self.batch.bind("qfrc_passive")
-        self._flat = dense_index(first, n).ravel()
+        self._qi, self._di = self.joints.qpos_index, self.joints.dof_index
+        self._flat = dense_index(first, n, self.joints.dofs).ravel()
         self._padded = np.zeros((nsim, first.nM + 1))  # a trailing zero for the structural zeros
 
     def __call__(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(M, C)``: ``(nsim, n, n)`` and ``(nsim, n)`` at the states ``q``, ``qd`` (each ``(nsim, n)``)."""
-        n = self.n
-        self._qpos[:, :n] = q
-        self._qvel[:, :n] = qd
+        self._qpos[:, self._qi] = q
+        self._qvel[:, self._di] = qd
         self.batch.forward(stage=_VEL)
         return self._terms()
 
     def _terms(self) -> tuple[np.ndarray, np.ndarray]:
-        n, padded = self.n, self._padded
+        n, padded, di = self.n, self._padded, self._di
         padded[:, :-1] = self._M
         M = padded[:, self._flat].reshape(self.nsim, n, n)
-        return M, self._bias[:, :n] - self._passive[:, :n]
+        return M, self._bias[:, di] - self._passive[:, di]
 
 
 @dataclass
@@ -214,6 +223,7 @@ class BatchContext:
     plants: Sequence[mujoco.MjModel]
     n_joints: int
     nthread: int = 1
+    joints: JointMap | None = None  #: the controlled joints (default the first ``n_joints``, as in the generated models)
 
     @property
     def nsim(self) -> int:
@@ -221,7 +231,7 @@ class BatchContext:
 
     def dynamics(self, model: mujoco.MjModel | Sequence[mujoco.MjModel]) -> BatchDynamics:
         """``M`` and ``C`` of ``model`` (one for all runs, or one per run) at the runs' states."""
-        return BatchDynamics(model, self.nsim, self.n_joints, self.nthread)
+        return BatchDynamics(model, self.nsim, self.n_joints, self.nthread, self.joints)
 
     def plant_dynamics(self) -> BatchDynamics:
         """``M`` and ``C`` of each run's as-built plant at its state (what Eq. 25 calls ``Mbar``, ``Cbar``)."""

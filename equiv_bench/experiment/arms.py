@@ -34,7 +34,7 @@ from equiv_bench.control.native_pd import is_plain_motor
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.compare import References
 from equiv_bench.experiment.files import Experiment, ScaleChoice, SystemRef
-from equiv_bench.experiment.sources import LABELS, SPATIAL_FIELDS, FieldMismatch, ModelPair, ModelSide, experiment_dir
+from equiv_bench.experiment.sources import LABELS, SPATIAL_FIELDS, FieldMismatch, ModelPair, ModelPlant, ModelSide, experiment_dir
 from equiv_bench.mjcf import factors_between, load_spec, model_gravity, read_scale_fields, resolve_factors, scale_spec, scaled_xml
 from equiv_bench.mjcf.check import reference_base
 from equiv_bench.mjcf.fields import FieldAddress, FieldError, element_label, parse_address, read_field, write_field
@@ -311,5 +311,20 @@ def model_pair(exp: Experiment) -> ModelPair:
             actuation=actuation,
             errors=dict(ref.errors),
             gravity=float(np.linalg.norm(design_model.opt.gravity)),
+            spec=edited["plant"],
         )
     return ModelPair(sides, factors, mismatches)
+
+
+def model_variant(
+    side: ModelSide, changes: Sequence[tuple[FieldAddress, np.ndarray]], name: str, values: tuple[tuple[str, float], ...] = ()
+) -> ModelPlant:
+    """The side's as-built plant with each addressed field set to the values given (its MJCF, written
+    from a copy of the plant's spec: the model file's own attributes, as ``errors:`` edits them);
+    ``values`` record what was drawn, by address."""
+    if side.spec is None:
+        raise ValueError(f"{side.name}: the plant's spec is not in this process (model variants are made where the experiment was prepared)")
+    spec = side.spec.copy()
+    for addr, v in changes:
+        write_field(spec, addr, v)
+    return ModelPlant(name, scaled_xml(spec), values)

@@ -7,7 +7,8 @@ batch's ``ctrl``; the steps between events run in MuJoCo's C loop (``Batch.step(
 which is ``nstep`` calls of ``mj_step``, on ``nthread`` threads, bit-identical to one
 ``MjData`` per run). Rows are logged on the same steps as the per-sample loop: the state of
 step ``k`` and the actuator force applied over that step (the force of the step's own forward
-pass; the final row's from a forward at the final state).
+pass, ``qfrc_actuator`` at the controlled dofs, as the per-sample loop logs it; the final row's
+from a forward at the final state).
 
 Every run must share the time step (the nominal one: a sweep's plants do), so the law sees one
 time ``t`` and one reference for all of them. The runs' models are loaded into the batch as
@@ -33,6 +34,7 @@ import numpy as np
 
 from equiv_bench.control.base import Controller, Target
 from equiv_bench.control.batch import BatchContext, load_models
+from equiv_bench.control.joints import JointMap
 from equiv_bench.errors import SimulationError
 from equiv_bench.experiment.simulate import CHECK_EVERY_STEPS, rigid_tip_local
 from equiv_bench.models.timestep import BAD_WARNINGS, check_healthy, disable_autoreset, warnings_mark
@@ -86,6 +88,7 @@ def simulate_batch(
     on_rows: Callable[[RowBlock], object] | None = None,
     block_rows: int = BLOCK_ROWS,
     constant_after: float | None = None,
+    joints: JointMap | None = None,
 ) -> BatchRun:
     """Run ``duration`` seconds from rest at ``q0`` on every model at once; ``reference(t)`` gives the target.
 
@@ -95,12 +98,16 @@ def simulate_batch(
 
     ``names`` name the runs in errors (default ``run i``). A diverged run raises
     :class:`SimulationError` naming it, as :func:`~equiv_bench.experiment.simulate.simulate` does.
+    ``joints``: the controlled joints and their actuators (default: the controller's); the logged
+    torque is the generalised actuator force on each (``qfrc_actuator``), as ``simulate`` logs it.
     """
     if sample_steps < 1 or log_stride < 1:
         raise ValueError(f"sample_steps and log_stride must be >= 1, got {sample_steps} and {log_stride}")
     if not controller.vectorised():
         raise ValueError(f"{type(controller).__name__} has no vectorised law (torque_batch)")
     nsim, m0, n = len(models), models[0], controller.n_joints
+    jm = joints if joints is not None else controller.joints
+    qi, di, ci = jm.qpos_index, jm.dof_index, jm.ctrl_index
     h = m0.opt.timestep
     if any(m.opt.timestep != h for m in models):
         raise ValueError("every model of a batch must have the same timestep")
@@ -110,10 +117,18 @@ def simulate_batch(
     mark = warnings_mark()
     batch = mujoco.batch.Batch(m0, nsim, nthread)
     loaded = load_models(batch, models)
-    controller.reset_batch(BatchContext(models, n, nthread))
+    controller.reset_batch(BatchContext(models, n, nthread, jm))
     qpos, qvel, ctrl, clock = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl"), batch.bind("time")
-    force = batch.bind("actuator_force")
-    q_view, qd_view = qpos[:, :n], qvel[:, :n]
+    force = batch.bind("qfrc_actuator")
+    views = isinstance(qi, slice) and isinstance(di, slice)  # the generated models: 0 .. n-1
+
+    def q_now() -> np.ndarray:
+        return qpos[:, qi]
+
+    def qd_now() -> np.ndarray:
+        return qvel[:, di]
+
+    q_view, qd_view = (qpos[:, qi], qvel[:, di]) if views else (None, None)
     tips = [rigid_tip_local(m) for m in models]
     tip = tips[0] if all(t is not None and t[1] >= 0 for t in tips) else None
     if tip is not None:
@@ -137,7 +152,7 @@ def simulate_batch(
             i = int(exc.ids[0])
             raise SimulationError(f"{where}: {names[i]}: MuJoCo error: {batch.error(i)}") from None
 
-    q_view[:] = q0
+    qpos[:, qi] = q0
     call(batch.forward)
     n_steps = round(duration / h)
     n_log = n_steps // log_stride + 2
@@ -174,7 +189,7 @@ def simulate_batch(
 
     # A span runs to the next sample instant in one call; its rows come from the rollout's records
     # (the state after each substep, the force of each substep's forward pass).
-    per_substep = m0.nq + m0.nv + m0.nu + 1 + (3 * m0.nsite + 12 * m0.nbody if tip is not None else 0)
+    per_substep = m0.nq + 2 * m0.nv + 1 + (3 * m0.nsite + 12 * m0.nbody if tip is not None else 0)
     span_max = max(1, _SPAN_BYTES // (8 * nsim * per_substep))
     records: dict[int, dict[str | int, np.ndarray]] = {}
     warned = 0
@@ -183,32 +198,33 @@ def simulate_batch(
     while True:
         if k == next_sample:
             t = float(clock[0])
-            ctrl[:, :n] = controller.call_batch(t, q_view, qd_view, reference(t), dt)
+            q_k, qd_k = (q_view, qd_view) if views else (q_now(), qd_now())
+            ctrl[:, ci] = controller.call_batch(t, q_k, qd_k, reference(t), dt)
             next_sample += sample_steps
             if constant_after is not None and t >= constant_after:
                 next_sample = n_steps + 1  # held from here to the end
         if k == n_steps:  # the final row: the force of a forward at the final state
-            t_k, q_k, qd_k = clock[:1].copy(), q_view[None].copy(), qd_view[None].copy()
+            t_k, q_k, qd_k = clock[:1].copy(), q_now()[None].copy(), qd_now()[None].copy()
             call(batch.forward)
-            add(t_k, q_k, qd_k, force[None, :, :n], now_bent())
+            add(t_k, q_k, qd_k, force[None][..., di], now_bent())
             break
         stop = min(next_sample, n_steps, k + span_max)
         first = -(-k // log_stride) * log_stride  # the first logged step at or after k
         if first >= stop:  # no row in the span
             call(batch.step, nstep=stop - k)
         elif stop == k + 1:  # one step, whose row is k
-            t_k, q_k, qd_k = clock[:1].copy(), q_view[None].copy(), qd_view[None].copy()
+            t_k, q_k, qd_k = clock[:1].copy(), q_now()[None].copy(), qd_now()[None].copy()
             call(batch.step, nstep=1)  # its forward pass computes the force (and the positions) at state k
-            add(t_k, q_k, qd_k, force[None, :, :n], now_bent())
+            add(t_k, q_k, qd_k, force[None][..., di], now_bent())
         else:
             m = stop - k
             rows = np.arange(first, stop, log_stride) - k  # offsets of the span's rows
-            now = (clock[:1].copy(), q_view[None].copy(), qd_view[None].copy()) if rows[0] == 0 else None
+            now = (clock[:1].copy(), q_now()[None].copy(), qd_now()[None].copy()) if rows[0] == 0 else None
             rec = records.get(m)
             if rec is None:
                 rec = records[m] = {
                     _TIME: np.empty((nsim, m, 1)), "qpos": np.empty((nsim, m, m0.nq)),
-                    "qvel": np.empty((nsim, m, m0.nv)), "actuator_force": np.empty((nsim, m, m0.nu)),
+                    "qvel": np.empty((nsim, m, m0.nv)), "qfrc_actuator": np.empty((nsim, m, m0.nv)),
                 }  # fmt: skip
                 if tip is not None:  # the positions of each substep's forward pass: its state's kinematics
                     rec |= {"site_xpos": np.empty((nsim, m, m0.nsite, 3)), "xpos": np.empty((nsim, m, m0.nbody, 3)), "xmat": np.empty((nsim, m, m0.nbody, 9))}
@@ -216,8 +232,8 @@ def simulate_batch(
             warned = _check_rollout(batch, models, names, where, mark, warned)
             later = rows[rows > 0] - 1  # rows after k: the state after substep (row - 1)
             t_r = rec[_TIME][0, later, 0]
-            q_r = rec["qpos"][:, later, :n].transpose(1, 0, 2)
-            qd_r = rec["qvel"][:, later, :n].transpose(1, 0, 2)
+            q_r = rec["qpos"][:, later][..., qi].transpose(1, 0, 2)
+            qd_r = rec["qvel"][:, later][..., di].transpose(1, 0, 2)
             if now is not None:
                 t_r, q_r, qd_r = np.concatenate([now[0], t_r]), np.concatenate([now[1], q_r]), np.concatenate([now[2], qd_r])
             deflection = None
@@ -227,7 +243,7 @@ def simulate_batch(
                     rec["xpos"][:, rows, hub].transpose(1, 0, 2),
                     rec["xmat"][:, rows, hub].transpose(1, 0, 2),
                 )
-            add(t_r, q_r, qd_r, rec["actuator_force"][:, rows, :n].transpose(1, 0, 2), deflection)
+            add(t_r, q_r, qd_r, rec["qfrc_actuator"][:, rows][..., di].transpose(1, 0, 2), deflection)
         k = stop
         if k >= next_check:
             _check(batch, models, names, where, mark)

@@ -15,7 +15,7 @@ write::
     reference:
       setpoint: {start: [0, 0], goal: [pi/2, -pi/2]}
     duration: {system2: 5 s}                        # or {system1: ...} or {tau: ...}
-    simulation: {timestep: model}                   # or {tau: 1e-3} or {seconds: 1e-4}
+    simulation: {timestep: model}                   # or {tau: 1e-3} or {seconds: 1e-4}; solver_tolerance, solver_iterations
     tolerance: 1e-9                                 # every channel, relative to its scale (or {q: .., torque: ..})
     output: {plots: true, trajectories: true, csv: false}
 
@@ -232,6 +232,13 @@ class Simulation(_Strict):
     loop: Literal["auto", "python"] = "auto"
     """``auto``: a plain PD law applied every step runs as MuJoCo actuators (the closed loop in
     MuJoCo's C loop, equal to the Python loop to rounding); ``python``: every law in Python."""
+    solver_tolerance: float | None = Field(default=None, ge=0)
+    """MuJoCo's constraint-solver tolerance (``<option tolerance>``), the same on both models
+    (default: each model's own). Its stopping test is not scale-invariant, so two scaled models with
+    contacts or limits can stop at different iterates; ``0`` runs every iteration."""
+    solver_iterations: int | None = Field(default=None, ge=1)
+    """MuJoCo's most constraint-solver iterations (``<option iterations>``), the same on both models
+    (default: each model's own)."""
 
     @field_validator("log_between_samples", mode="before")
     @classmethod

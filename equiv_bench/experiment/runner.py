@@ -64,6 +64,8 @@ class SideSetup:
     integrator: str = "model"  #: as in ``simulation.integrator``
     compensate: bool = False  #: wrap the controller in Eq. 25 (plant differs from nominal)
     model: ModelSide | None = None  #: an MJCF system (instead of ``nominal``/``plant``)
+    solver_tolerance: float | None = None  #: ``simulation.solver_tolerance`` (``None``: the model's own)
+    solver_iterations: int | None = None  #: ``simulation.solver_iterations`` (``None``: the model's own)
 
     @property
     def name(self) -> str:
@@ -319,10 +321,12 @@ def prepare(exp: Experiment) -> Prepared:
     integrator = exp.simulation.integrator
     if integrator == "model" and exp.controller.compensation:
         integrator = "euler_explicit"  # Eq. 25 cancels the damping only if it is explicit too
+    sim = exp.simulation
     sides = {
-        k: replace(s, log_stride=stride, integrator=integrator, compensate=exp.controller.compensation and s.as_built_differs)
+        k: replace(s, log_stride=stride, integrator=integrator, compensate=exp.controller.compensation and s.as_built_differs,
+                   solver_tolerance=sim.solver_tolerance, solver_iterations=sim.solver_iterations)
         for k, s in sides.items()
-    }
+    }  # fmt: skip
     return Prepared(exp, cls, scales, reference, sides, mismatches)
 
 
@@ -355,11 +359,20 @@ def apply_integrator(model: mujoco.MjModel, integrator: str) -> None:
         model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
 
 
+def apply_solver(model: mujoco.MjModel, side: SideSetup) -> None:
+    """The experiment's solver tolerance and iterations (``simulation.solver_*``), where it sets them."""
+    if side.solver_tolerance is not None:
+        model.opt.tolerance = side.solver_tolerance
+    if side.solver_iterations is not None:
+        model.opt.iterations = side.solver_iterations
+
+
 def plant_model(side: SideSetup) -> mujoco.MjModel:
-    """The side's own MJCF compiled, with the experiment's step and integrator."""
+    """The side's own MJCF compiled, with the experiment's step, integrator and solver settings."""
     model = mujoco.MjModel.from_xml_string(side.xml)
     model.opt.timestep = side.timestep
     apply_integrator(model, side.integrator)
+    apply_solver(model, side)
     return model
 
 

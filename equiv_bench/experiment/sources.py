@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -76,6 +77,24 @@ class ModelSide:
     actuation: str  #: ``model`` (its own actuators) or ``motors`` (added torque motors)
     errors: dict[str, float]
     gravity: float  #: |g|, m/s^2
+    spec: Any = field(default=None, compare=False, repr=False)
+    """The as-built plant's ``MjSpec`` with the actuation edits (what ``xml`` was written from; its
+    attributes are the model file's, e.g. a ``fullinertia`` the written MJCF gives as ``diaginertia``):
+    where sampled plants are made (:func:`equiv_bench.experiment.arms.model_variant`). Not pickled:
+    a worker gets the runs' MJCF."""
+
+    def __getstate__(self) -> dict[str, Any]:
+        return self.__dict__ | {"spec": None}
+
+
+@dataclass(frozen=True)
+class ModelPlant:
+    """An as-built variant of an MJCF side (a sampled or perturbed plant): its MJCF, and the field
+    values that made it (address -> the value written, as in the sample's row)."""
+
+    name: str
+    xml: str
+    values: tuple[tuple[str, float], ...] = ()
 
 
 #: Compiled fields that are vectors in space: a change of one is told by its magnitude and direction.

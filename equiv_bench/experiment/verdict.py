@@ -211,8 +211,20 @@ def diagnose(prepared: Prepared) -> list[str]:
         ]
     return [
         "no pi group, model field, step, sample period or controller output differs: the difference arises in the "
-        "simulation itself (contacts or a constraint solver with a dimensional stopping rule, or chaotic dynamics)"
+        "simulation itself (contacts or a constraint solver with a dimensional stopping rule, or chaotic dynamics)" + _solver(prepared)
     ]
+
+
+def _solver(prepared: Prepared) -> str:
+    """The solver settings both models ran with, when a constraint can arise (``simulation.solver_*`` set them)."""
+    from equiv_bench.control.batch import constraint_free
+    from equiv_bench.experiment.runner import plant_model
+
+    models = [plant_model(s) for s in prepared.sides.values()]
+    if all(constraint_free(m) for m in models):
+        return ""
+    shown = "; ".join(f"{label}: tolerance {m.opt.tolerance:g}, at most {m.opt.iterations} iterations" for label, m in zip(prepared.sides, models, strict=True))
+    return f"; MuJoCo's solver ran with {shown} (simulation.solver_tolerance: 0 runs every iteration)"
 
 
 def probe_controller(prepared: Prepared, samples: int = 16, seed: int = 0) -> float:

@@ -340,3 +340,42 @@ def limit_violation(addr: FieldAddress, nominal: np.ndarray, whole: np.ndarray) 
 
 def _shown(v: np.ndarray) -> str:
     return f"{float(v[0])!r}" if v.size == 1 else "[" + " ".join(f"{x:.6g}" for x in v) + "]"
+
+
+# ------------------------------------------------------------------ the catalogue a sensitivity analysis takes
+def sensitivity_fields(spec: mujoco.MjSpec, joints: Sequence[str]) -> list[FieldAddress]:
+    """The physical fields of an arm a sensitivity analysis runs through when it is given none.
+
+    Every body with its own inertial: ``mass``, each component of ``ipos`` and its inertia as a whole
+    (``inertia``, or ``fullinertia``: one number, the tensor scaled); every controlled joint's
+    ``damping``, ``armature``, ``frictionloss`` and ``stiffness``; the ``gear[0]`` of every actuator of
+    the model on a controlled joint. Fields that are 0 are left out (a relative step does nothing).
+    Geometry (``pos`` of bodies, geoms) is left to the caller: give its addresses.
+    """
+    out: list[FieldAddress] = []
+
+    def add(addr: FieldAddress) -> None:
+        try:
+            if np.any(np.nan_to_num(read_field(spec, addr, nonzero=False))):
+                out.append(addr)
+        except FieldError:
+            pass
+
+    for i, b in enumerate(spec.bodies):
+        if i == 0 or not (b.mass > 0):
+            continue
+        name = b.name or f"#{i}"
+        add(FieldAddress("body", name, "mass"))
+        for k in range(3):
+            add(FieldAddress("body", name, "ipos", k))
+        full = not np.isnan(np.asarray(b.fullinertia, dtype=float)[0])
+        add(FieldAddress("body", name, "fullinertia" if full else "inertia"))
+    joint_ids = {n: i for i, n in ((i, j.name) for i, j in enumerate(spec.joints)) if n}
+    for jname in joints:
+        if jname in joint_ids:
+            for attr in ("damping", "armature", "frictionloss", "stiffness"):
+                add(FieldAddress("joint", jname, attr))
+    for i, a in enumerate(spec.actuators):
+        if a.target in joints and not a.name.startswith("equiv_motor_"):
+            add(FieldAddress("actuator", a.name or f"#{i}", "gear", 0))
+    return out

@@ -272,7 +272,7 @@ def allocate(
             "no allocation can reach any yield)",
         )  # fmt: skip
     exp_b = exp.model_copy(update={"tolerances": exp.tolerances.model_copy(update={"budget": b})})
-    params = tolerance_specs(exp_b, prepared.sides[exp.tolerances.system].plant)
+    params = tolerance_specs(exp_b, prepared.sides[exp.tolerances.system])
     costs = _costs(exp_b, params)
     widths0 = np.array([p.width for p in params])
     if np.any(widths0 <= 0):

@@ -29,9 +29,20 @@ import mujoco
 import numpy as np
 
 from equiv_bench.control.native_pd import NativePDCommand, make_native
+from equiv_bench.errors import InputError
 from equiv_bench.experiment.batched import RowBlock, simulate_batch
 from equiv_bench.experiment.compare import nondimensionalize
-from equiv_bench.experiment.runner import LABELS, Prepared, SideSetup, apply_integrator, make_controller, native_pd_reason, simulate_side
+from equiv_bench.experiment.runner import (
+    LABELS,
+    Prepared,
+    SideSetup,
+    apply_integrator,
+    apply_solver,
+    make_controller,
+    native_pd_reason,
+    simulate_side,
+)
+from equiv_bench.experiment.sources import ModelPlant
 from equiv_bench.models import build_spec, build_xml
 from equiv_bench.models.timestep import disable_autoreset
 from equiv_bench.similitude.system import System
@@ -42,6 +53,8 @@ NATIVE = "native PD (mujoco.batch)"
 BATCH = "batch (mujoco.batch, vectorised law)"
 LOOP = "python loop (runner.simulate_side)"
 PATHS: tuple[str, ...] = (NATIVE, BATCH, LOOP)
+#: What a run simulates: a system's as-built plant, or an MJCF side's (:class:`~equiv_bench.experiment.sources.ModelPlant`).
+Plant = System | ModelPlant
 
 
 # ================================================================== which path
@@ -55,9 +68,16 @@ def batch_reason(prepared: Prepared) -> str | None:
     return None
 
 
-def run_path(prepared: Prepared, label: str) -> str:
-    """The path of every run of ``label`` (decided by the experiment alone): :data:`NATIVE`, :data:`BATCH` or :data:`LOOP`."""
-    if native_pd_reason(prepared, prepared.sides[label]) is None:
+def run_path(prepared: Prepared, label: str, fields: Sequence[str] = ()) -> str:
+    """The path of every run of ``label`` (decided by the experiment alone): :data:`NATIVE`, :data:`BATCH` or :data:`LOOP`.
+
+    ``fields``: the MJCF fields the runs change (addresses). The native path turns the controlled
+    joints' motors into the PD law, so runs that change an actuator (its gear, gain, ...) take
+    the batch path, where the law acts through the actuator as built.
+    """
+    side = prepared.sides[label]
+    actuators = side.model is not None and any(f.startswith("actuator.") for f in fields)
+    if not actuators and native_pd_reason(prepared, side) is None:
         return NATIVE
     return BATCH if batch_reason(prepared) is None else LOOP
 
@@ -86,7 +106,7 @@ class RunContext:
 @dataclass(frozen=True)
 class Chunk:
     context: RunContext
-    plants: tuple[System, ...]
+    plants: tuple[Plant, ...]
     threads: int = 1  #: threads of the chunk's batch (native and batch paths)
     first: int = 0  #: the run number of the chunk's first plant (for error messages)
 
@@ -105,34 +125,60 @@ class RunOutput:
 
 
 # ================================================================== building a chunk's runs
-def side_for(context: RunContext, plant: System) -> SideSetup:
+def own_plant(side: SideSetup) -> Plant:
+    """The side's own as-built plant, as a run takes it (a system, or the MJCF side's model)."""
+    if side.plant is not None:
+        return side.plant
+    return ModelPlant(side.name, side.xml)  # type: ignore[union-attr]
+
+
+def _is_own(side: SideSetup, plant: Plant) -> bool:
+    if isinstance(plant, ModelPlant):
+        return not plant.values and plant.xml == side.xml
+    return plant is side.plant
+
+
+def side_for(context: RunContext, plant: Plant) -> SideSetup:
     """The context's side with ``plant`` as built: nominal step, grid, gains and design model."""
     side = context.side
-    if plant is side.plant:
+    if _is_own(side, plant):
         return side
     compensate = context.prepared.experiment.controller.compensation
+    if isinstance(plant, ModelPlant):
+        return replace(side, xml=plant.xml, model=replace(side.model, xml=plant.xml, name=plant.name), compensate=compensate)  # type: ignore[type-var]
     return replace(side, plant=plant, xml=build_xml(plant), compensate=compensate)
 
 
-def compensates(context: RunContext, plant: System) -> bool:
+def compensates(context: RunContext, plant: Plant) -> bool:
     """Whether ``plant``'s run wraps the law in Eq. 25 (as :func:`side_for` decides, without its MJCF)."""
     side = context.side
-    return side.compensate if plant is side.plant else context.prepared.experiment.controller.compensation
+    return side.compensate if _is_own(side, plant) else context.prepared.experiment.controller.compensation
 
 
-def batch_model(side: SideSetup, plant: System) -> mujoco.MjModel:
-    """``plant`` compiled from its MjSpec (equal to its MJCF, tested) with the side's step and integrator."""
-    model = build_spec(plant).compile()
+def batch_model(side: SideSetup, plant: Plant) -> mujoco.MjModel:
+    """``plant`` compiled (a system from its MjSpec, equal to its MJCF, tested; an MJCF variant from its
+    MJCF) with the side's step, integrator and solver settings."""
+    if isinstance(plant, ModelPlant):
+        try:
+            model = mujoco.MjModel.from_xml_string(plant.xml)
+        except ValueError as exc:
+            drawn = ", ".join(f"{k} = {v!r}" for k, v in plant.values)
+            raise InputError(
+                "<tolerances>", f"{side.label} ({plant.name})", drawn, f"values MuJoCo compiles ({' '.join(str(exc).split())[:160]})"
+            ) from None
+    else:
+        model = build_spec(plant).compile()
     model.opt.timestep = side.timestep
     apply_integrator(model, side.integrator)
+    apply_solver(model, side)
     disable_autoreset(model)
     return model
 
 
-def native_pd_model(side: SideSetup, plant: System) -> mujoco.MjModel:
+def native_pd_model(side: SideSetup, plant: Plant) -> mujoco.MjModel:
     """The model of ``plant`` with its motors turned into the PD law of ``side.gains``."""
     model = batch_model(side, plant)
-    make_native(model, side.gains, side.n_joints)
+    make_native(model, side.gains, side.joints)
     return model
 
 
@@ -176,7 +222,7 @@ def _trajectory_outputs(nd: dict[str, np.ndarray]) -> list[RunOutput]:
 
 
 def _batch_group(
-    context: RunContext, plants: Sequence[System], threads: int, first: int, progress: Callable[[float], object] | None
+    context: RunContext, plants: Sequence[Plant], threads: int, first: int, progress: Callable[[float], object] | None
 ) -> list[RunOutput]:
     """One batch: ``plants`` (runs ``first ..``) that share whether they compensate."""
     prepared, side = context.prepared, context.side
@@ -184,7 +230,7 @@ def _batch_group(
     reference = prepared.reference
     if context.path == NATIVE:
         models = [native_pd_model(side, p) for p in plants]
-        controller: Any = NativePDCommand(side.gains, side.n_joints)
+        controller: Any = NativePDCommand(side.gains, side.n_joints, joints=side.joints)
         constant_after = max(reference.move_tau, 0.0) / side.Omega * (1 + 1e-12)
     else:
         models = [batch_model(side, p) for p in plants]
@@ -212,6 +258,7 @@ def _batch_group(
         names=[f"run {first + i} ({p.name})" for i, p in enumerate(plants)],
         on_rows=on_rows if meter is not None else None,
         constant_after=constant_after,
+        joints=side.joints,
     )
     if meter is not None:
         return _outputs_of(meter)
@@ -268,7 +315,7 @@ def run_chunk(chunk: Chunk, progress: Callable[[float], object] | None = None) -
 
 def run_plants(
     context: RunContext,
-    plants: Sequence[System],
+    plants: Sequence[Plant],
     plan: ExecutorPlan,
     *,
     progress: Callable[[float], object] | None = None,

@@ -40,6 +40,7 @@ from __future__ import annotations
 import csv
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,15 +48,18 @@ from typing import Any
 import numpy as np
 
 from equiv_bench.errors import InputError
+from equiv_bench.experiment.compare import References
 from equiv_bench.experiment.files import Experiment
-from equiv_bench.experiment.runner import LABELS, load_side, prepare
+from equiv_bench.experiment.runner import LABELS, Prepared, load_side, prepare
+from equiv_bench.mjcf.fields import limit_violation, parse_address, sensitivity_fields
 from equiv_bench.progress import progress_bar
 from equiv_bench.similitude.pi_groups import pi_groups, system_base
 from equiv_bench.similitude.system import System
-from equiv_bench.similitude.units import format_si
+from equiv_bench.similitude.units import Dimension, format_si
+from equiv_bench.tolerances.draws import model_fields, unit_of
 from equiv_bench.tolerances.executors import open_executor
 from equiv_bench.tolerances.metric import budget_of
-from equiv_bench.tolerances.runs import RunContext, run_path, run_plants
+from equiv_bench.tolerances.runs import Plant, RunContext, own_plant, run_path, run_plants
 
 STEP = 1e-3  #: first relative step
 MIN_PHYSICAL_STEP = 1e-6  #: smallest step tried when larger ones give a non-physical plant
@@ -203,14 +207,137 @@ def _perturbed(exp: Experiment, label: str, plant: System, name: str, delta: flo
 
 def _pair(exp: Experiment, label: str, plant: System, name: str, step: float) -> tuple[float, System, System] | str:
     """``(delta, plus, minus)`` with the largest physical step <= ``step``, or why there is none."""
+    return _largest_step(lambda d: (_perturbed(exp, label, plant, name, d), _perturbed(exp, label, plant, name, -d)), step)
+
+
+def _largest_step(make: Callable[[float], tuple[Any, Any]], step: float) -> tuple[float, Any, Any] | str:
+    """``(delta, plus, minus)`` from ``make(delta)`` with the largest delta <= ``step`` that gives physical plants
+    (``make`` raises :class:`InputError` for one that is not), or why there is none."""
     delta, last = step, ""
     while delta >= MIN_PHYSICAL_STEP * (1 - 1e-9):
         try:
-            return delta, _perturbed(exp, label, plant, name, delta), _perturbed(exp, label, plant, name, -delta)
+            return (delta, *make(delta))
         except InputError as exc:
             last = exc.expected
             delta /= 10
     return f"no physical step down to {MIN_PHYSICAL_STEP:g} ({last})"
+
+
+@dataclass
+class _Candidates:
+    """What the analysis perturbs: the unperturbed plant, each parameter's step pair, its group."""
+
+    plant: Plant
+    pairs: dict[str, tuple[float, Plant, Plant]]  #: name -> (delta, plus, minus), in order
+    kinds: dict[str, str]  #: name -> ``pi_group`` or ``base``
+    forms: dict[str, str]  #: name -> the group's written form, or what a base parameter sets
+    pis: dict[str, float | None]  #: name -> Pi_j (None for a base parameter)
+    units: dict[str, str]
+    skipped: list[dict[str, str]]
+    value: Callable[[Plant, str], float]  #: p_j of a plant
+    pair: Callable[[str, float], tuple[float, Plant, Plant] | str]  #: a new pair at a smaller step
+    fields: tuple[str, ...] = ()  #: MJCF fields perturbed (they choose the run path)
+
+
+def _system_candidates(exp: Experiment, label: str, plant: System, parameters: list[str] | None, step: float) -> _Candidates:
+    """Every parameter of a system file's plant (its pi group, or a base parameter)."""
+    base = system_base(plant)
+    groups = {g.name: g for g in pi_groups(plant)}
+    derived = [n for n in plant.quantities() if n not in plant.parameters]
+    c = _Candidates(plant, {}, {}, {}, {}, {}, [{"parameter": n, "reason": "derived quantity (not a parameter)"} for n in derived],
+                    lambda p, n: p.value(n), lambda n, st: _pair(exp, label, plant, n, st))  # type: ignore[union-attr]  # fmt: skip
+    for name, q in plant.parameters.items():
+        if parameters is not None and name not in parameters:
+            continue
+        if name == "Omega":
+            c.skipped.append({"parameter": name, "reason": "Omega: the time scale of the nondimensionalisation, not a property of the plant"})
+            continue
+        if q.value == 0:
+            c.skipped.append({"parameter": name, "reason": "value 0: Pi = 0, no relative step or tolerance (give it a nonzero value)"})
+            continue
+        pair = _pair(exp, label, plant, name, step)
+        if isinstance(pair, str):
+            c.skipped.append({"parameter": name, "reason": pair})
+            continue
+        moved = [b for b, v0, v1 in zip(base.names, base.values, system_base(pair[1]).values, strict=True) if v1 != v0]
+        g = groups.get(name)
+        c.pairs[name] = pair
+        c.kinds[name] = "base" if moved else "pi_group"
+        if moved or g is None:
+            c.forms[name], c.pis[name] = (f"base variable {name}" if name in base.names else f"sets base variable {', '.join(moved)}"), None
+        else:
+            c.forms[name], c.pis[name] = g.form, g.value
+        c.units[name] = format_si(1.0, q.dimension).partition(" ")[2]
+    return c
+
+
+def reference_group(dimension: Dimension | None, refs: References) -> tuple[str, float]:
+    """``(form, divisor)`` of a field's pi group against the side's reference mass ``M``, length ``L``
+    and time ``T`` (:func:`equiv_bench.mjcf.check.reference_base`): a field of dimension
+    ``M^a L^b T^c`` divided by ``M^a L^b T^c``; ``('', 1)`` for a dimensionless field (it is its own group)."""
+    if dimension is None or dimension.dimensionless:
+        return "", 1.0
+    T = 1.0 / refs.Omega
+    M = refs.torque * T**2 / refs.length**2
+    a, b, c = dimension.exponents[:3]
+    text = str(Dimension.of(M=a, L=b, T=c))
+    return (text if " " not in text else f"({text})"), M ** float(a) * refs.length ** float(b) * T ** float(c)
+
+
+def _model_candidates(exp: Experiment, prepared: Prepared, label: str, parameters: list[str] | None, step: float) -> _Candidates:
+    """The fields of an MJCF side's plant: ``parameters`` (addresses), or the toleranced fields and the
+    model's catalogue (:func:`equiv_bench.mjcf.fields.sensitivity_fields`). Each is a pi group against the
+    reference base, which stays the nominal model's."""
+    from equiv_bench.experiment.arms import model_variant
+
+    side = prepared.sides[label]
+    assert side.model is not None and side.model.spec is not None
+    if parameters is not None:
+        names = list(parameters)
+    else:
+        written = list(exp.tolerances.parameters) if exp.tolerances is not None and exp.tolerances.system == label else []
+        names = list(dict.fromkeys(written + [a.text for a in sensitivity_fields(side.model.spec, side.joints.names)]))
+        covered = {parse_address(n).whole for n in written}
+        names = [n for n in names if n in written or parse_address(n).whole not in covered]  # one address per number
+    fields = model_fields(exp, side, names, section="sensitivity" if parameters is None else "tolerances.parameters")
+    by_name = {f.name: f for f in fields}
+
+    def value(plant: Plant, name: str) -> float:
+        drawn = dict(getattr(plant, "values", ()))
+        return drawn.get(name, by_name[name].nominal)
+
+    def pair(name: str, st: float) -> tuple[float, Plant, Plant] | str:
+        f = by_name[name]
+
+        def make(d: float) -> tuple[Plant, Plant]:
+            out = []
+            for sign in (1, -1):
+                new = f.nominal * (1 + sign * d)
+                why = limit_violation(f.address.whole, f.whole, f.whole_with(new))
+                if why is not None:
+                    raise InputError(exp.source, f.key, new, f"a physical value ({why})")
+                out.append(model_variant(side.model, [(f.address, f.changed(new))], f"{side.name}_{f.name}", ((name, new),)))  # type: ignore[arg-type]
+            return out[0], out[1]
+
+        return _largest_step(make, st)
+
+    c = _Candidates(own_plant(side), {}, {}, {}, {}, {}, [], value, pair, tuple(names))
+    refs = side.refs
+    for f in fields:
+        if f.nominal == 0:
+            c.skipped.append({"parameter": f.name, "reason": "value 0: Pi = 0, no relative step or tolerance"})
+            continue
+        pr = pair(f.name, step)
+        if isinstance(pr, str):
+            c.skipped.append({"parameter": f.name, "reason": pr})
+            continue
+        base, divisor = reference_group(f.dimension, refs)
+        label_ = f.address.label if np.count_nonzero(f.values) <= 1 else f"|{f.address.label}|"
+        c.pairs[f.name], c.kinds[f.name] = pr, "pi_group"
+        c.forms[f.name] = f"{label_} / {base}" if base else label_
+        c.pis[f.name] = f.nominal / divisor
+        c.units[f.name] = unit_of(f.dimension) if f.dimension is not None else ""
+    return c
 
 
 def sensitivity(
@@ -226,7 +353,8 @@ def sensitivity(
 ) -> SensitivityResult:
     """Sensitivities of ``q_hat`` to every pi group of ``system``'s as-built plant, ranked.
 
-    ``parameters``: analyse only these (default: every parameter of the plant).
+    ``parameters``: analyse only these (default: every parameter of the plant; for an MJCF arm,
+    the toleranced fields and the model's catalogue of fields, :func:`equiv_bench.mjcf.fields.sensitivity_fields`).
     """
     if system not in LABELS:
         raise InputError("<argument>", "--system", system, "system1 or system2")
@@ -234,38 +362,13 @@ def sensitivity(
         raise InputError("<argument>", "--budget", budget, "a positive joint-angle error budget in rad")
     prepared = prepare(exp)
     side = prepared.sides[system]
-    plant = side.plant
-    if plant is None:
-        raise InputError(
-            exp.source, system, getattr(exp, system).as_written(), "an experiment of system files (the pi groups of an MJCF arm's fields are not analysed)"
-        )
-    base = system_base(plant)
-    groups = {g.name: g for g in pi_groups(plant)}
-    derived = [n for n in plant.quantities() if n not in plant.parameters]
-    skipped = [{"parameter": n, "reason": "derived quantity (not a parameter)"} for n in derived]
+    if side.plant is not None:
+        c = _system_candidates(exp, system, side.plant, parameters, step)
+    else:
+        c = _model_candidates(exp, prepared, system, parameters, step)
+    candidates = list(c.pairs)
 
-    candidates: list[tuple[str, str, float, System, System]] = []
-    roles: dict[str, str] = {}
-    for name, q in plant.parameters.items():
-        if parameters is not None and name not in parameters:
-            continue
-        if name == "Omega":
-            skipped.append({"parameter": name, "reason": "Omega: the time scale of the nondimensionalisation, not a property of the plant"})
-            continue
-        if q.value == 0:
-            skipped.append({"parameter": name, "reason": "value 0: Pi = 0, no relative step or tolerance (give it a nonzero value)"})
-            continue
-        pair = _pair(exp, system, plant, name, step)
-        if isinstance(pair, str):
-            skipped.append({"parameter": name, "reason": pair})
-            continue
-        delta, plus, minus = pair
-        moved = [b for b, v0, v1 in zip(base.names, base.values, system_base(plus).values, strict=True) if v1 != v0]
-        kind = "base" if moved else "pi_group"
-        roles[name] = f"base variable {name}" if name in base.names else f"sets base variable {', '.join(moved)}"
-        candidates.append((name, kind, delta, plus, minus))
-
-    path = run_path(prepared, system)
+    path = run_path(prepared, system, c.fields)
     context = RunContext(prepared, system, path)
     runs = 0
     start = time.perf_counter()
@@ -273,17 +376,17 @@ def sensitivity(
         open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan,
         progress_bar(1 + 2 * len(candidates), f"sensitivity {exp.name}", progress) as bar,
     ):
-        plants = [plant] + [p for c in candidates for p in c[3:]]
+        plants = [c.plant] + [p for n in candidates for p in c.pairs[n][1:]]
         first = run_plants(context, plants, plan, progress=bar.update)
         outputs = [o.q for o in first]
         runs += len(plants)
         q0, tau = outputs[0], first[0].tau
-        state = {c[0]: (c[2], c[3], c[4], outputs[1 + 2 * i], outputs[2 + 2 * i], 0) for i, c in enumerate(candidates)}
+        state = {n: (*c.pairs[n], outputs[1 + 2 * i], outputs[2 + 2 * i], 0) for i, n in enumerate(candidates)}
         for _ in range(REFINEMENTS):
-            refine = [n for n, s in state.items() if _disagreement(plant, n, q0, *s[1:5]) > DISAGREEMENT and _moved(s[3], s[4])]
+            refine = [n for n, s in state.items() if _disagreement(c, n, q0, *s[1:5]) > DISAGREEMENT and _moved(s[3], s[4])]
             if not refine:
                 break
-            pairs = {n: _pair(exp, system, plant, n, state[n][0] / 10) for n in refine}
+            pairs = {n: c.pair(n, state[n][0] / 10) for n in refine}
             refine = [n for n in refine if not isinstance(pairs[n], str)]
             new_plants = [p for n in refine for p in pairs[n][1:]]  # type: ignore[index]
             bar.total += len(new_plants)
@@ -296,27 +399,24 @@ def sensitivity(
     wall = time.perf_counter() - start
 
     rows = []
-    for name, kind, *_ in candidates:
+    for name in candidates:
         delta, plus, minus, qp, qm, refinements = state[name]
-        p0, pp, pm = plant.value(name), plus.value(name), minus.value(name)
+        p0, pp, pm = c.value(c.plant, name), c.value(plus, name), c.value(minus, name)
         normalised = (qp - qm) * (p0 / (pp - pm))
-        g = groups.get(name)
-        pi = g.value if (g is not None and kind == "pi_group") else None
-        X = normalised / pi if pi is not None else None
-        form = g.form if (g is not None and kind == "pi_group") else roles[name]
+        pi = c.pis[name]
         rows.append(
             ParameterSensitivity(
                 parameter=name,
-                kind=kind,
-                form=form,
+                kind=c.kinds[name],
+                form=c.forms[name],
                 pi=pi,
                 value=p0,
-                unit=format_si(1.0, plant.parameters[name].dimension).partition(" ")[2],
+                unit=c.units[name],
                 step=delta,
                 refinements=refinements,
-                disagreement=_disagreement(plant, name, q0, plus, minus, qp, qm) if _moved(qp, qm) else 0.0,
+                disagreement=_disagreement(c, name, q0, plus, minus, qp, qm) if _moved(qp, qm) else 0.0,
                 normalised=normalised,
-                X=X,
+                X=normalised / pi if pi is not None else None,
             )
         )
     rows.sort(key=lambda r: (r.kind != "pi_group", -r.S))
@@ -326,7 +426,7 @@ def sensitivity(
         tau=tau,
         q=q0,
         rows=rows,
-        skipped=skipped,
+        skipped=c.skipped,
         budget=budget if budget is not None else budget_of(exp, {"q": q0}),
         executor=name_of_plan,
         path=path,
@@ -339,9 +439,9 @@ def _moved(qp: np.ndarray, qm: np.ndarray) -> bool:
     return float(np.max(np.abs(qp - qm))) > 2 * NOISE
 
 
-def _disagreement(plant: System, name: str, q0: np.ndarray, plus: System, minus: System, qp: np.ndarray, qm: np.ndarray) -> float:
+def _disagreement(c: _Candidates, name: str, q0: np.ndarray, plus: Plant, minus: Plant, qp: np.ndarray, qm: np.ndarray) -> float:
     """``max|forward - backward| / max|central|`` of the one-sided estimates of d q_hat / d ln p."""
-    p0, pp, pm = plant.value(name), plus.value(name), minus.value(name)
+    p0, pp, pm = c.value(c.plant, name), c.value(plus, name), c.value(minus, name)
     forward = (qp - q0) * (p0 / (pp - p0))
     backward = (q0 - qm) * (p0 / (p0 - pm))
     central = (qp - qm) * (p0 / (pp - pm))

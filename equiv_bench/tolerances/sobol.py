@@ -129,7 +129,7 @@ def check_sobol(exp: Experiment, base_samples: int) -> tuple[Prepared, list[Para
     if exp.tolerances is None:
         raise InputError(exp.source, "tolerances", None, "a tolerances: section (its parameters are the ranges of the Sobol indices)")
     prepared = prepare(exp)
-    params = tolerance_specs(exp, prepared.sides[exp.tolerances.system].plant)
+    params = tolerance_specs(exp, prepared.sides[exp.tolerances.system])
     if any(p.width == 0 for p in params):
         zero = next(p.name for p in params if p.width == 0)
         raise InputError(exp.source, f"tolerances.parameters.{zero}", 0, "a width > 0 (a Sobol index needs a range)")
@@ -156,7 +156,7 @@ def sobol(
     side = prepared.sides[label]
     problem = problem_of(params)
     values = sample.sample(problem, base_samples, calc_second_order=False, seed=s)
-    check_physical(exp, side.plant, params, values)
+    check_physical(exp, side, params, values)
     plants, context = sampled_runs(prepared, label, params, values)
     path, reference = context.path, context.reference
     with open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan:

@@ -49,7 +49,7 @@ from equiv_bench.progress import progress_bar
 from equiv_bench.tolerances.draws import ParameterTolerance, check_physical, draw_values, sampled_runs, tolerance_specs
 from equiv_bench.tolerances.executors import open_executor
 from equiv_bench.tolerances.metric import CONFIDENCE, budget_of, clopper_pearson, verdict_channels, verdict_passes
-from equiv_bench.tolerances.runs import Chunk, run_chunk, run_plants
+from equiv_bench.tolerances.runs import Chunk, own_plant, run_chunk, run_plants
 
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95, 0.99)
 
@@ -164,13 +164,13 @@ def sweep(
     label = exp.tolerances.system
     prepared = prepare(exp)
     side = prepared.sides[label]
-    params = tolerance_specs(exp, side.plant)
+    params = tolerance_specs(exp, side)
     values = draw_values(params, n, s)
-    check_physical(exp, side.plant, params, values)
+    check_physical(exp, side, params, values)
     plants, context = sampled_runs(prepared, label, params, values)
     path, reference = context.path, context.reference
     with open_executor(executor, threaded=context.threaded, scheduler=scheduler) as plan:
-        nominal = run_chunk(Chunk(context, (side.plant,), 1))[0]
+        nominal = run_chunk(Chunk(context, (own_plant(side),), 1))[0]
         with progress_bar(n, f"sweep {exp.name}", progress) as bar:
             start = time.perf_counter()
             outputs = run_plants(context, plants, plan, progress=bar.update)
