@@ -164,3 +164,36 @@ def test_bad_error_addresses_are_one_line(tmp_path: Path, capsys: pytest.Capture
     err = one_line(capsys, arm_experiment(tmp_path, "bad", system2={"scale": scale, "errors": errors}))
     for w in words:
         assert w in err, err
+
+
+def test_the_solver_settings_reach_both_models_and_the_diagnosis(tmp_path: Path) -> None:
+    """simulation.solver_tolerance and solver_iterations set MuJoCo's on both systems' models (the runs',
+    and the batched runs'); the verdict's last-resort diagnosis names them when a constraint can arise."""
+    from equiv_bench.experiment.runner import plant_model
+    from equiv_bench.experiment.verdict import diagnose
+    from equiv_bench.tolerances.runs import batch_model, own_plant
+
+    data = yaml.safe_load((EXPERIMENTS / "arm7_pd.yaml").read_text())
+    data["system1"] = {"model": str(MODELS / "arm7.xml")}
+    data["simulation"] = {"solver_tolerance": 0, "solver_iterations": 321}
+    path = tmp_path / "arm7_solver.yaml"
+    path.write_text(yaml.safe_dump(data))
+    prepared = prepare(load_experiment(path))
+    for side in prepared.sides.values():
+        for model in (plant_model(side), batch_model(side, own_plant(side))):
+            assert model.opt.tolerance == 0 and model.opt.iterations == 321
+    default = prepare(load_experiment(EXPERIMENTS / "arm7_pd.yaml"))
+    assert plant_model(default.sides["system1"]).opt.tolerance == mujoco.MjModel.from_xml_path(str(MODELS / "arm7.xml")).opt.tolerance
+    [why] = diagnose(prepared)  # nothing else differs between the two: the diagnosis ends at the simulation itself
+    assert "system1: tolerance 0, at most 321 iterations" in why and "system2: tolerance 0" in why, why
+
+
+@pytest.mark.parametrize(("simulation", "words"), [
+    ({"solver_tolerance": -1e-8}, ["simulation.solver_tolerance", "greater than or equal to 0"]),
+    ({"solver_iterations": 0}, ["simulation.solver_iterations", "greater than or equal to 1"]),
+    ({"solver_tolerence": 0}, ["simulation.solver_tolerence", "solver_tolerance"]),
+])  # fmt: skip
+def test_bad_solver_settings_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], simulation: dict[str, object], words: list[str]) -> None:
+    err = one_line(capsys, arm_experiment(tmp_path, "bad_solver", simulation=simulation))
+    for w in words:
+        assert w in err, err

@@ -119,13 +119,16 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
         return 0
     print(f"{exp.name}: sensitivity of q_hat to the pi groups of {result.label} ({result.runs} runs, {result.path}, {result.executor})")
     print(f"  budget {result.budget:g} rad; S = max |X_j| |Pi_j| (rad per 100% change); allowed = budget / S (parameter alone)")
-    print(f"  {'rank':>4}  {'parameter':<10} {'group':<30} {'Pi':>10} {'S':>10} {'allowed':>9} {'abs. allowed':>14}  step")
-    for row in result.table():
+    table = result.table()
+    wp = max([10, *(len(r["parameter"]) for r in table)])  # an MJCF arm's addresses are longer than a system's names
+    wg = max([30, *(len(r["group"]) for r in table)])
+    print(f"  {'rank':>4}  {'parameter':<{wp}} {'group':<{wg}} {'Pi':>10} {'S':>10} {'allowed':>9} {'abs. allowed':>20}  step")
+    for row in table:
         rank = f"{row['rank']}" if row["kind"] == "pi_group" else f"b{row['rank']}"
         absolute = f"{_fmt(row['allowed_absolute'])} {row['unit']}".strip()
         print(
-            f"  {rank:>4}  {row['parameter']:<10} {row['group']:<30} {_fmt(row['Pi'], '.4g'):>10} {_fmt(row['S_rad_per_100pct']):>10} "
-            f"{_fmt(row['allowed_relative'] * 100 if row['allowed_relative'] is not None else None, '.3g'):>8}% {absolute:>14}  {row['step']:g}"
+            f"  {rank:>4}  {row['parameter']:<{wp}} {row['group']:<{wg}} {_fmt(row['Pi'], '.4g'):>10} {_fmt(row['S_rad_per_100pct']):>10} "
+            f"{_fmt(row['allowed_relative'] * 100 if row['allowed_relative'] is not None else None, '.3g'):>8}% {absolute:>20}  {row['step']:g}"
         )
     if result.skipped:
         print("  not analysed: " + "; ".join(f"{s['parameter']} ({s['reason']})" for s in result.skipped))
@@ -134,8 +137,9 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
             f"  Sobol indices of the sweep metric over the tolerance ranges: {global_.runs} runs (N = {global_.base_samples}, "
             f"{global_.wall_seconds:.1f} s); +- the {100 * 0.95:.0f}% bootstrap half-width"
         )
+        ws = max([10, *(len(r["parameter"]) for r in global_.table())])
         for row in global_.table():
-            print(f"    {row['parameter']:<10} S1 {row['S1']:7.3f} +- {row['S1_conf']:.3f}   ST {row['ST']:7.3f} +- {row['ST_conf']:.3f}")
+            print(f"    {row['parameter']:<{ws}} S1 {row['S1']:7.3f} +- {row['S1_conf']:.3f}   ST {row['ST']:7.3f} +- {row['ST_conf']:.3f}")
     print(f"  written: {folder}")
     return 0
 
@@ -224,12 +228,13 @@ def cmd_allocate(args: argparse.Namespace) -> int:
         )
         return 0 if result.met else 1
     print(f"{exp.name}: tolerances for yield {result.target:g} within {result.budget:g} rad (cost = sum c log2(file width / width))")
-    print(f"  {'parameter':<10} {'file width':>14} {'allocated':>14} {'tightened':>9} {'cost':>6}")
+    wa = max([10, *(len(r["parameter"]) for r in d["allocation"])])
+    print(f"  {'parameter':<{wa}} {'file width':>14} {'allocated':>14} {'tightened':>9} {'cost':>6}")
     for row in d["allocation"]:
         unit = "" if row["width_kind"] == "relative" else " " + row["width_kind"].removeprefix("absolute (").removesuffix(")")
         rel = "rel" if row["width_kind"] == "relative" else ""
         print(
-            f"  {row['parameter']:<10} {row['file_width']:>10.4g}{unit or ' ' + rel:>4} {row['allocated_width']:>10.4g}{unit or ' ' + rel:>4} "
+            f"  {row['parameter']:<{wa}} {row['file_width']:>10.4g}{unit or ' ' + rel:>4} {row['allocated_width']:>10.4g}{unit or ' ' + rel:>4} "
             f"{row['tightened_by']:>8.2f}x {row['cost']:>6.2f}"
         )
     print(f"  predicted yield (first-order surrogate) {d['surrogate']['predicted_yield']:.3f}; total cost {result.cost:.2f}")
