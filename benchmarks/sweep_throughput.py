@@ -4,9 +4,11 @@ Run: ``.venv/bin/python benchmarks/sweep_throughput.py`` (about ten minutes on 2
 ``--quick`` for a smoke run of a minute). Prints Markdown (docs/tolerances.md quotes it) with the
 machine, the versions, the load average before and after, and the date.
 
-For the rigid arm (the Earth arm of ``experiments/rigid_arm_pd_tolerances.yaml``) and the
+For the rigid arm (the Earth arm of ``experiments/rigid_arm_pd_tolerances.yaml``), the
 flexible link (the Moon link of ``experiments/flexible_link_pd_tolerances.yaml``, 10 segments)
-it measures, on ``os.cpu_count()`` threads and ``--samples`` runs (as-built plants drawn from
+and the seven-joint MJCF arm (the Earth arm of ``experiments/arm7_pd_tolerances.yaml``, its
+sampled models made from the file's fields but the motors' gear, so that the native PD row runs
+the same arms) it measures, on ``os.cpu_count()`` threads and ``--samples`` runs (as-built plants drawn from
 the file's tolerances), each law's closed loop as a sweep runs it (the models prepared, the law
 in numpy between ``mujoco.batch`` steps, every row logged and handed over), against two yardsticks
 measured in the same round:
@@ -53,7 +55,8 @@ sys.path.insert(0, str(ROOT))
 from equiv_bench.experiment.batched import simulate_batch  # noqa: E402
 from equiv_bench.experiment.files import load_experiment  # noqa: E402
 from equiv_bench.experiment.runner import Prepared, make_controller, plant_model, prepare  # noqa: E402
-from equiv_bench.tolerances.draws import as_built, draw_values, tolerance_specs  # noqa: E402
+from equiv_bench.tolerances import draws  # noqa: E402
+from equiv_bench.tolerances.draws import draw_values, tolerance_specs  # noqa: E402
 from equiv_bench.tolerances.executors import cpu_count  # noqa: E402
 from equiv_bench.tolerances.runs import NATIVE, RunContext, batch_model, compensates, native_pd_model, run_path  # noqa: E402
 from equiv_bench.tolerances.sweep import sweep  # noqa: E402
@@ -89,6 +92,16 @@ RIGID = (
         Law("compensated PID (Eq. 25)", _PID | {"compensation": True}, 2),
     ),
 )
+_SM_ARM7 = {"kind": "sliding_mode", "designed_on": "system1", "gains": {"lambda": "10 1/s", "K": "20 1/s^2", "Delta": "0.5 1/s"}}
+ARM7 = (
+    "arm7_pd_tolerances.yaml",
+    (
+        Law("PD (native actuators)", None, 0),
+        Law("PD, vectorised law", None, 0, batch=True),
+        Law("PD, hold 10 ms", {"kind": "pd", "designed_on": "system1", "gains": None, "period": {"system1": "10 ms"}}, 0),
+        Law("sliding mode", _SM_ARM7, 1),
+    ),
+)
 FLEX = (
     "flexible_link_pd_tolerances.yaml",
     (
@@ -112,10 +125,13 @@ def experiment(folder: Path, shipped: str, law: Law, duration: dict[str, object]
         data[key] = (
             str(EXPERIMENTS / ref)
             if isinstance(ref, str)
-            else {k: (str(EXPERIMENTS / v) if k in ("file", "design") else v) for k, v in ref.items()}
+            else {k: (str(EXPERIMENTS / v) if k in ("file", "design", "model") else v) for k, v in ref.items()}
         )
     if law.controller is not None:
-        data["controller"] = law.controller
+        data["controller"] = law.controller | ({"gains": data["controller"]["gains"]} if law.controller.get("gains") is None else {})
+    if data["system1"].get("model") is not None:  # an MJCF arm: the motors as built, so that native PD runs the same arms
+        params = data["tolerances"]["parameters"]
+        data["tolerances"]["parameters"] = {k: v for k, v in params.items() if not k.startswith("actuator.")}
     if duration is not None:
         data["duration"] = duration
     path = folder / f"{shipped.removesuffix('.yaml')}_{abs(hash(law.name))}.yaml"
@@ -125,10 +141,9 @@ def experiment(folder: Path, shipped: str, law: Law, duration: dict[str, object]
 
 def sampled_plants(prepared: Prepared, samples: int) -> list:  # type: ignore[type-arg]
     exp = prepared.experiment
-    side = prepared.sides[exp.tolerances.system]  # type: ignore[union-attr]
-    params = tolerance_specs(exp, side)
-    values = draw_values(params, samples, exp.tolerances.seed)  # type: ignore[union-attr]
-    return [as_built(side.plant, side.nominal, {p.name: float(v) for p, v in zip(params, row, strict=True)}) for row in values]
+    label = exp.tolerances.system  # type: ignore[union-attr]
+    params = tolerance_specs(exp, prepared.sides[label])
+    return draws.sampled_plants(prepared, label, params, draw_values(params, samples, exp.tolerances.seed))  # type: ignore[union-attr]
 
 
 class Row:
@@ -155,7 +170,7 @@ class Row:
 
         side, ref = self.side, self.prepared.reference
         if self.path == "native":
-            controller = NativePDCommand(side.gains, side.nominal.n_joints)
+            controller = NativePDCommand(side.gains, side.n_joints, joints=side.joints)
             constant_after = max(ref.move_tau, 0.0) / side.Omega * (1 + 1e-12)
         else:
             controller = make_controller(self.prepared, replace(side, compensate=self.compensate))
@@ -164,7 +179,7 @@ class Row:
         self.loaded = simulate_batch(
             self.models, controller, lambda t: ref.target(t, side.Omega), ref.start, side.duration,
             sample_steps=side.sample_steps, log_stride=side.log_stride, nthread=self.threads,
-            on_rows=lambda block: None, constant_after=constant_after,
+            on_rows=lambda block: None, constant_after=constant_after, joints=side.joints,
         ).models  # fmt: skip
         return time.perf_counter() - start
 
@@ -174,7 +189,7 @@ def open_loop(prepared: Prepared, samples: int, threads: int) -> Callable[[], fl
     model = plant_model(side)
     nstep = round(side.duration / side.timestep)
     data = mujoco.MjData(model)
-    data.qpos[: side.nominal.n_joints] = prepared.reference.start
+    data.qpos[side.joints.qpos_index] = prepared.reference.start
     mujoco.mj_forward(model, data)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     x0 = np.empty(mujoco.mj_stateSize(model, spec))
@@ -200,7 +215,7 @@ def forwards(prepared: Prepared, samples: int, threads: int) -> Callable[[], flo
     batch = mujoco.batch.Batch(design, samples, threads)
     for name in ("M", "qfrc_bias", "qfrc_passive"):
         batch.bind(name)
-    batch.bind("qpos")[:, : side.nominal.n_joints] = prepared.reference.start
+    batch.bind("qpos")[:, side.joints.qpos_index] = prepared.reference.start
     nstep = round(side.duration / side.timestep)
 
     def run() -> float:
@@ -289,8 +304,8 @@ def measure_system(
     times = rounds(fns, n_rounds, cpu)
     side = base.sides[base.experiment.tolerances.system]  # type: ignore[union-attr]
     nstep = round(side.duration / side.timestep)
-    what = f"{side.plant.name} ({shipped}, nq = {plant_model(side).nq}): {samples} runs x {nstep} steps of {side.timestep * 1e6:.1f} us"
-    return table(side.plant.name, rows, times, cpu, threads, samples * nstep, nstep), what
+    what = f"{side.name} ({shipped}, nq = {plant_model(side).nq}): {samples} runs x {nstep} steps of {side.timestep * 1e6:.1f} us"
+    return table(side.name, rows, times, cpu, threads, samples * nstep, nstep), what
 
 
 def scaling(folder: Path, threads: int, sizes: list[int], n_rounds: int, total: int) -> list[str]:
@@ -328,7 +343,9 @@ def whole_sweeps(folder: Path, threads: int, samples: dict[str, int]) -> list[st
         "| system | law | samples | path | sweep steps/s | open loop steps/s | ratio | wall s |",
         "|---|---|---:|---|---:|---:|---:|---:|",
     ]
-    for spec, key in ((RIGID, "rigid"), (FLEX, "flex")):
+    for spec, key in ((RIGID, "rigid"), (FLEX, "flex"), (ARM7, "arm7")):
+        if key not in samples:
+            continue
         shipped, laws = spec
         for law in laws:
             if law.batch:
@@ -342,7 +359,7 @@ def whole_sweeps(folder: Path, threads: int, samples: dict[str, int]) -> list[st
             side = prepared.sides[prepared.experiment.tolerances.system]  # type: ignore[union-attr]
             ol_sps = n * round(side.duration / side.timestep) / t_ol
             lines.append(
-                f"| {side.plant.name} | {law.name} | {n} | {result.path} | {result.throughput:,.0f} | {ol_sps:,.0f} | "
+                f"| {side.name} | {law.name} | {n} | {result.path} | {result.throughput:,.0f} | {ol_sps:,.0f} | "
                 f"{result.throughput / ol_sps:.0%} | {result.wall_seconds:.1f} |"
             )
     return lines
@@ -352,13 +369,14 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=1024, help="runs per batch, rigid arm (default 1024)")
     parser.add_argument("--flex-samples", type=int, default=256, help="runs per batch, flexible link (default 256)")
+    parser.add_argument("--arm7-samples", type=int, default=256, help="runs per batch, seven-joint MJCF arm (default 256)")
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default 5)")
     parser.add_argument("--quick", action="store_true", help="a smoke run: small batches, two rounds, no whole sweeps")
-    parser.add_argument("--parts", default="rigid,flex,scaling,sweeps", help="what to measure (default: rigid,flex,scaling,sweeps)")
+    parser.add_argument("--parts", default="rigid,flex,arm7,scaling,sweeps", help="what to measure (default: rigid,flex,arm7,scaling,sweeps)")
     args = parser.parse_args()
     threads = cpu_count()
     if args.quick:
-        args.samples, args.flex_samples, args.rounds = 64, 16, 2
+        args.samples, args.flex_samples, args.arm7_samples, args.rounds = 64, 16, 16, 2
     load_before = os.getloadavg()
     started = time.strftime("%Y-%m-%d %H:%M %Z")
     out: list[str] = []
@@ -371,9 +389,13 @@ def main() -> int:
         flex, flex_what = (
             measure_system(FLEX, {"system2": "0.3 s"}, args.flex_samples, threads, args.rounds, folder) if "flex" in parts else ([], "")
         )
+        arm7, arm7_what = (
+            measure_system(ARM7, None, args.arm7_samples, threads, args.rounds, folder) if "arm7" in parts else ([], "")
+        )
         sizes = [16, 64, 256] if args.quick else [16, 64, 256, 1024, 4096]
         scale = scaling(folder, threads, sizes, max(2, args.rounds - 2), 200_000 if args.quick else 2_000_000) if "scaling" in parts else []
-        sweeps = whole_sweeps(folder, threads, {"rigid": 256, "flex": 32}) if "sweeps" in parts and not args.quick else []
+        chosen = {k: v for k, v in {"rigid": 256, "flex": 32, "arm7": 256}.items() if k in parts}
+        sweeps = whole_sweeps(folder, threads, chosen) if "sweeps" in parts and not args.quick else []
     load_after = os.getloadavg()
     out.append(f"# sweep throughput, {started}")
     out.append("")
@@ -381,13 +403,13 @@ def main() -> int:
         f"Machine: {threads} CPUs (os.cpu_count), {platform.machine()}, Python {platform.python_version()}, "
         f"mujoco {mujoco.__version__}, numpy {np.__version__}; load average {load_before[0]:.2f} before, {load_after[0]:.2f} after."
     )
-    out.append(f"Runs: {rigid_what}; {flex_what}; {threads} threads; {args.rounds} rounds (median ratio, range over rounds, best steps/s).")
+    out.append(f"Runs: {'; '.join(w for w in (rigid_what, flex_what, arm7_what) if w)}; {threads} threads; {args.rounds} rounds (median ratio, range over rounds, best steps/s).")
     out.append("")
     out.append(
         "| system | law | path, models | steps/s | core-us per step (CPU, threads x wall) | vs open loop | vs C work | CPU: vs open loop, vs C work | target |"
     )
     out.append("|---|---|---|---:|---:|---:|---:|---:|---|")
-    out.extend(rigid + flex)
+    out.extend(rigid + flex + arm7)
     out.append("")
     out.append("Scaling with batch size (rigid arm; each ratio against an open loop of the same runs, same round):")
     out.append("")

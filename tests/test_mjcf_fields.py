@@ -197,3 +197,14 @@ def test_bad_solver_settings_are_one_line(tmp_path: Path, capsys: pytest.Capture
     err = one_line(capsys, arm_experiment(tmp_path, "bad_solver", simulation=simulation))
     for w in words:
         assert w in err, err
+
+
+def test_the_solver_run_to_its_last_iteration_makes_the_sliding_mode_arms_equivalent() -> None:
+    """arm7 under sliding mode: equivalent to rounding with solver_tolerance 0 (the shipped file); with the
+    model's own tolerance (1e-8, a stopping test that is not scale-invariant) not, and the diagnosis says so."""
+    exp = load_experiment(EXPERIMENTS / "arm7_sliding_mode.yaml")
+    exact = run(exp)
+    assert exact.equivalent and all(v.relative < 1e-12 for v in exact.verdict.channels.values()), exact.verdict.text
+    default = run(exp.model_copy(update={"simulation": exp.simulation.model_copy(update={"solver_tolerance": None})}))
+    assert not default.equivalent and default.verdict.channels["qd"].relative > 1e-9, default.verdict.text
+    assert "MuJoCo's solver ran with system1: tolerance 1e-08" in default.verdict.text

@@ -169,26 +169,47 @@ def test_cli_sweep_sensitivity_sobol_allocate(short: Experiment, tmp_path: Path,
     assert all(r["allocated_width"] <= r["file_width"] for r in data["allocation"])
 
 
-def test_the_native_path_drives_added_motors_where_they_are(tmp_path: Path) -> None:
-    """The six-joint arm's PD law through motors the runner adds (ctrl 6..11, the model's servos at 0..5
-    kept with zero force): the native batch equals the per-sample loop; the motors' place is read, not assumed."""
-    data = yaml.safe_load((EXPERIMENTS / "arm6_pd.yaml").read_text())
+def _arm6(folder: Path, name: str, parameters: dict[str, object], **changes: object) -> tuple[object, str, list[object]]:
+    """The six-joint arm's experiment ``name`` cut to 0.4 s with tolerances on system 2: prepared, and two sampled arms."""
+    data = yaml.safe_load((EXPERIMENTS / f"{name}.yaml").read_text())
     data["system1"]["model"] = str(MODELS / "arm6.xml")
-    data |= {"simulation": {"loop": "auto"}, "duration": {"system1": "0.4 s"}}
-    data["tolerances"] = {"system": "system2", "samples": 2, "parameters": {"body.forearm.mass": {"relative": 0.05}, "joint.elbow.damping": {"relative": 0.2}}}
-    path = tmp_path / "arm6_native.yaml"
+    data |= {"duration": {"system1": "0.4 s"}, "tolerances": {"system": "system2", "samples": 2, "parameters": parameters}} | changes
+    path = folder / f"{name}_tol.yaml"
     path.write_text(yaml.safe_dump(data))
     exp = load_experiment(path)
     prepared = prepare(exp)
-    assert prepared.sides["system2"].joints.actuators == (6, 7, 8, 9, 10, 11)
     params = tolerance_specs(exp, prepared.sides["system2"])
-    plants = sampled_plants(prepared, "system2", params, draw_values(params, 2, 3))
-    assert run_path(prepared, "system2", [p.name for p in params]) == NATIVE
-    batched = run_chunk(Chunk(RunContext(prepared, "system2", NATIVE), tuple(plants), threads=2))
-    looped = run_chunk(Chunk(RunContext(prepared, "system2", LOOP), tuple(plants)))
+    return prepared, run_path(prepared, "system2", [p.name for p in params]), sampled_plants(prepared, "system2", params, draw_values(params, 2, 3))
+
+
+def _batch_against_loop(prepared: object, path: str, plants: list[object]) -> list[object]:
+    """The plants on mujoco.batch (``path``) and each alone in the Python loop: every channel to rounding; the batch's outputs."""
+    batched = run_chunk(Chunk(RunContext(prepared, "system2", path), tuple(plants), threads=2))  # type: ignore[arg-type]
+    looped = run_chunk(Chunk(RunContext(prepared, "system2", LOOP), tuple(plants)))  # type: ignore[arg-type]
     for a, b in zip(batched, looped, strict=True):
         _close(a.trajectory, b.trajectory)  # type: ignore[arg-type]
-    assert float(np.max(np.abs(batched[0].trajectory["torque"]))) > 1e-3  # type: ignore[index]  # the added motors act
+    assert float(np.max(np.abs(looped[0].q - looped[1].q))) > 1e-6  # type: ignore[operator]  # the arms differ
+    return batched  # type: ignore[return-value]
+
+
+def test_the_native_path_drives_added_motors_where_they_are(tmp_path: Path) -> None:
+    """The six-joint arm's PD law through motors the runner adds (ctrl 6..11, the model's servos at 0..5
+    kept with zero force): the native batch equals the per-sample loop; the motors' place is read, not assumed."""
+    parameters = {"body.forearm.mass": {"relative": 0.05}, "joint.elbow.damping": {"relative": 0.2}}
+    prepared, path, plants = _arm6(tmp_path, "arm6_pd", parameters, simulation={"loop": "auto"})
+    assert prepared.sides["system2"].joints.actuators == (6, 7, 8, 9, 10, 11) and path == NATIVE  # type: ignore[attr-defined]
+    batched = _batch_against_loop(prepared, path, plants)
+    assert float(np.max(np.abs(batched[0].trajectory["torque"]))) > 1e-3  # type: ignore[attr-defined]  # the added motors act
+
+
+def test_position_servos_run_on_the_batch_as_in_the_loop(tmp_path: Path) -> None:
+    """An arm driven by its own position servos (a servo's gain drawn, a centre of mass moved): the vectorised
+    command on mujoco.batch equals the per-sample loop; a servo's kp is a torque per radian."""
+    parameters = {"actuator.elbow_servo.gainprm[0]": {"relative": 0.05}, "body.forearm.ipos[0]": {"absolute": "5 mm"}}
+    prepared, path, plants = _arm6(tmp_path, "arm6_servo", parameters)
+    assert path == BATCH
+    assert tolerance_specs(prepared.experiment, prepared.sides["system2"])[0].unit == "kg*m^2*s^-2"  # type: ignore[attr-defined]
+    _batch_against_loop(prepared, path, plants)
 
 
 @pytest.mark.parametrize(
@@ -215,3 +236,4 @@ def test_bad_tolerances_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     for w in words:
         assert w in err, err
     assert not (tmp_path / "r").exists()
+

@@ -25,3 +25,6 @@ class PositionServo(Controller):
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
         return target.q
+
+    def torque_batch(self, t: float, q: np.ndarray, qd: np.ndarray, target: Target, dt: float) -> np.ndarray:
+        return np.broadcast_to(target.q, q.shape)  # the same reference for every run

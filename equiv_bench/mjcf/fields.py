@@ -44,7 +44,7 @@ from fractions import Fraction
 import mujoco
 import numpy as np
 
-from equiv_bench.errors import InputError
+from equiv_bench.errors import InputError, article
 from equiv_bench.mjcf.dimensions import model_factors
 from equiv_bench.similitude.units import Dimension
 
@@ -137,7 +137,7 @@ def element_of(spec: mujoco.MjSpec, addr: FieldAddress) -> object:
     if addr.index is not None:
         i = addr.index
         if i >= len(items):
-            raise FieldError(f"an index of a {kind} of the model: #0 to #{len(items) - 1} ({len(items)} {_LISTS[kind]})")
+            raise FieldError(f"an index of {article(kind)} {kind} of the model: #0 to #{len(items) - 1} ({len(items)} {_LISTS[kind]})")
         name = getattr(items[i], "name", "")
         if name:
             raise FieldError(f"the {kind}'s name: {kind} #{i} is named '{name}' ({kind}.{name}.{addr.attr})")
@@ -153,16 +153,16 @@ def element_of(spec: mujoco.MjSpec, addr: FieldAddress) -> object:
             f"or {kind}.{head}.{first}[0]"
         )
     if addr.name.isdigit() and int(addr.name) < len(items) and not getattr(items[int(addr.name)], "name", ""):
-        raise FieldError(f"the name of a {kind} of the model ({kind} #{addr.name} has no name: address it as {kind}.#{addr.name}.{addr.attr})")
+        raise FieldError(f"the name of {article(kind)} {kind} of the model ({kind} #{addr.name} has no name: address it as {kind}.#{addr.name}.{addr.attr})")
     return_names = [n for n in (getattr(e, "name", "") for e in items) if n]
     shown = ", ".join(return_names[:12]) + (", ..." if len(return_names) > 12 else "")
-    raise FieldError(f"the name of a {kind} of the model ({shown or 'none has a name: use #i'})")
+    raise FieldError(f"the name of {article(kind)} {kind} of the model ({shown or 'none has a name: use #i'})")
 
 
 def _array(element: object, kind: str, attr: str) -> np.ndarray:
     """The attribute as a 1-d float array (an error naming what it is when it is not a number)."""
     value = getattr(element, attr, None)
-    numeric = f"a numeric attribute of a {kind} (e.g. mass, inertia, damping, armature)"
+    numeric = f"a numeric attribute of {article(kind)} {kind} (e.g. mass, inertia, damping, armature)"
     if attr.startswith("_") or value is None or isinstance(value, (str, bool)) or callable(value):
         raise FieldError(numeric)
     try:
