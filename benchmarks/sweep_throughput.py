@@ -129,7 +129,7 @@ def experiment(folder: Path, shipped: str, law: Law, duration: dict[str, object]
         )
     if law.controller is not None:
         data["controller"] = law.controller | ({"gains": data["controller"]["gains"]} if law.controller.get("gains") is None else {})
-    if data["system1"].get("model") is not None:  # an MJCF arm: the motors as built, so that native PD runs the same arms
+    if isinstance(data["system1"], dict) and data["system1"].get("model") is not None:  # an MJCF arm: the motors as built, so that native PD runs the same arms
         params = data["tolerances"]["parameters"]
         data["tolerances"]["parameters"] = {k: v for k, v in params.items() if not k.startswith("actuator.")}
     if duration is not None:
@@ -410,10 +410,11 @@ def main() -> int:
     )
     out.append("|---|---|---|---:|---:|---:|---:|---:|---|")
     out.extend(rigid + flex + arm7)
-    out.append("")
-    out.append("Scaling with batch size (rigid arm; each ratio against an open loop of the same runs, same round):")
-    out.append("")
-    out.extend(scale)
+    if scale:
+        out.append("")
+        out.append("Scaling with batch size (rigid arm; each ratio against an open loop of the same runs, same round):")
+        out.append("")
+        out.extend(scale)
     if sweeps:
         out.append("")
         out.append("Whole sweeps (tolerances.sweep, local executor, full duration: drawing, building every model, the metric):")

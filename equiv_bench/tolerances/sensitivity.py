@@ -33,6 +33,14 @@ scale of the nondimensionalisation, not a property of the plant) and parameters 
 (``m1``, and ``J1xx`` through ``k1 = sqrt(J1/m1)``) are analysed as *base* parameters: the same
 ``d q_hat / d ln p`` on the nominal references, but a change of one is a change of every group
 that contains it, not of one pi group; they are listed, and ranked, apart from the groups.
+
+An MJCF arm's fields (:func:`_model_candidates`): the toleranced addresses and the model's catalogue
+(:func:`equiv_bench.mjcf.fields.sensitivity_fields`), or the ``parameters`` given. A field of dimension
+``M^a L^b T^c`` is the pi group ``field / (M^a L^b T^c)`` against the experiment's reference mass,
+length and time (:func:`equiv_bench.mjcf.check.reference_base`: the nominal model's total mass,
+``stat.extent`` and time), which a plant's change does not move, so every field is a group. Its
+step is a relative change of the value (a whole vector's magnitude), made smaller while the
+plant would leave the field's physical limits.
 """
 
 from __future__ import annotations
