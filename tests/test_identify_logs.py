@@ -168,12 +168,12 @@ def test_bad_recipe_is_one_line(change: dict, key: str, tmp_path: Path, capsys: 
 
 
 def test_commands_refuse_what_they_cannot_use(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """An MJCF design, a folder that is not identify's output, an unknown --free name: one line each, exit 2."""
+    """An MJCF design's joint that is not one of its hinges, a folder that is not identify's output, an unknown --free name: one line each, exit 2."""
     from conftest import MODELS
 
     log = _write(tmp_path, GOOD)
     cases = [
-        (["identify", str(MODELS / "rigid_arm_earth.xml"), str(log)], "MJCF design is not supported"),
+        (["identify", str(MODELS / "rigid_arm_earth.xml"), str(log), "--joints", "joint1,elbow"], "a named hinge joint of the model"),
         (["predict", str(EXPERIMENTS / "rigid_arm_prototype_pd.yaml"), str(log), "--identified", str(tmp_path)], "identification.json"),
         (["identify", str(EARTH), str(log), "--free", "m2,J1xx"], "planar motion reveals"),
         (["identify", str(EARTH), str(log), "--free", "m9"], "one of m1"),

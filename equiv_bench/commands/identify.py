@@ -20,15 +20,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", type=Path, help="the log CSV to write (default: <recipe name>.csv here); the truth goes beside it")
     p.add_argument("--seed", type=seed, help="random seed (default: the recipe's)")
     p.add_argument("--force", action="store_true", help="replace an existing log")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=cmd_make_log)
 
     p = sub.add_parser("identify", help="the as-built parameters of a prototype from its logs (mujoco.sysid), with intervals")
-    p.add_argument("system", type=Path, help="the prototype's design (a rigid_arm system file)")
-    p.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="log CSVs (columns 't [s]', 'q1 [rad]', 'tau1 [N*m]', ...) or a run's system CSV")
-    p.add_argument("--free", metavar="LIST", help="comma-separated parameters to identify (default auto: every m_i, J_iyy, Ih_i, cv_i, fc_i, the payload if any, the delay)")
+    p.add_argument("system", type=Path, metavar="DESIGN", help="the prototype's design: a rigid_arm system file, or an MJCF model of any arm (.xml)")
+    p.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="log CSVs (columns 't [s]', 'q1 [rad]' or 'q_<joint> [rad]', 'tau1 [N*m]', ...) or a run's system CSV")
+    p.add_argument("--unknowns", "--free", dest="free", metavar="LIST",
+                   help="comma-separated unknowns or patterns to identify (joint.*.damping; -NAME removes; default auto: a system file's m_i, J_iyy, Ih_i, "
+                        "cv_i, fc_i, payload, delay; an MJCF arm's joint armature, damping, frictionloss, encoder offset, body mass and centre of mass, delay)")  # fmt: skip
+    p.add_argument("--joints", metavar="LIST", help="an MJCF design's joints the log names, in its column order (default: every named hinge)")
     p.add_argument("--experiment", type=Path, help="an experiment whose system 1 is the flight arm: pi groups against it, ranked by effect, and the compensation check")
     p.add_argument("--timestep", metavar="SECONDS", type=float, help="the identification model's step (default: the design model's)")
-    p.add_argument("--window", metavar="TAU", type=float, default=2.0, help="window length in nondimensional time (default 2: 2 / Omega seconds)")
+    p.add_argument("--window", metavar="TAU", type=float,
+                   help="window length in nondimensional time (default 2, i.e. 2 / Omega seconds, for a system file; 0.5 for an MJCF arm, whose many joints drift apart sooner)")
     p.add_argument("--max-seconds", metavar="S", type=float, help="wall-time budget of the fit (default 1800 s): past it, one line and no result")
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -80,11 +85,15 @@ def cmd_make_log(args: argparse.Namespace) -> int:
 
 
 def _differences(design: Any, truth: Any) -> list[str]:
+    if hasattr(truth, "parameters"):  # a system file's truth
+        changed = {name: (q.value, design.get(name, 0.0)) for name, q in truth.parameters.items()}
+    else:
+        designed = design.values()
+        changed = {name: (v, designed.get(name, 0.0)) for name, v in truth.values.items()}
     out = []
-    for name, q in truth.parameters.items():
-        d = design.get(name, 0.0)
-        if q.value != d:
-            out.append(f"{name} {(q.value - d) / d:+.1%}" if d else f"{name} = {q.value:.4g} (design 0)")
+    for name, (v, d) in changed.items():
+        if v != d:
+            out.append(f"{name} {(v - d) / d:+.1%}" if d else f"{name} = {v:.4g} (design 0)")
     return out
 
 
@@ -95,27 +104,28 @@ def _fmt(x: float | None, spec: str = ".6g") -> str:
 
 def cmd_identify(args: argparse.Namespace) -> int:
     from equiv_bench.experiment.files import load_experiment
+    from equiv_bench.identify.designs import expand, load_design
     from equiv_bench.identify.identify import identify
     from equiv_bench.identify.logs import read_log
     from equiv_bench.identify.output import write_identification
-    from equiv_bench.identify.unknowns import parse_free
-    from equiv_bench.similitude.system import load_system
 
-    if args.system.suffix.lower() == ".xml":
-        raise InputError(args.system, "<file>", str(args.system), "a rigid_arm system file (YAML); identifying an MJCF design is not supported yet")
-    design = load_system(args.system)
+    joints = [j.strip() for j in args.joints.split(",") if j.strip()] if args.joints else None
+    design = load_design(args.system, joints)
     root = check_output_dir(args.results, what="results folder (--results)")
     check_results_folder(root, design.name)  # where the identification goes, before the fit
     if args.timestep is not None and not args.timestep > 0:
         raise InputError("<argument>", "--timestep", args.timestep, "a positive step in seconds")
-    if not args.window > 0:
+    window = design.default_window if args.window is None else args.window
+    if not window > 0:
         raise InputError("<argument>", "--window", args.window, "a positive window length in nondimensional time")
-    logs = [read_log(p, design.n_joints if design.kind == "rigid_arm" else None) for p in args.logs]
-    unknowns = parse_free(args.free, design, logs)
+    logs = [read_log(p, design.n_joints, design.joint_names) for p in args.logs]
+    unknowns = expand(args.free, design.candidates(logs), design.default_unknowns(), "<argument>", design.not_seen())
     exp = load_experiment(args.experiment) if args.experiment else None
+    if exp is not None:
+        _check_experiment_prototype(exp, design)  # before the fit: the experiment's system 2 is this design
     with progress_bar(None, "identify", not args.no_progress, unit="iteration") as bar:
         say = (lambda line: bar.write(line, file=sys.stderr)) if not args.no_progress else None
-        ident = identify(design, logs, unknowns, timestep=args.timestep, window=args.window / design.value("Omega"), progress=bar.update,
+        ident = identify(design, logs, unknowns, timestep=args.timestep, window=window / design.Omega, progress=bar.update,
                          max_seconds=args.max_seconds, say=say)  # fmt: skip
     flight = _flight(exp, ident, not args.no_progress) if exp is not None else None
     folder = write_identification(ident, root, flight)
@@ -124,14 +134,15 @@ def cmd_identify(args: argparse.Namespace) -> int:
         return 0
     print(f"{design.name}: identified from {len(logs)} log{'s' if len(logs) > 1 else ''} in {ident.seconds:.1f} s "
           f"({ident.iterations} iterations, {ident.problem.W} windows, RMS residual {', '.join(f'{x:.3g}' for x in ident.residual_rms)} rad)")  # fmt: skip
-    print(f"  {'parameter':<9} {'design':>12} {'identified':>13} {'+-':>10} {'change':>9}  unit")
+    width = max(9, *(len(e.unknown.name) for e in ident.estimates))
+    print(f"  {'parameter':<{width}} {'design':>12} {'identified':>13} {'+-':>10} {'change':>9}  unit")
     for e in ident.estimates:
         u = e.unknown
         if e.identifiable:
             change = f"{(e.value - u.design) / u.design:+.2%}" if u.design else "(new)"
-            print(f"  {u.name:<9} {_fmt(u.design):>12} {_fmt(e.value):>13} {_fmt(e.interval, '.2g'):>10} {change:>9}  {u.unit}")
+            print(f"  {u.name:<{width}} {_fmt(u.design):>12} {_fmt(e.value):>13} {_fmt(e.interval, '.2g'):>10} {change:>9}  {u.unit}")
         else:
-            print(f"  {u.name:<9} {_fmt(u.design):>12} {'unidentifiable':>13} {'':>10} {'':>9}  {e.note}")
+            print(f"  {u.name:<{width}} {_fmt(u.design):>12} {'unidentifiable':>13} {'':>10} {'':>9}  {e.note}")
     print("  (+-: every identified parameter within its interval together with 95%, plus the model's step error)")
     seen = ident.to_dict()["not_identifiable_from_planar_motion"]
     if seen:
@@ -150,8 +161,20 @@ def cmd_identify(args: argparse.Namespace) -> int:
         if "compensated_every_step" in comp:
             print(f"    applied every step (no hold): {comp['compensated_every_step']['verdict']}")
         print(f"    without it: {comp['uncompensated']['verdict']}")
-    print(f"  written: {folder} (as_built.yaml, identification.json, sysid_report.html)")
+    print(f"  written: {folder} ({design.as_built_file}, identification.json, sysid_report.html)")
     return 0
+
+
+def _check_experiment_prototype(exp: Any, design: Any) -> None:
+    """The experiment's system 2 must be the design identified (checked before the fit, in a second)."""
+    from equiv_bench.experiment.runner import prepare
+    from equiv_bench.identify.flight import experiment_design
+
+    side = prepare(exp).sides["system2"]
+    odd = design.same_as(experiment_design(side))
+    if odd:
+        shown = ", ".join(odd[:6]) + (f" and {len(odd) - 6} more" if len(odd) > 6 else "")
+        raise InputError(exp.source, "system2", side.name, f"the design identified ({design.source}; differs in {shown})")
 
 
 def _flight(exp: Any, ident: Any, progress: bool) -> dict[str, Any]:
@@ -161,17 +184,15 @@ def _flight(exp: Any, ident: Any, progress: bool) -> dict[str, Any]:
 
     prepared = prepare(exp)
     flight_side = prepared.sides["system1"]
-    if flight_side.nominal is None or prepared.sides["system2"].nominal is None:
-        raise InputError(exp.source, "system1", flight_side.name, "system files for both systems")
     known = identified_of(ident)
-    known.check_design(prepared.sides["system2"].nominal, exp.source)
+    known.check_design(prepared.sides["system2"], exp.source)
     with progress_bar(2 * len(known.intervals), "sensitivity", progress) as bar:
         sens = sensitivities(prepared, known, progress=bar.update)
     return {
         "experiment": exp.name,
         "experiment_source": exp.source,
-        "flight_arm": flight_side.nominal.name,
-        "pi_groups": pi_group_table(flight_side.nominal, known, sens),
+        "flight_arm": flight_side.name,
+        "pi_groups": pi_group_table(flight_side.nominal, known, sens, prepared),
         "sensitivity_runs": sens.runs,
         "compensation": compensation_check(exp, known),
     }
@@ -186,7 +207,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
 
     exp = load_experiment(args.experiment)
     ident = load_identified(args.identified)
-    log = read_log(args.log, ident.design.n_joints)
+    log = read_log(args.log, ident.design.n_joints, ident.design.joint_names)
     root = check_output_dir(args.results, what="results folder (--results)")
     if args.samples < 1:
         raise InputError("<argument>", "--samples", args.samples, "at least 1 Monte Carlo sample")

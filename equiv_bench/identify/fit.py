@@ -13,9 +13,12 @@ interpolated to the sample instants); its Jacobian is finite differences, organi
 window's initial state is perturbed in that window only (``P + 1 + 2n`` rollouts of the whole
 log per Jacobian instead of ``P + 1 + 2n W``). Rollouts run on ``mujoco.rollout`` threads.
 
-The model is the design's MJCF with the unknowns in place (:func:`~equiv_bench.identify.unknowns.as_built`),
-stepped at ``h`` (default: the design model's own step) with the constraint solver tolerance
-tightened (Coulomb friction is a constraint force; finite differences need it converged).
+The model is the design's MJCF with the unknowns in place (:mod:`~equiv_bench.identify.designs`:
+a system file's rigid arm or any MJCF arm), stepped at ``h`` (default: the design model's own
+step) with the constraint solver tolerance tightened (Coulomb friction is a constraint force;
+finite differences need it converged). An encoder offset ``o_j`` is the logged angle minus the
+true one: the residual is ``q_measured - o - q_model``, whose derivative in ``o_j`` is ``-1``
+on joint ``j``'s samples (no rollout).
 """
 
 from __future__ import annotations
@@ -29,9 +32,9 @@ import mujoco.rollout
 import numpy as np
 
 from equiv_bench.errors import InputError
+from equiv_bench.identify.designs import Design, design_of
 from equiv_bench.identify.logs import Channel, Log
-from equiv_bench.identify.unknowns import DELAY, Unknown, as_built
-from equiv_bench.models import build_spec
+from equiv_bench.identify.unknowns import DELAY, Unknown
 from equiv_bench.models.timestep import disable_autoreset
 from equiv_bench.similitude.system import System
 
@@ -112,11 +115,11 @@ def make_windows(logs: Sequence[Log], length: float, h: float, max_delay: float)
 
 
 class Problem:
-    """The least-squares problem over the unknowns ``x = [physical..., delay?, window starts...]`` (SI)."""
+    """The least-squares problem over the unknowns ``x = [physical..., offsets..., delay?, window starts...]`` (SI)."""
 
     def __init__(
         self,
-        design: System,
+        design: Design | System,
         logs: Sequence[Log],
         unknowns: Sequence[Unknown],
         *,
@@ -124,16 +127,19 @@ class Problem:
         window: float,
         threads: int | None = None,
     ) -> None:
-        self.design = design
+        self.design = design_of(design)
         self.logs = list(logs)
-        self.n = design.n_joints
-        self.physical = [u for u in unknowns if u.name != DELAY]
-        self.delay = next((u for u in unknowns if u.name == DELAY), None)
+        self.n = self.design.n_joints
+        self.joints = self.design.joints
+        self.physical = [u for u in unknowns if u.role not in ("delay", "offset")]
+        self.offsets = [u for u in unknowns if u.role == "offset"]
+        self.delay = next((u for u in unknowns if u.role == "delay"), None)
         self.h = timestep
         max_delay = self.delay.upper if self.delay is not None else 0.0
         self.windows, self.nstep = make_windows(self.logs, window, timestep, max_delay)
         self.history = [CommandHistory(lg.tau) for lg in self.logs]
-        self.P = len(self.physical) + (1 if self.delay is not None else 0)
+        self.P = len(self.physical) + len(self.offsets) + (1 if self.delay is not None else 0)
+        self.nu = self.model({}).nu
         self.W = len(self.windows)
         self.threads = threads or os.cpu_count() or 1
         self._pool = mujoco.rollout.Rollout(nthread=self.threads if self.threads > 1 else 0)
@@ -144,11 +150,18 @@ class Problem:
     # ------------------------------------------------------------ the vector
     @property
     def names(self) -> list[str]:
-        return [u.name for u in self.physical] + ([DELAY] if self.delay is not None else [])
+        return [u.name for u in self.unknowns]
 
     @property
     def unknowns(self) -> list[Unknown]:
-        return self.physical + ([self.delay] if self.delay is not None else [])
+        return self.physical + self.offsets + ([self.delay] if self.delay is not None else [])
+
+    def offset_vector(self, values: dict[str, float]) -> np.ndarray:
+        """``(n,)`` the encoder offsets of ``values`` (0 for a joint without an offset unknown)."""
+        out = np.zeros(self.n)
+        for u in self.offsets:
+            out[u.joint] = values.get(u.name, 0.0)
+        return out
 
     def start_vector(self) -> np.ndarray:
         return np.concatenate([[u.start for u in self.unknowns], np.concatenate([w.start for w in self.windows])])
@@ -174,23 +187,21 @@ class Problem:
         return x[self.P :].reshape(self.W, 2 * self.n)
 
     # ------------------------------------------------------------ simulation
-    def system(self, x: np.ndarray) -> System:
-        return as_built(self.design, self.values(x))
-
     def model(self, values: dict[str, float], h: float | None = None) -> mujoco.MjModel:
-        m = build_spec(as_built(self.design, values)).compile()
+        m = self.design.model({k: v for k, v in values.items() if k != DELAY})
         m.opt.timestep = h or self.h
         m.opt.tolerance = SOLVER_TOLERANCE
         disable_autoreset(m)
         return m
 
     def controls(self, delay: float, h: float, nstep: int) -> np.ndarray:
-        """``(W, nstep, n)``: every window's delayed, step-averaged command."""
-        out = np.empty((self.W, nstep, self.n))
+        """``(W, nstep, nu)``: every window's delayed, step-averaged command, on the joints' actuators."""
+        out = np.zeros((self.W, nstep, self.nu))
+        act = self.joints.ctrl_index
         for k, hist in enumerate(self.history):
             idx = [i for i, w in enumerate(self.windows) if w.log == k]
             if idx:
-                out[idx] = hist.averaged(np.array([self.windows[i].t0 for i in idx]), h, nstep, delay)
+                out[np.ix_(idx, range(nstep), np.arange(self.nu)[act])] = hist.averaged(np.array([self.windows[i].t0 for i in idx]), h, nstep, delay)
         return out
 
     def _initial(self, model: mujoco.MjModel, starts: np.ndarray) -> np.ndarray:
@@ -200,8 +211,9 @@ class Problem:
         mujoco.mj_getState(model, d, x, _STATE)
         init = np.tile(x, (len(starts), 1))
         iq = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_TIME)
-        init[:, iq : iq + self.n] = starts[:, : self.n]
-        init[:, iq + model.nq : iq + model.nq + self.n] = starts[:, self.n :]
+        qpos, dofs = np.arange(model.nq)[self.joints.qpos_index], np.arange(model.nv)[self.joints.dof_index]
+        init[:, iq + qpos] = starts[:, : self.n]
+        init[:, iq + model.nq + dofs] = starts[:, self.n :]
         return init
 
     def _rollout(self, models: list[mujoco.MjModel], init: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
@@ -210,8 +222,8 @@ class Problem:
         datas = [mujoco.MjData(m0) for _ in range(max(1, self.threads))]
         states, _ = self._pool.rollout(models, datas, init, ctrl)
         iq = mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_TIME)
-        q = np.concatenate([init[:, None, iq : iq + self.n], states[:, :, iq : iq + self.n]], axis=1)
-        return q
+        cols = iq + np.arange(m0.nq)[self.joints.qpos_index]
+        return np.concatenate([init[:, None, cols], states[:, :, cols]], axis=1)
 
     def _sampled(self, q: np.ndarray, w: Window, h: float) -> np.ndarray:
         """Window ``w``'s simulated angles ``(nstep + 1, n)`` at its sample instants."""
@@ -231,9 +243,10 @@ class Problem:
         return [self._sampled(q[i], w, h) for i, w in enumerate(self.windows)]
 
     def residual(self, x: np.ndarray, h: float | None = None) -> np.ndarray:
-        """``q_measured - q_model`` at every sample of every window, flattened (rad)."""
+        """``q_measured - offset - q_model`` at every sample of every window, flattened (rad)."""
         pred = self.simulate(x, h)
-        return np.concatenate([(w.q - p).ravel() for w, p in zip(self.windows, pred, strict=True)])
+        off = self.offset_vector(self.values(x))
+        return np.concatenate([(w.q - off - p).ravel() for w, p in zip(self.windows, pred, strict=True)])
 
     def jacobian(self, x: np.ndarray, r: np.ndarray) -> np.ndarray:
         """Forward differences ``d r / d x`` (steps of :data:`FD_STEP` times each scale)."""
@@ -251,9 +264,15 @@ class Problem:
         ctrl0 = self.controls(delay, self.h, self.nstep)
         init0 = self._initial(base, starts)
         offsets = np.cumsum([0] + [w.q.size for w in self.windows])
+        off = self.offset_vector(vals)
+        # An encoder offset: -1 on its joint's samples, exactly.
+        joint_of_row = np.concatenate([np.tile(np.arange(self.n), len(w.t)) for w in self.windows])
         # The physical unknowns and the delay: every window.
-        models, inits, ctrls = [], [], []
+        models, inits, ctrls, cols = [], [], [], []
         for c, u in enumerate(self.unknowns):
+            if u.role == "offset":
+                J[:, c] = -(joint_of_row == u.joint).astype(float)
+                continue
             v = dict(vals)
             v[u.name] = vals[u.name] + eps[c]
             if u.name == DELAY:
@@ -263,10 +282,11 @@ class Problem:
                 models += [self.model(v)] * self.W
                 ctrls.append(ctrl0)
             inits.append(init0)
+            cols.append(c)
         if models:
             q = self._rollout(models, np.concatenate(inits), np.concatenate(ctrls))
-            for c in range(self.P):
-                rc = np.concatenate([(w.q - self._sampled(q[c * self.W + i], w, self.h)).ravel() for i, w in enumerate(self.windows)])
+            for k, c in enumerate(cols):
+                rc = np.concatenate([(w.q - off - self._sampled(q[k * self.W + i], w, self.h)).ravel() for i, w in enumerate(self.windows)])
                 J[:, c] = (rc - r) / eps[c]
         # Each window's start: that window only.
         two_n = 2 * self.n
@@ -278,6 +298,6 @@ class Problem:
             i = b // two_n
             w = self.windows[i]
             rows = slice(offsets[i], offsets[i + 1])
-            rc = (w.q - self._sampled(q[b], w, self.h)).ravel()
+            rc = (w.q - off - self._sampled(q[b], w, self.h)).ravel()
             J[rows, self.P + b] = (rc - r[rows]) / eps[self.P + b]
         return J

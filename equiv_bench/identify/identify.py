@@ -13,14 +13,20 @@
 3. The model's own step error: the fit is repeated, to first order (one Gauss-Newton step from
    the optimum), with the step halved; Euler's error is first order in ``h``, so the step
    error of the identified values is about twice that shift, and it is added to each interval.
-4. Before the fit, parameters the motion sees only in a fixed combination (correlation above
-   0.9999 in the Jacobian at the design: ``J1yy`` and ``Ih1`` both only add to the inertia
-   about joint 1) are found, and one of each such pair is held at its design value.
+4. Before the fit, in seconds, what the logs cannot see at all: the Jacobian at the design,
+   column-scaled, goes through a QR factorisation with column pivoting (rank-revealing); a
+   parameter whose column lies in the span of the others' (the sine of its angle to them below
+   :data:`STRUCTURAL_SINE`, the old pairwise correlation of 0.9999) is seen only in a fixed
+   combination (``J1yy`` and ``Ih1`` both only add to the inertia about joint 1; a vertical
+   joint's encoder offset is a shift of every window's start) and is held at its design value,
+   named with the parameters it moves with; one the motion does not depend on at all is held too.
 5. A parameter whose interval is wider than its value is **unidentifiable** from these logs (its
    value is not reported): it is held at its design value (0 for friction or a delay the design
-   lacks, i.e. the logs cannot tell it from 0) and the fit is repeated, worst first, until every
-   free parameter's interval is narrower than the parameter. A held parameter is listed with
-   the parameters its estimate was correlated with (they absorb its share).
+   lacks, i.e. the logs cannot tell it from 0) and the fit is repeated, worst first (with it every
+   parameter whose interval is ten times wider than its value), until every free parameter's
+   interval is narrower than the parameter. A held parameter is listed with the parameters its
+   estimate was correlated with (they absorb its share). A coordinate (a centre of mass on an
+   axis, a pseudo-inertia parameter) is compared with its typical magnitude instead of its value.
 """
 
 from __future__ import annotations
@@ -33,13 +39,16 @@ from typing import Any
 
 import mujoco.minimize
 import numpy as np
+import scipy.linalg
 import scipy.optimize
+import scipy.stats
 from mujoco import sysid
 
 from equiv_bench.errors import InputError
+from equiv_bench.identify.designs import Design, SystemDesign, design_of
 from equiv_bench.identify.fit import Problem
 from equiv_bench.identify.logs import Log
-from equiv_bench.identify.unknowns import DELAY, NOT_SEEN, Unknown, as_built, relative_change
+from equiv_bench.identify.unknowns import DELAY, Unknown, relative_change
 from equiv_bench.similitude.system import System
 
 #: The intervals hold *together* with probability 1 - ALPHA (each at the Šidák level, :func:`each_alpha`).
@@ -49,8 +58,13 @@ MAX_ITERATIONS = 60
 MAX_LAG = 50
 #: Correlation above which a held parameter is said to be confounded with another.
 CONFOUNDED = 0.9
-#: Correlation (at the start, from the design) above which two parameters are the same to the motion.
-STRUCTURAL = 0.9999
+#: Below this sine of the angle between a parameter's (scaled) Jacobian column and the span of the
+#: others', at the design, the motion sees it only in a fixed combination with them: an exact
+#: dependence shows as the finite differences' own error, 1e-5 to 1e-4 (a base link's mass and its
+#: joint's armature); a real but weak one, 1e-3 and up, is the noise's to decide (below).
+STRUCTURAL_SINE = 1e-3
+#: An interval this many times wider than its parameter's magnitude is dropped with the worst one.
+HOPELESS = 10.0
 
 
 @dataclass
@@ -74,8 +88,11 @@ class Estimate:
         out: dict[str, Any] = {
             "parameter": u.name,
             "unit": u.unit,
+            "dimension": str(u.dimension),
             "design": u.design,
             "scale": u.scale,
+            "lower": u.lower,
+            "upper": u.upper,
             "identifiable": self.identifiable,
         }
         if self.identifiable:
@@ -98,8 +115,7 @@ def _finite(x: float) -> float | None:
 
 @dataclass
 class Identification:
-    design: System
-    as_built: System
+    design: Design
     logs: list[Log]
     estimates: list[Estimate]
     problem: Problem
@@ -130,25 +146,30 @@ class Identification:
         """The as-built values of every estimated unknown (identified or held), SI."""
         return {e.unknown.name: e.value for e in self.estimates}
 
+    @property
+    def as_built_name(self) -> str:
+        return f"{self.design.name}_as_built"
+
+    @property
+    def as_built(self) -> Any:
+        """The identified prototype: a :class:`System` for a system-file design, an ``MjSpec`` for an MJCF one."""
+        if isinstance(self.design, SystemDesign):
+            return self.design.as_built(self.values(), name=self.as_built_name)
+        return self.design.as_built_spec(self.values())
+
     def to_dict(self) -> dict[str, Any]:
         n = self.design.n_joints
-        not_seen = {}
-        for pattern, why in NOT_SEEN.items():
-            names = [pattern.format(i=i) for i in range(1, self.design.n_links + 1)] if "{i}" in pattern else [pattern]
-            for name in names:
-                if self.design.has(name):
-                    not_seen[name] = why
         return {
             "design": self.design.source,
-            "as_built_name": self.as_built.name,
+            "design_kind": self.design.kind,
+            "joints": self.design.joint_names,
+            "as_built_name": self.as_built_name,
             "logs": [lg.summary() for lg in self.logs],
             "parameters": [e.to_dict() for e in self.estimates],
             "free_in_final_fit": self.free,
             "covariance_statistical": {"order": self.free, "matrix": self.covariance.tolist()},
-            "not_identifiable_from_planar_motion": not_seen,
-            "held_at_design": [
-                name for name in self.design.parameters if name not in self.free and name not in not_seen and name not in ("g", "Omega")
-            ],
+            "not_identifiable_from_planar_motion": self.design.not_seen_parameters(),
+            "held_at_design": self.design.held_at_design([e.unknown.name for e in self.estimates]),
             "fit": {
                 "method": "output error, multiple shooting: windows replayed open loop from the logged torque in MuJoCo (mujoco.rollout), "
                 "least squares by mujoco.minimize, intervals by mujoco.sysid.calculate_intervals (95% together) plus the step error",
@@ -289,32 +310,107 @@ def _intervals(problem: Problem, x: np.ndarray, free: np.ndarray, r: np.ndarray)
 
 
 def _structural(problem: Problem, x: np.ndarray, free: np.ndarray, partners: dict[str, list[str]]) -> dict[str, str]:
-    """Hold (in ``free``, in place) one of every pair the motion cannot tell apart at the design; why, by name.
+    """Hold (in ``free``, in place) every parameter the logs see only in a combination with others, or not at
+    all, at the design (rank-revealing QR of the scaled Jacobian, module docstring); why, by name.
 
     ``partners`` gets, for each kept parameter, those held because of it."""
     held: dict[str, str] = {}
     J = problem.jacobian(x, problem.residual(x))
     D = problem.scale_vector()
-    while True:
+    idx = np.flatnonzero(free)
+    Js = J[:, idx] * D[idx][None, :]
+    norms = np.linalg.norm(Js, axis=0)
+    seen = norms > 1e-300
+    for k in np.flatnonzero(~seen):
+        i = idx[k]
+        if i < problem.P:
+            held[problem.names[i]] = "the logs do not depend on it at all (its Jacobian column is zero)"
+            free[i] = False
+            x[i] = problem.unknowns[i].design
+    # Gram-Schmidt in order of preference: the window starts first (always free), then the parameters
+    # by the effect of a 100% change of each (|J_k| times its magnitude): of two that act together, the
+    # one the design has (J2yy) is kept, the one it lacks (a payload's Jp, at 0) is held.
+    cols = idx[seen]
+    effect = np.array([norms[seen][k] / D[i] * (problem.unknowns[i].magnitude(x[i]) if i < problem.P else np.inf) for k, i in enumerate(cols)])
+    order = np.argsort(-effect, kind="stable")
+    A = Js[:, seen][:, order] / norms[seen][order][None, :]
+    _, R = scipy.linalg.qr(A, mode="economic")
+    sines = np.abs(np.diag(R))
+    kept: list[int] = []
+    for k, c in enumerate(order):
+        i = cols[c]
+        if sines[k] > STRUCTURAL_SINE or i >= problem.P:  # a window's start stays free whatever
+            kept.append(k)
+            continue
+        coef = np.linalg.lstsq(R[: k, kept] if kept else np.zeros((k, 0)), R[:k, k], rcond=None)[0] if kept else np.zeros(0)
+        top = np.argsort(-np.abs(coef))[:3]
+        names = [problem.names[cols[order[kept[j]]]] if cols[order[kept[j]]] < problem.P else "the windows' start states" for j in top if abs(coef[j]) > 1e-3]
+        names = list(dict.fromkeys(names))
+        name = problem.names[i]
+        held[name] = (f"the logs see it only in a combination with {', '.join(names)}" if names else "the logs see it only in a combination with others") + (
+            f" (sine {sines[k]:.1e} to their span at the design)"
+        )
+        for other in names:
+            if other in problem.names:
+                partners.setdefault(other, []).append(name)
+        free[i] = False
+        x[i] = problem.unknowns[i].design
+    _unresolvable(problem, x, free, J, held)
+    return held
+
+
+def angle_noise(logs: Sequence[Log]) -> float:
+    """The logs' angle noise (rad, RMS over the joints): white noise from second differences (robust),
+    at least the encoder's quantisation (the smallest step a reading makes, over sqrt 12)."""
+    sigmas = []
+    for lg in logs:
+        q = lg.q.values
+        if len(q) < 3:
+            continue
+        d2 = q[2:] - 2 * q[1:-1] + q[:-2]
+        white = np.median(np.abs(d2), axis=0) / (0.6745 * math.sqrt(6))
+        steps = [np.min(np.abs(d)[np.abs(d) > 0], initial=np.inf) for d in np.diff(q, axis=0).T]
+        quant = np.array([s / math.sqrt(12) if math.isfinite(s) else 0.0 for s in steps])
+        sigmas.append(np.maximum(white, quant))
+    return float(np.sqrt(np.mean(np.square(sigmas)))) if sigmas else 0.0
+
+
+def _unresolvable(problem: Problem, x: np.ndarray, free: np.ndarray, J: np.ndarray, held: dict[str, str]) -> None:
+    """Hold, before the fit, every parameter whose interval at the logs' own noise floor would be over
+    :data:`HOPELESS` times its magnitude (first order at the design): the fit could only report it
+    unidentifiable after a refit per parameter."""
+    sigma = angle_noise(problem.logs)
+    if sigma <= 0:
+        return
+    D = problem.scale_vector()
+    for _ in range(3):  # holding some sharpens the others: at most three rounds
         idx = np.flatnonzero(free)
-        phys = [i for i in idx if i < problem.P]
+        phys = [k for k, i in enumerate(idx) if i < problem.P]
+        if not phys:
+            return
         Js = J[:, idx] * D[idx][None, :]
         H = Js.T @ Js
-        H += np.eye(len(H)) * 1e-10 * np.trace(H) / len(H)
-        C = np.linalg.inv(H)[: len(phys), : len(phys)]
-        d = np.sqrt(np.diag(C))
-        corr = C / np.outer(d, d)
-        np.fill_diagonal(corr, 0.0)
-        a, b = np.unravel_index(int(np.argmax(np.abs(corr))), corr.shape) if len(phys) > 1 else (0, 0)
-        if len(phys) < 2 or abs(corr[a, b]) <= STRUCTURAL:
-            return held
-        rel = [d[k] * D[phys[k]] / max(abs(x[phys[k]]), 1e-300) for k in (a, b)]
-        drop, keep = (a, b) if rel[0] >= rel[1] else (b, a)
-        name, other = problem.names[phys[drop]], problem.names[phys[keep]]
-        held[name] = f"the motion sees it only together with {other} (correlation {corr[drop, keep]:+.5f} at the design)"
-        partners.setdefault(other, []).append(name)
-        free[phys[drop]] = False
-        x[phys[drop]] = problem.unknowns[phys[drop]].design
+        H += np.eye(len(H)) * 1e-12 * np.trace(H) / len(H)
+        C = np.linalg.inv(H)
+        z = float(scipy.stats.norm.ppf(1 - each_alpha(len(phys)) / 2))
+        drop = []
+        for k in phys:
+            i = idx[k]
+            half = z * sigma * math.sqrt(max(C[k, k], 0.0)) * D[i]
+            u = problem.unknowns[i]
+            # Before the fit an unknown the design lacks (friction at 0) has no value yet: its typical magnitude stands in.
+            magnitude = max(u.magnitude(x[i]), u.scale) if u.design == 0 else u.magnitude(x[i])
+            if half > HOPELESS * magnitude:
+                drop.append(i)
+                held[problem.names[i]] = (
+                    f"the logs cannot resolve it: at their noise floor ({sigma:.2g} rad) its interval would be {half:.3g}, "
+                    f"{half / magnitude:.3g} times its {'value' if u.zero_is_absence and u.design != 0 else 'typical magnitude'}"
+                )
+        if not drop:
+            return
+        for i in drop:
+            free[i] = False
+            x[i] = problem.unknowns[i].design
 
 
 def _correlations(J: np.ndarray, D: np.ndarray, k: int) -> np.ndarray:
@@ -339,7 +435,7 @@ def _step_error(problem: Problem, x: np.ndarray, free: np.ndarray, J: np.ndarray
 
 
 def identify(
-    design: System,
+    design: Design | System,
     logs: Sequence[Log],
     unknowns: Sequence[Unknown],
     *,
@@ -354,11 +450,10 @@ def identify(
 
     The fit stops with an :class:`InputError` past ``max_seconds`` of wall time (default
     :data:`MAX_SECONDS`); ``say(line)`` gets the up-front estimate of what it costs."""
-    from equiv_bench.models import build_model
-
+    design = design_of(design)
     start_time = time.perf_counter()
-    h = timestep or build_model(design).opt.timestep
-    w = window or 2.0 / design.value("Omega")
+    h = timestep or design.timestep()
+    w = window or 2.0 / design.Omega
     fastest = min(min(lg.tau.period, lg.q.period) for lg in logs)
     if h > fastest * (1 + 1e-9):  # the model would skip commands and samples: biased, with intervals that do not say so
         raise InputError(
@@ -366,13 +461,14 @@ def identify(
             f"a step no longer than the logs' fastest sample period ({fastest:.4g} s), so that the model sees every command and sample",
         )  # fmt: skip
     if not w > 2 * h:
-        raise InputError("<argument>", "--window", w * design.value("Omega"), f"a window of several steps ({h:g} s each)")
+        raise InputError("<argument>", "--window", w * design.Omega, f"a window of several steps ({h:g} s each)")
     max_seconds = MAX_SECONDS if max_seconds is None else max_seconds
     if not (max_seconds > 0 and math.isfinite(max_seconds)):
         raise InputError("<argument>", "--max-seconds", max_seconds, "a positive number of seconds")
     budget = WallBudget(max_seconds, start_time)
     problem = Problem(design, logs, unknowns, timestep=h, window=w, threads=threads)
     try:
+        check_log_of_design(problem)
         line = budget.estimate(problem, len(unknowns))
         if say is not None:
             say(line)
@@ -381,7 +477,30 @@ def identify(
         problem.close()
 
 
-def _identify(problem: Problem, design: System, start_time: float, progress: Any, budget: WallBudget | None = None) -> Identification:
+#: Past this share of the logged torque unexplained by the design's inverse dynamics of the logged motion,
+#: the log is not of this design (a prototype some percent off: 0.02-0.3; an arm with twice the link masses: 0.9).
+WRONG_DESIGN = 0.5
+
+
+def check_log_of_design(problem: Problem) -> None:
+    """One error, in a second and before the fit, when the logs cannot be of the design: the torque the
+    design needs for the logged motion (:func:`~equiv_bench.identify.inverse.torque_mismatch`) is unlike the logged one."""
+    from equiv_bench.identify.inverse import torque_mismatch
+
+    try:
+        mismatch = torque_mismatch(problem.model({}), problem.joints, problem.logs)
+    except ValueError:  # a log too short to differentiate: the windows' own checks speak for it
+        return
+    if mismatch > WRONG_DESIGN:
+        design = problem.design
+        raise InputError(
+            problem.logs[0].source, "<log>", f"torques {mismatch:.3g} times off what {design.name} needs for the logged motion",
+            f"a log of {design.name} ({design.source}): its inverse dynamics explains the logged torques to within {WRONG_DESIGN:.0%} "
+            "for a prototype some percent off; a log of another arm, or the wrong design file?",
+        )  # fmt: skip
+
+
+def _identify(problem: Problem, design: Design, start_time: float, progress: Any, budget: WallBudget | None = None) -> Identification:
     P = problem.P
     x = problem.start_vector()
     x_design = x.copy()
@@ -400,25 +519,30 @@ def _identify(problem: Problem, design: System, start_time: float, progress: Any
         names = [n for n, f in zip(problem.names, free[:P], strict=True) if f]
         total = (stat + step)[: len(names)]
         values = x[:P][free[:P]]
+        unknowns = [u for u, f in zip(problem.unknowns, free[:P], strict=True) if f]
+        magnitude = np.array([u.magnitude(v) for u, v in zip(unknowns, values, strict=True)])
         with np.errstate(divide="ignore", invalid="ignore"):
-            rel = np.where(values != 0, total / np.abs(values), np.inf)
+            rel = np.where(magnitude != 0, total / magnitude, np.inf)
         rel = np.where(np.isfinite(total), rel, np.inf)
         worst = int(np.argmax(rel)) if len(rel) else -1
         if worst < 0 or rel[worst] <= 1:
             break
-        name = names[worst]
-        corr = _correlations(J, problem.scale_vector()[free], worst)[: len(names)]
-        confounded = [names[k] for k in np.flatnonzero(np.abs(corr) > CONFOUNDED) if k != worst]
-        width = f"{total[worst]:.3g}" if np.isfinite(total[worst]) else "unbounded"
-        why = f"interval {width}, wider than the value {values[worst]:.3g}"
-        if confounded:
-            why += f"; correlated with {', '.join(f'{p} ({corr[names.index(p)]:+.3f})' for p in confounded)}"
-        held[name] = why
-        for p in confounded:
-            partners.setdefault(p, []).append(name)
-        idx = problem.names.index(name)
-        free[idx] = False
-        x[idx] = problem.unknowns[idx].design
+        D_free = problem.scale_vector()[free]  # J's columns, before any of this round's parameters is held
+        for k in [worst, *(k for k in np.flatnonzero(rel > HOPELESS) if k != worst)]:
+            name = names[k]
+            corr = _correlations(J, D_free, k)[: len(names)]
+            confounded = [names[c] for c in np.flatnonzero(np.abs(corr) > CONFOUNDED) if c != k]
+            width = f"{total[k]:.3g}" if np.isfinite(total[k]) else "unbounded"
+            what = "value" if unknowns[k].zero_is_absence else "typical magnitude"
+            why = f"interval {width}, wider than the {what} {magnitude[k]:.3g}"
+            if confounded:
+                why += f"; correlated with {', '.join(f'{p} ({corr[names.index(p)]:+.3f})' for p in confounded)}"
+            held[name] = why
+            for p in confounded:
+                partners.setdefault(p, []).append(name)
+            idx = problem.names.index(name)
+            free[idx] = False
+            x[idx] = problem.unknowns[idx].design
     estimates = []
     k = 0
     for i, u in enumerate(problem.unknowns):
@@ -431,17 +555,9 @@ def _identify(problem: Problem, design: System, start_time: float, progress: Any
             estimates.append(Estimate(u, u.design, math.inf, 0.0, False, note=f"unidentifiable ({held[u.name]}); held at its design value"))
     free_names = [n for n, f in zip(problem.names, free[:P], strict=True) if f]
     n_free = len(free_names)
-    values = {e.unknown.name: e.value for e in estimates}
-    system = as_built(
-        design,
-        values,
-        name=f"{design.name}_as_built",
-        description=f"{design.name} as built, identified by equiv-bench identify from {', '.join(lg.source for lg in problem.logs)}",
-    )
     res = r.reshape(-1, problem.n)
     return Identification(
         design=design,
-        as_built=system,
         logs=problem.logs,
         estimates=estimates,
         problem=problem,

@@ -10,7 +10,9 @@ values (``equiv_bench.similitude.units``: pint, any unit of the right dimension)
     0.002, 0.6015, -0.4990, 0.151, -0.102, 12.9, -2.9
 
 - ``t``: time, strictly increasing down the file;
-- ``q1 .. qn``: measured joint angles (an angle unit: rad, deg);
+- ``q1 .. qn``: measured joint angles (an angle unit: rad, deg), in the design's joint order; or
+  named by joint, ``q_<joint>`` (``q_shoulder_lift [deg]``), with ``qd_<joint>`` and ``tau_<joint>``,
+  when the design is an MJCF model whose joints have names;
 - ``tau1 .. taun``: the commanded joint torques (a torque unit: N*m), as the controller sent them;
 - ``qd1 .. qdn``: measured joint velocities, optional (rad/s, deg/s, rpm).
 
@@ -96,7 +98,7 @@ class Log:
 
 
 # ------------------------------------------------------------------ reading
-def read_log(path: str | Path, n_joints: int | None = None) -> Log:
+def read_log(path: str | Path, n_joints: int | None = None, joint_names: list[str] | None = None) -> Log:
     """Read a log CSV, or a run folder's output (``n_joints``: what the system has).
 
     A run folder (with ``report.json`` and ``trajectories.npz``) is its system 2, the prototype
@@ -126,7 +128,7 @@ def read_log(path: str | Path, n_joints: int | None = None) -> Log:
     if p.name in RUN_CSV_NAMES and first and first[0] == "t_s":
         log = _read_run_csv(p, body, first)
     else:
-        log = _read_csv(p, body, first, comments, n_joints)
+        log = _read_csv(p, body, first, comments, n_joints, joint_names)
     return _check_joints(log, n_joints, p)
 
 
@@ -170,13 +172,24 @@ def _unit_factor(file: Path, name: str, unit: str, dimension: Dimension, expecte
     return q.value
 
 
-def _read_csv(file: Path, body: list[tuple[int, str]], header: list[str], comments: tuple[str, ...], n_joints: int | None = None) -> Log:
+def _joint_column(name: str, joint_names: list[str] | None) -> str:
+    """``q_<joint>`` (``qd_``, ``tau_``) of a named joint as its numbered column (``q3``); any other name as it is."""
+    m = re.fullmatch(r"(q|qd|tau)_(.+)", name)
+    if m and joint_names and m.group(2) in joint_names:
+        return f"{m.group(1)}{joint_names.index(m.group(2)) + 1}"
+    return name
+
+
+def _read_csv(
+    file: Path, body: list[tuple[int, str]], header: list[str], comments: tuple[str, ...], n_joints: int | None = None,
+    joint_names: list[str] | None = None,
+) -> Log:  # fmt: skip
     columns: list[tuple[str, float]] = []
     for cell in header:
         m = _HEADER.match(cell)
         if not m:
             raise InputError(file, "<header>", cell, "columns named with their unit in brackets, e.g. 't [s]', 'q1 [rad]', 'tau1 [N*m]'")
-        name, unit = m.group(1), m.group(2)
+        name, unit = _joint_column(m.group(1), joint_names), m.group(2)
         if any(name == c for c, _ in columns):
             raise InputError(file, f"column {name}", cell, "each column once")
         if name == "t":
@@ -184,7 +197,8 @@ def _read_csv(file: Path, body: list[tuple[int, str]], header: list[str], commen
             continue
         nm = _NAME.match(name)
         if not nm:
-            raise InputError(file, f"column {name}", cell, "a column named t, q<j>, qd<j> or tau<j> (j = 1 .. number of joints)")
+            named = f", or q_<joint> etc. with a joint of {', '.join(joint_names)}" if joint_names else ""
+            raise InputError(file, f"column {name}", cell, f"a column named t, q<j>, qd<j> or tau<j> (j = 1 .. number of joints){named}")
         dim, expected, _ = SIGNALS[nm.group(1)]
         columns.append((name, _unit_factor(file, name, unit, dim, expected)))
     names = [c for c, _ in columns]

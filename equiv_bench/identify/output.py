@@ -29,14 +29,15 @@ SYSID_REPORT = "sysid_report.html"
 # ------------------------------------------------------------------ identify
 def write_identification(ident: Identification, results_root: Path, flight: dict[str, Any] | None = None) -> Path:
     """``results/<design>/identify-<run-id>/``: identification.json, design.yaml, as_built.yaml, fit.png, sysid_report.html."""
-    with staged_run_dir(results_root, ident.design.name, prefix="identify-") as (tmp, final):
-        data = ident.to_dict() | {"design": "design.yaml", "design_source": ident.design.source}
+    design = ident.design
+    with staged_run_dir(results_root, design.name, prefix="identify-") as (tmp, final):
+        data = ident.to_dict() | {"design": design.design_file, "design_source": design.source}
         if flight is not None:
             data["flight"] = flight
         data["versions"] = package_versions() | {"mujoco.sysid": "with mujoco"}
-        data["files"] = {"sysid_report": "sysid_report.html", "as_built": "as_built.yaml", "design": "design.yaml", "fit_plot": "fit.png"}
-        ident.design.write(tmp / "design.yaml")
-        ident.as_built.write(tmp / "as_built.yaml")
+        data["files"] = {"sysid_report": "sysid_report.html", "as_built": design.as_built_file, "design": design.design_file, "fit_plot": "fit.png"}
+        design.write(tmp / design.design_file)
+        design.write_as_built(ident.values(), tmp / design.as_built_file)
         (tmp / "identification.json").write_text(json_text(data))
         write_fit_plot(ident, tmp / "fit.png")
         write_sysid_report(ident, tmp, flight)
@@ -68,23 +69,27 @@ def write_fit_plot(ident: Identification, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     n = ident.design.n_joints
+    names = ident.design.joint_names
     t, q = _series(ident, 0, "measured")
     _, qi = _series(ident, 0, "identified")
     _, qdz = _series(ident, 0, "design")
-    fig, axes = plt.subplots(2, n, figsize=(6 * n, 6.5), sharex=True, squeeze=False)
+    wide = n <= 3  # joints side by side; more joints one under the other
+    fig, axes = plt.subplots(2, n, figsize=(6 * n, 6.5), sharex=True, squeeze=False) if wide else plt.subplots(n, 2, figsize=(13, 2.4 * n), sharex=True, squeeze=False)
     for j in range(n):
-        ax = axes[0, j]
+        ax = axes[0, j] if wide else axes[j, 0]
         ax.plot(t, q[:, j], ".", ms=1.5, color="k", label="measured")
         ax.plot(t, qdz[:, j], lw=0.8, color="#c44e52", alpha=0.8, label="design model")
         ax.plot(t, qi[:, j], lw=0.8, color="#4c72b0", label="identified model")
         ax.set_ylabel(f"q{j + 1} (rad)")
-        ax.set_title(f"joint {j + 1} (each window from its own start, driven by the logged torque)", fontsize=10)
+        ax.set_title(f"{names[j]} (each window from its own start, driven by the logged torque)", fontsize=10)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
-        r = axes[1, j]
+        r = axes[1, j] if wide else axes[j, 1]
         r.plot(t, (q[:, j] - qi[:, j]) * 1e3, lw=0.5, color="#4c72b0")
         r.set_ylabel(f"q{j + 1} measured - identified (mrad)")
-        r.set_xlabel("t (s)")
+        if wide or j == n - 1:
+            r.set_xlabel("t (s)")
+            ax.set_xlabel("" if wide else "t (s)")
         r.grid(alpha=0.3)
     fig.suptitle(f"{ident.design.name}: identification from {Path(ident.logs[0].source).name} (RMS residual "
                  + ", ".join(f"{x * 1e3:.3g} mrad" for x in ident.residual_rms) + ")")  # fmt: skip
@@ -241,7 +246,7 @@ def write_prediction_csv(pred: Prediction, path: Path) -> Path:
             cols.append((f"{base}_bound [{unit[c]}]", pred.bound[c][:, j] * scale[c]))
             cols.append((f"{base}_simulated [{unit[c]}]", nd1[c][keep][:, j] * scale[c]))
     with path.open("w", newline="") as f:
-        f.write(f"# the flight arm {pred.prepared.sides['system1'].nominal.name} predicted from {pred.log.source}; "
+        f.write(f"# the flight arm {pred.prepared.sides['system1'].name} predicted from {pred.log.source}; "
                 "x = predicted (the log mapped by the scale factors), x_bound = bound on |predicted - simulated|, x_simulated = its own simulation\n")  # fmt: skip
         w = csv.writer(f)
         w.writerow([c[0] for c in cols])

@@ -46,12 +46,12 @@ from equiv_bench.experiment.files import Experiment
 from equiv_bench.experiment.runner import Prepared, RunResult, evaluate, prepare, simulate_side
 from equiv_bench.experiment.simulate import Trajectory
 from equiv_bench.experiment.verdict import decide
-from equiv_bench.identify.flight import CHANNELS, Identified, pi_group_table, sensitivities
+from equiv_bench.identify.designs import load_design
+from equiv_bench.identify.flight import CHANNELS, Identified, pi_group_table, seen_base, sensitivities
 from equiv_bench.identify.identify import Identification
 from equiv_bench.identify.logs import Log
 from equiv_bench.identify.prototype import run_prototype
-from equiv_bench.identify.timing import Sensor, Timing
-from equiv_bench.identify.unknowns import DELAY, as_built
+from equiv_bench.identify.timing import Sensor
 from equiv_bench.similitude.scaling import differing_groups
 
 NOISE_SIGMAS = 5.0
@@ -67,12 +67,15 @@ def noise_sigma(values: np.ndarray) -> np.ndarray:
     return np.median(np.abs(d2), axis=0) / (0.6745 * math.sqrt(6))
 
 
-def log_trajectory(log: Log, t: np.ndarray | None = None) -> Trajectory:
+def log_trajectory(log: Log, t: np.ndarray | None = None, offsets: np.ndarray | None = None) -> Trajectory:
     """The log at the instants ``t`` (default: its angle samples): ``q`` and ``qd`` (logged, or the
     gradient of q) interpolated linearly, ``u`` the command held (zero-order hold: the latest
-    command stamped at or before each instant, as a simulation's logged torque acts over its step)."""
+    command stamped at or before each instant, as a simulation's logged torque acts over its step).
+    ``offsets``: the encoders' (identified), subtracted from the logged angles."""
     t = log.q.t if t is None else t
     q = resample(log.q.t, log.q.values, t)
+    if offsets is not None:
+        q = q - offsets[None, :]
     if log.qd is not None:
         qd = resample(log.qd.t, log.qd.values, t)
     else:
@@ -125,7 +128,7 @@ class Prediction:
             | {"decided_on": "run's comparison and verdict (runner.evaluate): the measured prototype, nondimensional, against the flight arm's simulation"},
             "errors": {c: e.to_dict() for c, e in self.result.comparison.errors.items()},
             "prediction": {
-                "flight_arm": self.prepared.sides["system1"].nominal.name,
+                "flight_arm": self.prepared.sides["system1"].name,
                 "time_scale_flight_over_prototype": 1 / s.time,
                 "torque_scale_flight_over_prototype": 1 / s.torque,
                 "within_bound": all(self.within.values()),
@@ -150,9 +153,9 @@ def _model_step_error(prepared: Prepared, ident: Identified, sensor_rate: float,
     model at that step is from the continuous prototype, including where the sensor samples fall
     (the law reads the latest reading: its age is resolved only to the step). Euler and the
     sample instants are first order in the step."""
-    nominal = prepared.sides["system2"].nominal
-    timing = Timing(delay=ident.delay, q=Sensor(rate=sensor_rate))
-    coarse, fine = (_on_grid(run_prototype(prepared, as_built(nominal, ident.values), timing, substeps=k).nondimensional, tau) for k in (1, 2))
+    plant = ident.plant_xml(prepared.sides["system2"])
+    timing = ident.timing(sensor=Sensor(rate=sensor_rate))
+    coarse, fine = (_on_grid(run_prototype(prepared, plant, timing, substeps=k).nondimensional, tau) for k in (1, 2))
     return {c: 2 * np.abs(coarse[c] - fine[c]) for c in CHANNELS}
 
 
@@ -202,9 +205,10 @@ def measured_against_flight(prepared: Prepared, flight_traj: Trajectory, log: Lo
     t2 = flight_traj.t * flight.Omega / proto.Omega
     first, end = max(log.q.t[0], log.tau.t[0]), log.q.t[-1]
     t2 = t2[(t2 >= first - 1e-12) & (t2 <= end + 1e-12)]
-    result = evaluate(prepared, {"system1": flight_traj, "system2": log_trajectory(log, t2)})
-    differing = differing_groups(flight.nominal, ident.system, base=flight.nominal.base)
-    result = replace(result, differing=differing, verdict=decide(prepared, result.comparison, differing))
+    result = evaluate(prepared, {"system1": flight_traj, "system2": log_trajectory(log, t2, ident.offsets)})
+    if ident.system is not None and flight.nominal is not None:
+        differing = differing_groups(flight.nominal, ident.system, base=seen_base(flight.nominal))
+        result = replace(result, differing=differing, verdict=decide(prepared, result.comparison, differing))
     comp = result.comparison
     nd_flight = result.nondimensional["system1"]
     keep = np.isin(nd_flight["tau"], comp.tau)
@@ -226,12 +230,11 @@ def predict(
         raise InputError("<argument>", "--samples", samples, "at least 1 Monte Carlo sample")
     prepared = prepare(exp)
     proto, flight = prepared.sides["system2"], prepared.sides["system1"]
-    for label, side in prepared.sides.items():
-        if side.nominal is None:
-            raise InputError(exp.source, label, side.name, "a system file (predict bounds the rigid arm identified from a system file)")
-    if log.n_joints != proto.nominal.n_joints:
-        raise InputError(log.source, "<header>", f"{log.n_joints} joints", f"the {proto.nominal.n_joints} joints of {proto.nominal.name}")
-    ident.check_design(proto.nominal, exp.source)
+    if (proto.nominal is None) != (ident.design.kind == "model"):
+        raise InputError(exp.source, "system2", proto.name, f"a prototype of the kind identified ({'an MJCF model' if ident.design.kind == 'model' else 'a system file'})")
+    if log.n_joints != proto.n_joints:
+        raise InputError(log.source, "<header>", f"{log.n_joints} joints", f"the {proto.n_joints} joints of {proto.name}")
+    ident.check_design(proto, exp.source)
     flight_traj = simulate_side(prepared, flight)
     result, error = measured_against_flight(prepared, flight_traj, log, ident)
     tau = result.comparison.tau
@@ -257,11 +260,16 @@ def predict(
     mc = _monte_carlo(prepared, ident, log, flight_on, tau, samples, seed, noise, progress)
     mc = {c: mc[c] + step[c] for c in CHANNELS}
     bound = {c: np.maximum(first[c], mc[c]) for c in CHANNELS}
-    table = pi_group_table(flight.nominal, ident, sens)
-    # The verdict's causes: the groups that differ from the flight arm's by more than their interval.
-    significant = {r["group"].removeprefix("Pi_") for r in table if r["interval"] is not None and abs(r["deviation"]) > r["interval"]}
-    differing = [m for m in result.differing if m.name in significant]
-    result = replace(result, differing=differing, verdict=decide(prepared, result.comparison, differing))
+    table = pi_group_table(flight.nominal, ident, sens, prepared)
+    # The verdict's causes: the groups (an MJCF arm's fields) that differ from the flight arm's by more than their interval.
+    significant = [r for r in table if r.get("interval") is not None and r["deviation"] is not None and abs(r["deviation"]) > r["interval"]]
+    if ident.system is not None:
+        names = {r["group"].removeprefix("Pi_") for r in significant}
+        differing = [m for m in result.differing if m.name in names]
+        result = replace(result, differing=differing, verdict=decide(prepared, result.comparison, differing))
+    elif not result.verdict.equivalent and significant:
+        causes = tuple(_field_cause(r) for r in significant[:8]) + ((f"and {len(significant) - 8} more fields",) if len(significant) > 8 else ())
+        result = replace(result, verdict=replace(result.verdict, causes=causes))
     return Prediction(
         prepared=prepared,
         log=log,
@@ -279,6 +287,13 @@ def predict(
     )
 
 
+def _field_cause(row: dict[str, Any]) -> str:
+    """``joint.joint2.damping +36.17% (identified; the flight arm's, scaled)`` for a significant row of the field table."""
+    rel = row.get("relative_deviation")
+    change = f"{rel:+.2%}" if rel is not None and math.isfinite(rel) else f"{row['flight']:.4g} -> {row['as_built']:.4g}"
+    return f"{row['group']} {change} against the flight arm's, scaled (identified)"
+
+
 def _monte_carlo(
     prepared: Prepared,
     ident: Identified,
@@ -292,12 +307,12 @@ def _monte_carlo(
 ) -> dict[str, np.ndarray]:
     """``|mean| + 4 std`` over ``samples`` drawn prototypes of their logs' deviation from the flight arm."""
     rng = np.random.default_rng(seed)
-    nominal = prepared.sides["system2"].nominal
-    refs = prepared.sides["system2"].refs
+    side = prepared.sides["system2"]
+    refs = side.refs
     free = ident.free
     lam, V = np.linalg.eigh(ident.covariance) if free else (np.zeros(0), np.zeros((0, 0)))
     L = V * np.sqrt(np.maximum(lam, 0.0))[None, :]  # covariance = L L^T
-    lows = {name: 0.0 for name in free}
+    lows = {name: ident.bounds.get(name, (0.0, math.inf))[0] for name in free}
     q_noise = float(np.sqrt(np.mean(ident.residual_rms**2)))
     qd_noise = float(np.mean(noise["qd"]) * refs.Omega)
     sensor_rate = 1.0 / log.q.period
@@ -307,9 +322,9 @@ def _monte_carlo(
         vals = dict(ident.values)
         for k, d in zip(free, dp, strict=True):
             vals[k] = max(vals[k] + d, lows[k])
-        timing = Timing(delay=vals.get(DELAY, 0.0), q=Sensor(rate=sensor_rate, noise=q_noise), qd=Sensor(noise=qd_noise))
+        timing = replace(ident.timing(vals, Sensor(rate=sensor_rate, noise=q_noise)), qd=Sensor(noise=qd_noise))
         try:
-            run = run_prototype(prepared, as_built(nominal, vals), timing, rng=rng)
+            run = run_prototype(prepared, ident.plant_xml(side, vals), timing, rng=rng)
         except (InputError, ValueError) as exc:  # a draw MuJoCo refuses (a bound): a draw the arm cannot have; a divergence is its own error
             raise InputError("<identification>", "covariance", str(exc), "intervals narrow enough that every draw is a physical arm") from None
         # The motion: the draw's true states (its measurement error is bounded apart); the torque: its commands.
@@ -340,12 +355,15 @@ def identified_of(ident: Identification) -> Identified:
         free=list(ident.free),
         scales={e.unknown.name: e.unknown.scale for e in ident.estimates},
         residual_rms=ident.residual_rms,
+        bounds={e.unknown.name: (e.unknown.lower, e.unknown.upper) for e in ident.estimates},
+        designs={e.unknown.name: e.unknown.design for e in ident.estimates},
+        dimensions={e.unknown.name: e.unknown.dimension for e in ident.estimates},
     )
 
 
 def load_identified(folder: str | Path) -> Identified:
     """An ``identify`` output folder: its ``identification.json`` and the design it names."""
-    from equiv_bench.similitude.system import load_system
+    from equiv_bench.similitude.units import Dimension
 
     p = Path(folder)
     f = p / "identification.json"
@@ -356,7 +374,8 @@ def load_identified(folder: str | Path) -> Identified:
     except (OSError, ValueError) as exc:
         raise InputError(f, "<file>", str(f), f"readable JSON ({type(exc).__name__})") from None
     try:
-        design = load_system(_resolve(p, data["design"]))
+        joints = data.get("joints") if data.get("design_kind") == "model" else None
+        design = load_design(_resolve(p, data["design"]), joints)
         params = data["parameters"]
         values = {r["parameter"]: (r["identified"] if r["identifiable"] else r["held_at"]) for r in params}
         ok = [r for r in params if r["identifiable"]]
@@ -372,6 +391,9 @@ def load_identified(folder: str | Path) -> Identified:
             free=free,
             scales={r["parameter"]: r.get("scale", 0.0) for r in params},
             residual_rms=np.array(list(data["fit"]["residual_rms_rad"].values()), dtype=float),
+            bounds={r["parameter"]: (r["lower"], r["upper"]) for r in params if "lower" in r},
+            designs={r["parameter"]: r["design"] for r in params},
+            dimensions={r["parameter"]: Dimension.parse(r["dimension"]) for r in params if "dimension" in r},
         )
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f, str(exc), None, "identification.json as equiv-bench identify writes it") from None

@@ -39,16 +39,20 @@ def controller_period(prepared: Prepared, label: str) -> float:
 
 def run_prototype(
     prepared: Prepared,
-    plant: System,
+    plant: System | str,
     timing: Timing,
     *,
     label: str = "system2",
     substeps: int = 1,
     rng: np.random.Generator | None = None,
 ) -> PrototypeRun:
-    """Simulate ``label`` of the experiment with ``plant`` as built and ``timing`` (module docstring)."""
+    """Simulate ``label`` of the experiment with ``plant`` as built (a system, or the side's plant MJCF
+    with the as-built values in place) and ``timing`` (module docstring)."""
     side = prepared.sides[label]
-    built = replace(side, plant=plant, xml=build_xml(plant), compensate=False)
+    if isinstance(plant, str):
+        built = replace(side, xml=plant, compensate=False)
+    else:
+        built = replace(side, plant=plant, xml=build_xml(plant), compensate=False)
     model = plant_model(built)
     h = side.timestep / substeps
     model.opt.timestep = h
@@ -64,7 +68,7 @@ def run_prototype(
         side.duration,
         sample_steps=1,
         log_stride=side.log_stride * substeps,
-        where=f"{prepared.experiment.source}: {label} as built ({plant.name})",
+        where=f"{prepared.experiment.source}: {label} as built ({plant.name if isinstance(plant, System) else side.name})",
     )
     traj = replace(traj, u=traj.extra["command"])
     return PrototypeRun(traj, timed, nondimensionalize(traj, side.refs))

@@ -3,10 +3,11 @@
 A log recipe (YAML, strict like experiment files) says which design, how the built arm differs,
 how it moves, and what its controller hardware and sensors do::
 
-    system: ../systems/rigid_arm_earth.yaml      # the design (relative to this file)
+    system: ../systems/rigid_arm_earth.yaml      # the design (relative to this file), or
+    # model: ../../models/arm7.xml               # an MJCF model of any arm (its named hinges are driven)
     as_built:                                    # the truth identification must find
       errors: {m2: 0.07, J2yy: -0.05, J2zz: -0.05}   # relative, as in experiment files
-      set: {cv1: 0.15 N*m*s, fc1: 0.3 N*m}           # values the design lacks, with units
+      set: {cv1: 0.15 N*m*s, fc1: 0.3 N*m, q2_offset: 2 mrad}  # values the design lacks, with units
     motion:
       excitation:                                # a multi-sine reference tracked by a law
         controller: {kind: pd, gains: {Kp: 400 N*m/rad, Kd: 40 N*m*s/rad}}
@@ -24,15 +25,19 @@ how it moves, and what its controller hardware and sensors do::
     substeps: 4                                  # physics steps of "reality" per model step
     seed: 1
 
+The as-built names are identification's unknowns (:mod:`~equiv_bench.identify.designs`): a system
+file's parameters (and ``q<j>_offset``, an encoder zeroed off), or an MJCF model's addresses
+(``body.link4.mass: 0.05``, ``joint.joint2.damping: 0.8 N*m*s``, ``joint.joint2.offset: 2 mrad``).
 The reality is the as-built arm's own MJCF stepped ``substeps`` times finer than the design
 model's default step (the model identification uses), the law reading the sensors (the latest
-reading, held) at its own period, its command acting after the delay
+reading, held, with the encoder's offset) at its own period, its command acting after the delay
 (:mod:`~equiv_bench.identify.timing`). Everything random comes from ``default_rng(seed)``.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -46,6 +51,7 @@ from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.experiment.runner import parse_gains, prepare
 from equiv_bench.experiment.simulate import Trajectory, simulate
+from equiv_bench.identify.designs import ModelDesign, offset_name
 from equiv_bench.identify.logs import Log
 from equiv_bench.identify.prototype import run_prototype
 from equiv_bench.identify.timing import Sensor, Timed, Timing
@@ -96,6 +102,8 @@ class Sensors(_Strict):
 
 class Recipe(_Strict):
     system: str | None = None
+    model: str | None = None
+    """An MJCF model of any arm as the design (instead of ``system``)."""
     as_built: AsBuilt = AsBuilt()
     motion: Motion
     duration: str | None = None
@@ -124,13 +132,16 @@ def load_recipe(path: str | Path) -> Recipe:
     if (m.excitation is None) == (m.experiment is None):
         raise InputError(p, "motion", data.get("motion"), "exactly one of excitation or experiment")
     if m.experiment is not None:
-        for key in ("duration", "controller_period", "system"):
+        for key in ("duration", "controller_period", "system", "model"):
             if getattr(recipe, key) is not None:
                 raise InputError(p, key, getattr(recipe, key), f"no {key} with motion.experiment (the experiment's own is used)")
     else:
-        for key in ("duration", "system"):
-            if getattr(recipe, key) is None:
-                raise InputError(p, key, None, f"the key '{key}' (an excitation needs the design and a duration)")
+        if recipe.system is None and recipe.model is None:
+            raise InputError(p, "system", None, "the key 'system' (a system file) or 'model' (an MJCF file): an excitation needs the design")
+        if recipe.system is not None and recipe.model is not None:
+            raise InputError(p, "model", recipe.model, "either system or model, not both")
+        if recipe.duration is None:
+            raise InputError(p, "duration", None, "the key 'duration' (an excitation needs a duration)")
     return recipe.model_copy(update={"source": str(p)})
 
 
@@ -146,7 +157,8 @@ def _quantity(recipe: Recipe, key: str, value: object, dim: Dimension, what: str
 
 
 def true_system(recipe: Recipe, design: System) -> System:
-    """The design with the recipe's ``as_built`` errors and values: what identification must find."""
+    """The design with the recipe's ``as_built`` errors and values: what identification must find
+    (an encoder offset, ``q<j>_offset``, is the sensors', not the system's)."""
     data = design.to_dict()
     params = data["parameters"]
     for name, e in recipe.as_built.errors.items():
@@ -154,8 +166,76 @@ def true_system(recipe: Recipe, design: System) -> System:
             raise InputError(recipe.source, f"as_built.errors.{name}", e, f"a parameter of {design.name}: {', '.join(design.parameters)}")
         q = design.parameters[name]
         params[name] = format_si(q.value * (1 + e), q.dimension)
-    params.update(recipe.as_built.set)
+    params.update({k: v for k, v in recipe.as_built.set.items() if not _is_offset(k)})
     return system_from_dict(data | {"name": f"{design.name}_true"}, source=f"{recipe.source} (as_built)")
+
+
+def _is_offset(name: str) -> bool:
+    return name.endswith("_offset") or name.endswith(".offset")
+
+
+@dataclass(frozen=True)
+class ModelTruth:
+    """The as-built MJCF arm a recipe describes: the design's values with the recipe's changes, by address."""
+
+    design: ModelDesign
+    values: dict[str, float]  #: every address the recipe changed (SI), offsets included
+    source: str
+
+    @property
+    def name(self) -> str:
+        return f"{self.design.name}_true"
+
+    def get(self, name: str, default: float = 0.0) -> float:
+        return self.values.get(name, self.design.values().get(name, default))
+
+    def value(self, name: str) -> float:
+        return self.get(name)
+
+    def write(self, path: str | Path) -> None:
+        import yaml
+
+        data = {"model": self.design.source, "name": self.name, "as_built": {k: float(v) for k, v in self.values.items()}}
+        Path(path).write_text("# the as-built arm a make-log recipe describes (SI values by address): what identify must find\n" + yaml.safe_dump(data, sort_keys=False))
+
+
+def true_values(recipe: Recipe, design: ModelDesign) -> dict[str, float]:
+    """The recipe's ``as_built`` changes of an MJCF design, by address, in SI (units checked)."""
+    table = design.candidates([])
+    out: dict[str, float] = {}
+    for name, e in recipe.as_built.errors.items():
+        u = table.get(name)
+        if u is None or u.role in ("delay",):
+            raise InputError(recipe.source, f"as_built.errors.{name}", e, f"an address of {design.name}'s unknowns, e.g. {', '.join(list(table)[:4])}")
+        if u.design == 0:
+            raise InputError(recipe.source, f"as_built.errors.{name}", e, f"a value with units under as_built.set ({name} is 0 in the design: a relative error does nothing)")
+        out[name] = u.design * (1 + e)
+    for name, text in recipe.as_built.set.items():
+        u = table.get(name)
+        if u is None or u.role in ("delay",):
+            raise InputError(recipe.source, f"as_built.set.{name}", text, f"an address of {design.name}'s unknowns, e.g. {', '.join(list(table)[:4])} (the delay is the recipe's own key)")
+        out[name] = _quantity(recipe, f"as_built.set.{name}", text, u.dimension, f"a value of {name}", False) if u.zero_is_absence else _signed(recipe, name, text, u.dimension)
+    return out
+
+
+def _signed(recipe: Recipe, name: str, text: object, dim: Dimension) -> float:
+    q = parse_quantity(text, file=recipe.source, key=f"as_built.set.{name}")
+    if q.dimension != dim:
+        raise InputError(recipe.source, f"as_built.set.{name}", text, f"a value of {name} (dimension {dim}, not {q.dimension})")
+    return q.value
+
+
+def system_offsets(recipe: Recipe, n: int) -> tuple[float, ...]:
+    """The encoder offsets ``q<j>_offset`` of a system-file recipe (rad), or none."""
+    out = [0.0] * n
+    for name, text in recipe.as_built.set.items():
+        if not _is_offset(name):
+            continue
+        m = re.fullmatch(r"q([1-9][0-9]*)_offset", name)
+        if m is None or int(m.group(1)) > n:
+            raise InputError(recipe.source, f"as_built.set.{name}", text, f"an encoder offset q1_offset .. q{n}_offset")
+        out[int(m.group(1)) - 1] = _signed(recipe, name, text, DIMENSIONLESS)
+    return tuple(out) if any(out) else ()
 
 
 @dataclass(frozen=True)
@@ -181,10 +261,9 @@ class MultiSine:
         return Target(q=self.center + e * s, qd=ed * s + e * sd, qdd=edd * s + 2 * ed * sd + e * sdd)
 
 
-def multisine(recipe: Recipe, design: System, rng: np.random.Generator) -> MultiSine:
+def multisine(recipe: Recipe, n: int, rng: np.random.Generator) -> MultiSine:
     exc = recipe.motion.excitation
     assert exc is not None
-    n = design.n_joints
     center = _angles(recipe, exc.center, n, "motion.excitation.center")
     amplitude = _angles(recipe, exc.amplitude, n, "motion.excitation.amplitude")
     lo, hi = (_quantity(recipe, f"motion.excitation.band[{i}]", b, FREQUENCY, "a frequency in Hz, e.g. '0.1 Hz'", True) for i, b in enumerate(exc.band))
@@ -232,8 +311,8 @@ class Synthetic:
     """A generated log, the true as-built system behind it, and the noise-free states."""
 
     log: Log
-    truth: System
-    design: System
+    truth: Any  #: a System (a system-file design) or a :class:`ModelTruth` (an MJCF one)
+    design: Any  #: a System or a :class:`~equiv_bench.identify.designs.ModelDesign`
     delay: float
     trajectory: Trajectory
     info: dict[str, Any]
@@ -286,6 +365,10 @@ def _check_budget(recipe: Recipe, steps: int, h: float) -> None:
         )  # fmt: skip
 
 
+def _with_offsets(sensor: Sensor, offsets: tuple[float, ...]) -> Sensor:
+    return replace(sensor, offset=offsets) if offsets else sensor
+
+
 def plan_log(recipe: Recipe) -> LogPlan:
     """Read and check everything the recipe names, and what the log will cost, before any simulation."""
     rng = np.random.default_rng(recipe.seed)
@@ -297,29 +380,63 @@ def plan_log(recipe: Recipe) -> LogPlan:
         exp = load_experiment(base / motion.experiment)
         prepared = prepare(exp)
         side = prepared.sides["system2"]
-        design = side.nominal
-        truth = true_system(recipe, design)
+        if side.nominal is not None:
+            design: Any = side.nominal
+            truth: Any = true_system(recipe, design)
+            plant: Any = truth
+            offsets = system_offsets(recipe, design.n_joints)
+        else:
+            from equiv_bench.identify.flight import experiment_design
+
+            design = experiment_design(side)
+            values = true_values(recipe, design)
+            truth = ModelTruth(design, values, recipe.source)
+            plant = design.plant_xml(side, values)
+            offsets = tuple(values.get(offset_name(design, j), 0.0) for j in range(design.n_joints))
+            offsets = offsets if any(offsets) else ()
+        q_sensor = _with_offsets(q_sensor, offsets)
         h = side.timestep / recipe.substeps
         _check_rates(recipe, h, None, q_sensor)
         steps = round(side.duration / side.timestep) * recipe.substeps
         _check_budget(recipe, steps, h)
 
         def simulate_experiment() -> tuple[Timed, Trajectory, str]:
-            run = run_prototype(prepared, truth, Timing(None, delay, q_sensor, qd_sensor), substeps=recipe.substeps, rng=rng)
+            run = run_prototype(prepared, plant, Timing(None, delay, q_sensor, qd_sensor), substeps=recipe.substeps, rng=rng)
             return run.controller, run.trajectory, f"experiment {exp.name} ({exp.source}), system2 side"
 
         return LogPlan(recipe, design, truth, delay, steps, h, simulate_experiment)
-    design = load_system(base / str(recipe.system))
-    truth = true_system(recipe, design)
-    reference = multisine(recipe, design, rng)
+    if recipe.model is not None:
+        mdesign = ModelDesign.load(base / recipe.model)
+        values = true_values(recipe, mdesign)
+        design, truth = mdesign, ModelTruth(mdesign, values, recipe.source)
+        offsets = tuple(values.get(offset_name(mdesign, j), 0.0) for j in range(mdesign.n_joints))
+        offsets = offsets if any(offsets) else ()
+        model = mdesign.plant_model(values)
+        joints = mdesign.joints
+        n = mdesign.n_joints
+
+        def design_model() -> Any:
+            return mdesign.plant_model({})
+    else:
+        design = load_system(base / str(recipe.system))
+        truth = true_system(recipe, design)
+        offsets = system_offsets(recipe, design.n_joints)
+        model = build_model(truth)
+        joints = None
+        n = design.n_joints
+
+        def design_model() -> Any:
+            return build_model(design)
+
+    q_sensor = _with_offsets(q_sensor, offsets)
+    reference = multisine(recipe, n, rng)
     exc = motion.excitation
     assert exc is not None
     cls = load_controller_class(exc.controller.kind, file=recipe.source, key="motion.excitation.controller.kind")
     try:
-        gains = parse_gains(cls, _GainsView(exc.controller, recipe.source), design.n_joints)  # type: ignore[arg-type]
+        gains = parse_gains(cls, _GainsView(exc.controller, recipe.source), n)  # type: ignore[arg-type]
     except InputError as err:  # its keys are an experiment's: name them as the recipe writes them
         raise InputError(err.file, f"motion.excitation.{err.key}", err.value, err.expected) from None
-    model = build_model(truth)
     h = model.opt.timestep / recipe.substeps
     model.opt.timestep = h
     period = _quantity(recipe, "controller_period", recipe.controller_period, TIME, "a period", True) if recipe.controller_period else None
@@ -329,11 +446,11 @@ def plan_log(recipe: Recipe) -> LogPlan:
     _check_budget(recipe, steps, h)
 
     def simulate_excitation() -> tuple[Timed, Trajectory, str]:
-        inner = cls(gains, design.n_joints, build_model(design) if cls.NEEDS_MODEL else None)
+        inner = cls(gains, n, design_model() if cls.NEEDS_MODEL else None, **({"joints": joints} if joints is not None else {}))
         timed = Timed(inner, Timing(period, delay, q_sensor, qd_sensor), h, rng)
         traj = simulate(
             model, timed, reference.target, reference.target(0.0).q, duration,
-            log_stride=max(1, math.ceil(duration / h / 20000)), where=f"{recipe.source}: {truth.name}",
+            log_stride=max(1, math.ceil(duration / h / 20000)), where=f"{recipe.source}: {truth.name}", joints=joints,
         )  # fmt: skip
         return timed, traj, f"multi-sine excitation under {exc.controller.kind}"
 

@@ -41,15 +41,18 @@ def _next_instant(instant: float, period: float, now: float) -> float:
 
 @dataclass(frozen=True)
 class Sensor:
-    """A sampled measurement: ``rate`` (Hz; 0 = every physics step), Gaussian ``noise`` (SI std), ``resolution`` (0 = none)."""
+    """A sampled measurement: ``rate`` (Hz; 0 = every physics step), Gaussian ``noise`` (SI std), ``resolution``
+    (0 = none), a constant ``offset`` per joint (an encoder zeroed off: the reading minus the true value)."""
 
     rate: float = 0.0
     noise: float = 0.0
     resolution: float = 0.0
     phase: float = 0.0  #: s, the first sample instant
+    offset: tuple[float, ...] = ()  #: per joint (empty: none)
 
     def read(self, true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        value = true + rng.normal(0.0, self.noise, true.shape) if self.noise > 0 else true.copy()
+        value = true + np.asarray(self.offset) if self.offset else true
+        value = value + rng.normal(0.0, self.noise, true.shape) if self.noise > 0 else value.copy()
         if self.resolution > 0:
             value = np.round(value / self.resolution) * self.resolution
         return value

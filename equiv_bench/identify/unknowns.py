@@ -59,10 +59,22 @@ class Unknown:
     lower: float
     upper: float
     description: str
+    role: str = "model"
+    """``model`` (a parameter of the arm), ``delay``, ``offset`` (a joint's encoder), ``gain`` (a joint's
+    motor constant) or ``theta`` (a pseudo-inertia parameter of ``mujoco.sysid``)."""
+    joint: int | None = None  #: the joint (0-based) an offset or gain belongs to
+    zero_is_absence: bool = True
+    """0 means "not there" (a mass, friction, a delay, an offset): the unknown is unidentifiable when its
+    interval is wider than its value (the log cannot tell it from 0). ``False`` for a coordinate (a
+    centre of mass on the axis, a pseudo-inertia parameter): wider than its typical magnitude."""
 
     @property
     def unit(self) -> str:
         return unit_name(self.dimension)
+
+    def magnitude(self, value: float) -> float:
+        """What an interval is compared with to call the unknown identifiable."""
+        return abs(value) if self.zero_is_absence else max(abs(value), self.scale)
 
 
 def _link_count(design: System) -> int:
@@ -120,7 +132,7 @@ def candidates(design: System, logs: Sequence[Log]) -> dict[str, Unknown]:
     add("mp", 0.0, 10 * max(design.get("mp", 0.0), mn), max(design.get("mp", 0.0), 0.01 * mn), start=design.get("mp", 0.0) or 1e-3 * mn)
     add("Jp", 0.0, 10 * max(design.get("Jp", 0.0), jn), max(design.get("Jp", 0.0), 0.01 * jn))
     t0 = 1.0 / design.value("Omega")
-    out[DELAY] = Unknown(DELAY, TIME, 0.0, 0.5e-3 * t0, 1e-3 * t0, 0.0, 0.25 * t0, "transport delay from a torque command to the joint")
+    out[DELAY] = Unknown(DELAY, TIME, 0.0, 0.5e-3 * t0, 1e-3 * t0, 0.0, 0.25 * t0, "transport delay from a torque command to the joint", role="delay")
     return out
 
 
