@@ -17,7 +17,8 @@ from equiv_bench.control.batch import BatchDynamics
 from equiv_bench.experiment.batched import simulate_batch
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.experiment.runner import Prepared, prepare
-from equiv_bench.similitude.system import System
+from equiv_bench.models import build_model
+from equiv_bench.similitude.system import System, load_system
 from equiv_bench.tolerances.runs import BATCH, LOOP, Chunk, RunContext, batch_model, run_chunk, run_path
 from equiv_bench.tolerances.sweep import as_built
 
@@ -25,6 +26,8 @@ from equiv_bench.tolerances.sweep import as_built
 #: nondimensional value (at least 1): rounding (1e-16 to 1e-15 seen).
 ROUNDING = 1e-12
 _RIGID = {"system2": {"design": str(EXPERIMENTS / "designs/rigid_arm_earth.yaml")}}
+#: The Earth link's default step (s), so that the flexible hold is a whole number of steps.
+_FLEX_STEP = build_model(load_system(EXPERIMENTS / "systems/flexible_link_earth.yaml")).opt.timestep
 _SM = {"kind": "sliding_mode", "designed_on": "system2", "gains": {"lambda": "10 1/s", "K": "10 1/s^2", "Delta": "0.17 1/s"}}
 
 #: name -> (shipped experiment, changes, the system whose plants vary, tau_max that binds)
@@ -56,7 +59,7 @@ CASES: dict[str, tuple[str, dict[str, object], str, str]] = {
     ),
     "flexible_pd_hold": (
         "flexible_link_pd.yaml",
-        {"duration": {"system1": "0.12 s"}, "period": {"tau": 50 * 3.9028747738467647e-05}},
+        {"duration": {"system1": "0.12 s"}, "period": {"tau": 10 * _FLEX_STEP}},  # ten of the Earth link's steps (Omega = 1 1/s)
         "system2",
         "2 N*m",
     ),

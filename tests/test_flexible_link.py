@@ -21,6 +21,7 @@ from equiv_bench.models.flexible_link import (
     section_area,
 )
 from equiv_bench.models.hub_beam import frequency_function, hub_beam_frequencies, hub_beam_roots, hub_beams
+from equiv_bench.models.link_checks import static_compliance
 from equiv_bench.models.modes import natural_frequencies, stiffness_and_mass
 from equiv_bench.models.timestep import check_healthy, default_timestep, disable_autoreset
 from equiv_bench.similitude.design import load_design
@@ -148,33 +149,56 @@ def test_masses_and_hub_inertia(systems, models) -> None:
             assert M[dof, dof] == pytest.approx(expected, rel=1e-12)
 
 
-def test_static_tip_compliance(systems) -> None:
-    """Hub locked, gravity off: tip deflection under a tip force is the midpoint rule of F l^3 / (3 E I)."""
+@pytest.mark.parametrize("discretisation", ["uniform", "modal"])
+def test_static_tip_compliance(systems, discretisation) -> None:
+    """Hub locked, gravity off: tip deflection under a tip force.
+
+    Uniform: the midpoint rule of F l^3 / (3 E I), low by 1 / (4 N^2). Modal: the closed form itself
+    (the fit's static equation), to the fit's rounding.
+    """
     s = systems["earth"]
     length, E = s.value("l"), s.value("E")
     for n in (4, 10):
-        m = flexible_link_spec(s, n).compile()
+        m = flexible_link_spec(s, n, discretisation=discretisation).compile()
         K, _ = stiffness_and_mass(m)
         d = mujoco.MjData(m)
         mujoco.mj_forward(m, d)
         jac = np.zeros((3, m.nv))
         mujoco.mj_jacSite(m, d, jac, None, m.site("tip").id)
-        for axis, suffix, I_name in ((1, "_z", "Ix"), (2, "_y", "Iy")):
+        library = static_compliance(m)
+        for axis, suffix, I_name, plane in ((1, "_z", "Ix", "horizontal"), (2, "_y", "Iy", "vertical")):
             dofs = [m.joint(f"bend{k}{suffix}").dofadr[0] for k in range(1, n + 1)]
             J = jac[axis, dofs]
             compliance = J @ np.linalg.solve(K[np.ix_(dofs, dofs)], J)
             exact = length**3 / (3 * E * s.value(I_name))
-            # Springs E I / dl at x_k = (k - 1/2) dl: the midpoint rule, low by 1 / (4 N^2).
-            assert compliance == pytest.approx(exact * (1 - 1 / (4 * n**2)), rel=1e-9)
-            assert compliance == pytest.approx(exact, rel=1 / (4 * n**2) + 1e-9)
+            assert library[plane] == pytest.approx(compliance, rel=1e-12)
+            if discretisation == "uniform":  # springs E I / dl at x_k = (k - 1/2) dl
+                assert compliance == pytest.approx(exact * (1 - 1 / (4 * n**2)), rel=1e-9)
+                assert compliance == pytest.approx(exact, rel=1 / (4 * n**2) + 1e-9)
+            else:
+                assert compliance == pytest.approx(exact, rel=1e-9)
 
 
 # ------------------------------------------------------------------ frequencies
-def test_default_segments_within_half_percent(systems, models) -> None:
+def test_shipped_links_match_the_first_three_hub_beam_modes(systems, models) -> None:
+    """The shipped links are modal, 5 segments: the first three modes of each plane are the hub-beam's."""
     for key, s in systems.items():
-        assert s.options["segments"] <= 12
+        assert s.options == {"discretisation": "modal", "segments": 5}
+        planes = plane_frequencies(models[key])
         for plane, beam in hub_beams(s).items():
-            err = first_flexible(models[key], plane) / beam.omegas(1)[0] - 1
+            w = planes[plane]
+            assert w[w > 0][:3] == pytest.approx(beam.omegas(3), rel=1e-9), (key, plane)
+
+
+def test_uniform_default_segments_within_half_percent(systems) -> None:
+    """``discretisation: uniform`` alone gives the long-standing uniform chain: 10 segments, +0.22%."""
+    for key, path in FILES.items():
+        data = read_yaml(path) | {"options": {"discretisation": "uniform"}}
+        s = system_from_dict(data)
+        assert s.options["segments"] == 10
+        m = flexible_link_spec(s).compile()
+        for plane, beam in hub_beams(s).items():
+            err = first_flexible(m, plane) / beam.omegas(1)[0] - 1
             assert 0 < err < 0.005, (key, plane, err)
 
 
@@ -208,7 +232,10 @@ def test_second_order_convergence(systems) -> None:
     exact = hub_beams(s)["horizontal"].omegas(1)[0]
 
     def order(layout: str) -> float:
-        e10, e20 = (abs(first_flexible(flexible_link_spec(s, n, layout=layout).compile(), "horizontal") / exact - 1) for n in (10, 20))
+        e10, e20 = (
+            abs(first_flexible(flexible_link_spec(s, n, discretisation="uniform", layout=layout).compile(), "horizontal") / exact - 1)
+            for n in (10, 20)
+        )
         return math.log(e10 / e20) / math.log(2)
 
     assert order("midpoint") >= 1.8
@@ -350,31 +377,38 @@ def test_torsion_only_with_G_and_Jt(systems, models) -> None:
     assert not any(mujoco.mj_id2name(earth, mujoco.mjtObj.mjOBJ_JOINT, j).startswith("twist") for j in range(earth.njnt))
     assert "torsion" not in plane_frequencies(models["earth"])
     s = variant(EARTH, G="26 GPa", Jt="1.406e-9 m^4")
-    n = s.options["segments"]
-    m = flexible_link_spec(s).compile()
+    n = 10
+    uniform = flexible_link_spec(s, n, discretisation="uniform").compile()
     for k in range(1, n + 1):
-        assert m.jnt_stiffness[m.joint(f"twist{k}").id] == pytest.approx(26e9 * 1.406e-9 * n / s.value("l"), rel=1e-12)
-        assert m.joint(f"twist{k}").axis == pytest.approx([1, 0, 0])
-    # Bending is unchanged; the torsion modes approach the clamped-free shaft.
-    assert first_flexible(m, "horizontal") == pytest.approx(first_flexible(models["earth"], "horizontal"), rel=1e-12)
+        assert uniform.jnt_stiffness[uniform.joint(f"twist{k}").id] == pytest.approx(26e9 * 1.406e-9 * n / s.value("l"), rel=1e-12)
+        assert uniform.joint(f"twist{k}").axis == pytest.approx([1, 0, 0])
+    # Bending is unchanged; the torsion modes approach the clamped-free shaft (uniform) or are its first three (modal).
+    no_torsion = flexible_link_spec(systems["earth"], n, discretisation="uniform").compile()
+    assert first_flexible(uniform, "horizontal") == pytest.approx(first_flexible(no_torsion, "horizontal"), rel=1e-12)
     jx = s.value("rho") / section_area(s.values()) * (s.value("Ix") + s.value("Iy"))
-    shaft = math.pi / 2 * math.sqrt(26e9 * 1.406e-9 / (jx * s.value("l") ** 2))
-    assert plane_frequencies(m)["torsion"][0] == pytest.approx(shaft, rel=5e-3)
+    shaft = (2 * np.arange(1, 4) - 1) * math.pi / 2 * math.sqrt(26e9 * 1.406e-9 / (jx * s.value("l") ** 2))
+    assert plane_frequencies(uniform)["torsion"][0] == pytest.approx(shaft[0], rel=5e-3)
+    modal = flexible_link_spec(s).compile()
+    assert plane_frequencies(modal)["torsion"][:3] == pytest.approx(shaft, rel=1e-9)
+    assert first_flexible(modal, "horizontal") == pytest.approx(first_flexible(models["earth"], "horizontal"), rel=1e-12)
 
 
-def test_eta_gives_kelvin_voigt_damping(systems, models) -> None:
+@pytest.mark.parametrize("discretisation", ["uniform", "modal"])
+def test_eta_gives_kelvin_voigt_damping(systems, models, discretisation) -> None:
     assert (models["earth"].dof_damping == 0).all()
-    s = variant(EARTH, eta="2e6 Pa*s")
-    m = flexible_link_spec(s).compile()
+    s = variant(EARTH, eta="2e6 Pa*s", G="26 GPa", Jt="1.406e-9 m^4")
+    m = flexible_link_spec(s, discretisation=discretisation).compile()
     n, dl = s.options["segments"], s.value("l") / s.options["segments"]
-    for k in range(1, n + 1):
-        assert m.dof_damping[m.joint(f"bend{k}_z").dofadr[0]] == pytest.approx(2e6 * s.value("Ix") / dl, rel=1e-12)
-        assert m.dof_damping[m.joint(f"bend{k}_y").dofadr[0]] == pytest.approx(2e6 * s.value("Iy") / dl, rel=1e-12)
+    if discretisation == "uniform":
+        for k in range(1, n + 1):
+            assert m.dof_damping[m.joint(f"bend{k}_z").dofadr[0]] == pytest.approx(2e6 * s.value("Ix") / dl, rel=1e-12)
+            assert m.dof_damping[m.joint(f"bend{k}_y").dofadr[0]] == pytest.approx(2e6 * s.value("Iy") / dl, rel=1e-12)
     for joint in ("joint1", "joint2"):
         assert m.dof_damping[m.joint(joint).dofadr[0]] == 0
-    # Kelvin-Voigt: damping proportional to stiffness, ratio eta / E, on every bending hinge.
-    bend = m.jnt_stiffness > 0
-    assert m.dof_damping[m.jnt_dofadr[bend]] / m.jnt_stiffness[bend] == pytest.approx(np.full(bend.sum(), 2e6 / s.value("E")), rel=1e-12)
+    # Kelvin-Voigt: damping proportional to stiffness, ratio eta / E, on every bending and torsion hinge.
+    sprung = m.jnt_stiffness > 0
+    assert sprung.sum() == 3 * n
+    assert m.dof_damping[m.jnt_dofadr[sprung]] / m.jnt_stiffness[sprung] == pytest.approx(np.full(3 * n, 2e6 / s.value("E")), rel=1e-12)
 
 
 def test_torque_limits() -> None:
@@ -404,7 +438,9 @@ def test_modes_command_json(capsys, tmp_path, systems) -> None:
     assert data["segments"] == 8 and len(data["modes"]) == 4 and data["rigid_modes"] == 2
     first = data["modes"][0]
     assert first["order"] == 1 and first["analytic"] == pytest.approx(9.50, abs=5e-3)
-    assert 0 < first["relative_error"] < 0.005
+    assert data["discretisation"] == "modal"
+    assert all(abs(r["relative_error"]) < 1e-9 and r["mac"] >= 0.99 for r in data["modes"])
+    assert {p: abs(st["relative_error"]) < 1e-9 for p, st in data["static"].items()} == {"horizontal": True, "vertical": True}
     assert first["omega_over_Omega"] == pytest.approx(first["omega"] / systems["moon"].value("Omega"))
     # The same from the model file alone (its <custom> fields).
     path = tmp_path / "moon.xml"

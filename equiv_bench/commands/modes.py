@@ -5,7 +5,9 @@ The model is linearised at ``qpos0`` with gravity off and the actuators passive
 ``equiv_kind`` is ``flexible_link``) the modes are split into the decoupled planes (horizontal:
 ``joint1`` and ``bend*_z``; vertical: ``joint2`` and ``bend*_y``; torsion: ``twist*``) and each
 bending mode is shown beside the analytic hub-beam frequency (Eq. 4-5, :mod:`equiv_bench.models.hub_beam`)
-of its plane, with the relative error.
+of its plane, with the relative error and the MAC of its shape against the analytic shape at
+the segment nodes; then each plane's static tip deflection under a tip load (hub locked) beside
+the closed form ``l^3 / (3 E I)`` (:mod:`equiv_bench.models.link_checks`).
 """
 
 from __future__ import annotations
@@ -28,9 +30,11 @@ from equiv_bench.models.flexible_link import (
     is_flexible_link,
     plane_frequencies,
 )
+from equiv_bench.models.link_checks import analytic_compliance, shape_macs, static_compliance
 from equiv_bench.models.modes import natural_frequencies
 from equiv_bench.models.timestep import integrator_name, stable_limit
 from equiv_bench.output.tables import format_table, print_json
+from equiv_bench.similitude.parameters import DISCRETISATIONS
 from equiv_bench.similitude.system import MAX_SEGMENTS, load_system
 
 MODEL_SUFFIXES = (".xml",)
@@ -43,15 +47,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("modes", help="natural frequencies of a model at rest (and the analytic hub-beam values of a flexible link)")
     p.add_argument("model", type=Path, metavar="MODEL_OR_SYSTEM", help="an .xml model or a .yaml system file")
     p.add_argument("--segments", type=int, metavar="N", help="segments of a flexible link built from a system file (default: the file's)")
+    p.add_argument(
+        "--discretisation",
+        choices=DISCRETISATIONS,
+        help="discretisation of a flexible link built from a system file (default: the file's; the segments stay the file's)",
+    )
     p.add_argument("--count", type=int, default=6, metavar="K", help="flexible modes to show (default 6)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_modes)
 
 
-def load_model(path: Path, segments: int | None = None) -> mujoco.MjModel:
+def load_model(path: Path, segments: int | None = None, discretisation: str | None = None) -> mujoco.MjModel:
     """Compile an ``.xml`` model, or build the model of a ``.yaml`` system file."""
     if segments is not None and not 1 <= segments <= MAX_SEGMENTS:
         raise InputError("<argument>", "--segments", segments, f"a whole number of segments from 1 to {MAX_SEGMENTS}")
+    if discretisation is not None and discretisation not in DISCRETISATIONS:
+        raise InputError("<argument>", "--discretisation", discretisation, f"one of {', '.join(DISCRETISATIONS)}")
     suffix = path.suffix.lower()
     if suffix not in MODEL_SUFFIXES + SYSTEM_SUFFIXES:
         raise InputError(path, "<file>", path.suffix or path.name, "an .xml model or a .yaml system file")
@@ -60,15 +71,18 @@ def load_model(path: Path, segments: int | None = None) -> mujoco.MjModel:
     if suffix in MODEL_SUFFIXES:
         if segments is not None:
             raise InputError("<argument>", "--segments", segments, "a system file (an .xml model has its segments built in)")
+        if discretisation is not None:
+            raise InputError("<argument>", "--discretisation", discretisation, "a system file (an .xml model has its discretisation built in)")
         try:
             return mujoco.MjModel.from_xml_path(str(path))
         except ValueError as exc:
             raise InputError(path, "<model>", " ".join(str(exc).split()), "a valid MJCF model") from None
     system = load_system(path)
     if system.kind == "flexible_link":
-        return flexible_link_spec(system, segments).compile()
-    if segments is not None:
-        raise InputError("<argument>", "--segments", segments, f"a flexible_link system ({path} is a {system.kind})")
+        return flexible_link_spec(system, segments, discretisation=discretisation).compile()
+    for flag, value in (("--segments", segments), ("--discretisation", discretisation)):
+        if value is not None:
+            raise InputError("<argument>", flag, value, f"a flexible_link system ({path} is a {system.kind})")
     try:
         from equiv_bench.models import build_model
 
@@ -105,6 +119,7 @@ def modes_report(model: mujoco.MjModel, count: int = 6) -> dict[str, Any]:
     if is_flexible_link(model):
         segments = custom_numeric(model, "equiv_segments")
         report["segments"] = int(segments) if segments is not None else None
+        report["discretisation"] = custom_text(model, "equiv_discretisation")
         planes = plane_frequencies(model)
         beams = hub_beams_from_model(model)
         flexible = sorted(
@@ -132,8 +147,10 @@ def modes_report(model: mujoco.MjModel, count: int = 6) -> dict[str, Any]:
             if tors is not None:
                 analytic["torsion"] = tors
                 report["analytic"]["torsion"] = {"equation": "clamped-free shaft", "omega": [float(w) for w in tors]}
+        macs = shape_macs(model, max(need.values(), default=0)) if segments is not None else {}
         for i, (w, plane, k) in enumerate(flexible, start=1):
             ref = float(analytic[plane][k - 1]) if plane in analytic and k <= len(analytic[plane]) else None
+            mac = macs.get(plane)
             rows.append(
                 {
                     "mode": i,
@@ -143,9 +160,23 @@ def modes_report(model: mujoco.MjModel, count: int = 6) -> dict[str, Any]:
                     "omega_over_Omega": w / Omega if Omega else None,
                     "analytic": ref,
                     "relative_error": (w - ref) / ref if ref else None,
+                    "mac": float(mac[k - 1]) if mac is not None and k <= len(mac) else None,
                 }
             )
         report["rigid_joints"] = [n for n in _joint_names(model) if n in RIGID_JOINTS]
+        compliance, closed = static_compliance(model), analytic_compliance(model)
+        report["static"] = {
+            plane: {
+                "load": "tip torque" if plane == "torsion" else "tip force",
+                "unit": "rad/(N*m)" if plane == "torsion" else "m/N",
+                "model": c,
+                "closed_form": closed[plane],
+                "equation": "l / (G Jt)" if plane == "torsion" else "l^3 / (3 E I)",
+                "relative_error": c / closed[plane] - 1.0,
+            }
+            for plane, c in compliance.items()
+            if plane in closed
+        }
     else:
         for i, w in enumerate(omega_all[omega_all > 0][:count], start=1):
             rows.append({"mode": i, "omega": float(w), "omega_over_Omega": float(w) / Omega if Omega else None})
@@ -161,7 +192,9 @@ def _model_name(model: mujoco.MjModel) -> str:
 def _print(report: dict[str, Any]) -> None:
     head = f"{report['model'] or '<model>'}"
     if report["kind"]:
-        head += f" ({report['kind']}" + (f", {report['segments']} segments" if report.get("segments") else "") + ")"
+        extra = f", {report['segments']} segments" if report.get("segments") else ""
+        extra += f", {report['discretisation']}" if report.get("discretisation") else ""
+        head += f" ({report['kind']}{extra})"
     head += f": {report['nv']} dofs"
     if report["Omega"]:
         head += f", Omega = {report['Omega']:.6g} 1/s"
@@ -180,7 +213,7 @@ def _print(report: dict[str, Any]) -> None:
         return
     has_Omega = bool(report["Omega"])
     if report.get("analytic") is not None:
-        headers = ["mode", "plane", "k", "omega (rad/s)", *(["omega/Omega"] if has_Omega else []), "analytic (rad/s)", "rel. error"]
+        headers = ["mode", "plane", "k", "omega (rad/s)", *(["omega/Omega"] if has_Omega else []), "analytic (rad/s)", "rel. error", "MAC"]
         table = [
             (
                 r["mode"],
@@ -190,6 +223,7 @@ def _print(report: dict[str, Any]) -> None:
                 *([r["omega_over_Omega"]] if has_Omega else []),
                 "-" if r["analytic"] is None else r["analytic"],
                 "-" if r["relative_error"] is None else f"{r['relative_error']:+.4%}",
+                "-" if r.get("mac") is None else f"{r['mac']:.5f}",
             )
             for r in rows
         ]
@@ -200,12 +234,20 @@ def _print(report: dict[str, Any]) -> None:
     for plane, a in (report.get("analytic") or {}).items():
         if "eta" in a:
             print(f"{plane}: eta = Ih / (rho l^3) = {a['eta']:.6g}, beta = " + ", ".join(f"{b:.6g}" for b in a["beta"]))
+    if report.get("static"):
+        print("MAC: each mode shape against the analytic one at the segment nodes k l / N (1 = the same shape)")
+        print("static tip deflection, hub locked, per unit load:")
+        for plane, st in report["static"].items():
+            print(
+                f"  {plane} ({st['load']}): {st['model']:.6g} {st['unit']}, closed form {st['equation']} = "
+                f"{st['closed_form']:.6g} {st['unit']}, rel. error {st['relative_error']:+.4%}"
+            )
 
 
 def cmd_modes(args: argparse.Namespace) -> int:
     if args.count < 1:
         raise InputError("<argument>", "--count", args.count, "a number of modes >= 1")
-    model = load_model(args.model, args.segments)
+    model = load_model(args.model, args.segments, args.discretisation)
     report = modes_report(model, args.count)
     if args.json:
         print_json(report)

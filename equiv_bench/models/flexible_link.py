@@ -1,32 +1,38 @@
 """The flexible link (Sec. IV, Tables 4 and 6) as a MuJoCo hinge chain, built with ``MjSpec``.
 
-Layout, at rest (the link lies along +x, horizontal; ``dl = l / N``)::
+Layout, at rest (the link lies along +x, horizontal; ``dl = l / N``; each segment's joints sit a
+fraction ``f`` along it: ``f = 1/2`` for ``discretisation: uniform``, 0.36 for ``modal``)::
 
-    joint1 (z) + joint2 (-y)           bend{k}_z, bend{k}_y [, twist{k}] at x_k = (k - 1/2) dl
+    joint1 (z) + joint2 (-y)           bend{k}_z, bend{k}_y [, twist{k}] at x_k = (k - 1 + f) dl
     hub ======|=========|=========|= ... =|=========|====  tip site at x = l
         stub   seg1      seg2              seg{N-1}  seg{N}
-       dl/2     dl        dl                 dl       dl/2
+        f dl    dl        dl                 dl     (1 - f) dl
 
 - The hub has two actuated hinges at the origin: ``joint1`` about +z (horizontal motion) and
   ``joint2`` about -y (a positive angle raises the link). Its rotor inertias ``Ih1`` and ``Ih2``
   are the joints' ``armature``; the hub has no other mass.
 - The link is cut into ``N`` segments of length ``dl``; the flexibility of each segment is lumped
-  into a pair of bending hinges at its midpoint: ``bend{k}_z`` (horizontal plane, stiffness
-  ``E Ix / dl``) and ``bend{k}_y`` (vertical plane, ``E Iy / dl``), plus ``twist{k}`` about x
-  (``G Jt / dl``) when the file gives ``G`` and ``Jt``. The rigid bodies between hinges are
-  therefore a half-segment stub fixed to the hub, ``N - 1`` full segments and a half segment at
-  the tip. This is the midpoint ("staggered") layout: the static compliance is the midpoint
-  rule of ``int (l - x)^2 / EI dx`` and the first-frequency error falls as ``1 / N^2``
-  (docs/flexible_link.md). Full segments with the hinges at their ends (``layout="clamp"``)
-  are second order too when the clamp spring is ``2 E I / dl``; ``layout="clamp-naive"`` has
-  the ``E I / dl`` clamp spring that docs/mujoco_notes.md warns about (first order). Both are kept
-  for the convergence study only.
+  into a pair of bending hinges: ``bend{k}_z`` (horizontal plane, stiffness ``c_k E Ix / dl``) and
+  ``bend{k}_y`` (vertical plane, ``c'_k E Iy / dl``), plus ``twist{k}`` about x (``c''_k G Jt / dl``)
+  when the file gives ``G`` and ``Jt``. The rigid bodies between hinges are therefore a stub fixed
+  to the hub, ``N - 1`` full segments and the rest of the last segment at the tip.
+- ``discretisation: uniform``: the hinges at the segment midpoints and ``c_k = 1`` (the beam's own
+  stiffness): the static compliance is the midpoint rule of ``int (l - x)^2 / EI dx`` and the
+  first-frequency error falls as ``1 / N^2`` (docs/flexible_link.md). ``discretisation: modal``: the
+  factors ``c_k`` fitted per plane (:mod:`equiv_bench.models.modal_fit`) so that the first three
+  flexible modes are the hub-beam's (Eq. 4-5) for the plane's hub ratio ``Ih / (rho l^3)`` and the
+  static tip deflection is the cantilever's ``F l^3 / (3 E I)``; torsion likewise against the
+  clamped-free shaft. The factors are functions of the hub ratio and ``N`` only.
+- Full segments with the hinges at their ends (``layout="clamp"``, uniform only) are second order
+  too when the clamp spring is ``2 E I / dl``; ``layout="clamp-naive"`` has the ``E I / dl`` clamp
+  spring that docs/mujoco_notes.md warns about (first order). Both are kept for the convergence
+  study only.
 - Each rigid piece of length ``L`` has mass ``rho L`` at its centre and the inertia of a thin
   rod plus the section's rotary inertia: ``(j_x L, rho L^3/12 + j_y L, rho L^3/12 + j_z L)``
   with ``j_z = rho_v Ix``, ``j_y = rho_v Iy``, ``j_x = rho_v (Ix + Iy)`` (``rho_v = rho / A``).
 - Kelvin-Voigt structural damping ``sigma = E eps + eta eps_dot`` gives each bending hinge the
-  damping ``eta I / dl`` (the same factor as its stiffness); the torsion hinges get
-  ``eta (G / E) Jt / dl`` (the same retardation time ``eta / E``).
+  damping ``c_k eta I / dl`` (the same factor as its stiffness); the torsion hinges get
+  ``c''_k eta (G / E) Jt / dl`` (the same retardation time ``eta / E``).
 
 Everything in the model, visual elements included, is derived from the parameters (lengths from
 ``l`` and the section, times from ``1 / Omega``), so two dynamically equivalent systems give
@@ -43,13 +49,16 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from equiv_bench.models.hub_beam import HubBeam, torsion_frequencies
+from equiv_bench.models.hub_beam import HubBeam, inertia_ratio, torsion_frequencies
+from equiv_bench.models.modal_fit import MODAL_HINGE_FRACTION, UNIFORM_HINGE_FRACTION, bending_fit, torsion_fit
 from equiv_bench.models.modes import natural_frequencies, stiffness_and_mass
 from equiv_bench.models.timestep import DEFAULT_INTEGRATOR, default_timestep
-from equiv_bench.similitude.parameters import FLEXIBLE_LINK_CUSTOM_FIELDS
+from equiv_bench.similitude.parameters import DEFAULT_SEGMENTS, DISCRETISATIONS, FLEXIBLE_LINK_CUSTOM_FIELDS, OPTION_DEFAULTS
 from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import Dimension
 
+#: Hinge layouts of ``discretisation: uniform`` (``midpoint`` the model; the clamp layouts for the
+#: convergence study only). ``discretisation: modal`` has its own (``modal``).
 LAYOUTS: tuple[str, ...] = ("midpoint", "clamp", "clamp-naive")
 
 #: Joint-name patterns of the dofs of each decoupled plane of motion (at rest).
@@ -143,20 +152,27 @@ def _read(system: System) -> _Link:
     )
 
 
-def flexible_link_spec(system: System, segments: int | None = None, *, layout: str = "midpoint") -> mujoco.MjSpec:
+def flexible_link_spec(
+    system: System, segments: int | None = None, *, discretisation: str | None = None, layout: str = "midpoint"
+) -> mujoco.MjSpec:
     """The MjSpec of a flexible link: hub, ``segments`` bending segments, tip site, motors.
 
-    ``segments`` defaults to ``system.options['segments']``. ``layout`` is ``"midpoint"`` (the
-    model; second order) or, for convergence studies only, ``"clamp"`` / ``"clamp-naive"``
-    (full segments, hinges at their ends, clamp spring ``2 E I / dl`` or ``E I / dl``).
-    The timestep is :func:`~equiv_bench.models.timestep.default_timestep` of the compiled
-    model's fastest mode.
+    ``segments`` and ``discretisation`` default to the system's options (``modal`` or
+    ``uniform``). ``layout`` is for ``uniform`` only: ``"midpoint"`` (the model; second order) or,
+    for convergence studies, ``"clamp"`` / ``"clamp-naive"`` (full segments, hinges at their
+    ends, clamp spring ``2 E I / dl`` or ``E I / dl``). The timestep is
+    :func:`~equiv_bench.models.timestep.default_timestep` of the compiled model's fastest mode.
     """
-    n = int(system.options.get("segments", 10) if segments is None else segments)
+    disc = str(system.options.get("discretisation", OPTION_DEFAULTS["flexible_link"]["discretisation"]) if discretisation is None else discretisation)
+    n = int(system.options.get("segments", DEFAULT_SEGMENTS.get(disc, 1)) if segments is None else segments)
     if n < 1:
         raise ValueError(f"segments must be >= 1, got {n}")
+    if disc not in DISCRETISATIONS:
+        raise ValueError(f"discretisation must be one of {DISCRETISATIONS}, got {disc!r}")
     if layout not in LAYOUTS:
         raise ValueError(f"layout must be one of {LAYOUTS}, got {layout!r}")
+    if disc == "modal" and layout != "midpoint":
+        raise ValueError(f"layout {layout!r} is a uniform layout (discretisation: uniform)")
     p = _read(system)
     ln, dl, s = p.length, p.length / n, p.side
     t0 = 1.0 / p.Omega  # the system's unit of time
@@ -214,12 +230,23 @@ def flexible_link_spec(system: System, segments: int | None = None, *, layout: s
         rgba=list(_HUB_RGBA),
     )
 
-    def add_hinges(body: mujoco.MjsBody, k: int, c: float) -> None:
+    # Stiffness factors of each joint (units of the uniform E I / dl, G Jt / dl), per plane.
+    if disc == "modal":
+        cz = bending_fit(inertia_ratio(p.Ih1, p.rho, ln), p.Ix / (p.area * ln**2), n).factors
+        cy = bending_fit(inertia_ratio(p.Ih2, p.rho, ln), p.Iy / (p.area * ln**2), n).factors
+        ct = torsion_fit(n).factors if p.GJt is not None else (1.0,) * n
+        fraction = MODAL_HINGE_FRACTION
+    else:
+        cz = cy = ct = (1.0,) * n
+        fraction = UNIFORM_HINGE_FRACTION
+
+    def add_hinges(body: mujoco.MjsBody, k: int, c: float = 1.0) -> None:
         hinge = mujoco.mjtJoint.mjJNT_HINGE
-        body.add_joint(name=f"bend{k}_z", type=hinge, axis=list(_Z), stiffness=c * p.E * p.Ix / dl, damping=c * p.eta * p.Ix / dl)
-        body.add_joint(name=f"bend{k}_y", type=hinge, axis=list(_UP), stiffness=c * p.E * p.Iy / dl, damping=c * p.eta * p.Iy / dl)
+        z, y, t = c * cz[k - 1], c * cy[k - 1], c * ct[k - 1]
+        body.add_joint(name=f"bend{k}_z", type=hinge, axis=list(_Z), stiffness=z * p.E * p.Ix / dl, damping=z * p.eta * p.Ix / dl)
+        body.add_joint(name=f"bend{k}_y", type=hinge, axis=list(_UP), stiffness=y * p.E * p.Iy / dl, damping=y * p.eta * p.Iy / dl)
         if p.GJt is not None:
-            body.add_joint(name=f"twist{k}", type=hinge, axis=list(_X), stiffness=c * p.GJt / dl, damping=c * p.eta * p.GJt / (p.E * dl))
+            body.add_joint(name=f"twist{k}", type=hinge, axis=list(_X), stiffness=t * p.GJt / dl, damping=t * p.eta * p.GJt / (p.E * dl))
 
     def add_piece(body: mujoco.MjsBody, name: str, L: float) -> None:
         _set_piece(body, p, L)
@@ -227,10 +254,10 @@ def flexible_link_spec(system: System, segments: int | None = None, *, layout: s
         body.add_geom(name=name, type=box, pos=[0.5 * L, 0, 0], size=[0.5 * L, 0.5 * s, 0.5 * s], rgba=list(_LINK_RGBA))
 
     if layout == "midpoint":
-        # The stub (first half segment) is fixed to the hub; hinges at the segment midpoints.
-        add_piece(hub, "seg0_geom", 0.5 * dl)
-        first, offsets = 1, [0.5 * dl] + [dl] * (n - 1)
-        lengths = [dl] * (n - 1) + [0.5 * dl]
+        # The stub (the first segment up to its hinge) is fixed to the hub; hinges a fraction along each segment.
+        add_piece(hub, "seg0_geom", fraction * dl)
+        first, offsets = 1, [fraction * dl] + [dl] * (n - 1)
+        lengths = [dl] * (n - 1) + [(1.0 - fraction) * dl]
     else:
         # Full segments with hinges at their ends. The clamp hinges sit with the hub joints in the
         # hub body, which carries segment 1 (a massless hub body would not compile).
@@ -241,7 +268,7 @@ def flexible_link_spec(system: System, segments: int | None = None, *, layout: s
     parent = hub
     for k in range(first, n + 1):
         body = parent.add_body(name=f"seg{k}", pos=[offsets[k - 1], 0.0, 0.0])
-        add_hinges(body, k, 1.0)
+        add_hinges(body, k)
         add_piece(body, f"seg{k}_geom", lengths[k - 1])
         parent = body
     parent.add_site(name="tip", pos=[lengths[-1], 0.0, 0.0], rgba=[0.9, 0.2, 0.2, 1.0])
@@ -259,7 +286,8 @@ def flexible_link_spec(system: System, segments: int | None = None, *, layout: s
 
     spec.add_text(name="equiv_kind", data=system.kind)
     spec.add_text(name="equiv_name", data=system.name)
-    spec.add_text(name="equiv_layout", data=layout)
+    spec.add_text(name="equiv_discretisation", data=disc)
+    spec.add_text(name="equiv_layout", data="modal" if disc == "modal" else layout)
     spec.add_numeric(name="equiv_Omega", data=[p.Omega], size=1)
     numeric = {"l": p.length, "rho": p.rho, "E": p.E, "Ix": p.Ix, "Iy": p.Iy, "Ih1": p.Ih1, "Ih2": p.Ih2, "jx": p.jx, "eta": p.eta}
     numeric["segments"] = float(n)
@@ -335,12 +363,13 @@ def plane_dofs(model: mujoco.MjModel) -> dict[str, list[int]]:
     return out
 
 
-def plane_frequencies(model: mujoco.MjModel, rtol: float = 1e-8) -> dict[str, np.ndarray]:
-    """Natural frequencies (rad/s, ascending, rigid modes 0) of each plane of a flexible link.
+def plane_modes(model: mujoco.MjModel, rtol: float = 1e-8) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each plane's natural frequencies (rad/s, ascending, rigid modes 0) and ``M``-normalised mode vectors (columns).
 
     At rest the horizontal bending, vertical bending and torsion dofs decouple, so each
-    plane's modes are those of ``K`` and ``M`` restricted to its dofs. Raises ``ValueError``
-    if the planes do not cover every dof or are coupled (above ``rtol`` of the largest entry).
+    plane's modes are those of ``K`` and ``M`` restricted to its dofs (:func:`plane_dofs`, in that
+    order). Raises ``ValueError`` if the planes do not cover every dof or are coupled (above
+    ``rtol`` of the largest entry).
     """
     import scipy.linalg
 
@@ -357,8 +386,13 @@ def plane_frequencies(model: mujoco.MjModel, rtol: float = 1e-8) -> dict[str, np
             raise ValueError(f"the planes are coupled through the {name} matrix: not a flexible link at rest")
     out = {}
     for plane, dofs in groups.items():
-        lam = scipy.linalg.eigh(K[np.ix_(dofs, dofs)], M[np.ix_(dofs, dofs)], eigvals_only=True)
+        lam, vectors = scipy.linalg.eigh(K[np.ix_(dofs, dofs)], M[np.ix_(dofs, dofs)])
         scale = max(float(np.max(np.abs(lam))), 1e-300)
         lam[np.abs(lam) < 1e-9 * scale] = 0.0
-        out[plane] = np.sqrt(np.clip(lam, 0.0, None))
+        out[plane] = (np.sqrt(np.clip(lam, 0.0, None)), vectors)
     return out
+
+
+def plane_frequencies(model: mujoco.MjModel, rtol: float = 1e-8) -> dict[str, np.ndarray]:
+    """Natural frequencies (rad/s, ascending, rigid modes 0) of each plane of a flexible link (:func:`plane_modes`)."""
+    return {plane: omegas for plane, (omegas, _) in plane_modes(model, rtol).items()}

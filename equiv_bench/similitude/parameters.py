@@ -118,10 +118,21 @@ DEFAULT_BASE: dict[str, tuple[str, ...]] = {
     "flexible_link": ("rho_v", "l", "Omega"),
 }
 
-#: Settings that are not physical parameters, with their defaults.
+#: How a flexible link's beam is cut into hinged segments (docs/flexible_link.md): ``modal``
+#: fits the joint stiffnesses so that the first bending modes of each plane are the hub-beam's
+#: (Eq. 4-5); ``uniform`` gives every joint the beam's own ``E I / dl``.
+DISCRETISATIONS: tuple[str, ...] = ("modal", "uniform")
+#: Default segment count of each discretisation: the smallest count that meets the accuracy
+#: targets of docs/flexible_link.md (modal: the first three modes of each plane to 1e-12, every
+#: mode shape's MAC >= 0.99, the static and step responses within 0.5% and 1%), and the
+#: uniform chain's long-standing default (first mode +0.22%).
+DEFAULT_SEGMENTS: dict[str, int] = {"modal": 5, "uniform": 10}
+
+#: Settings that are not physical parameters, with their defaults (a flexible link's
+#: ``segments`` defaults to ``DEFAULT_SEGMENTS`` of its discretisation).
 OPTION_DEFAULTS: dict[str, dict[str, object]] = {
     "rigid_arm": {"J1": "J1xx"},
-    "flexible_link": {"segments": 10},
+    "flexible_link": {"discretisation": "modal", "segments": DEFAULT_SEGMENTS["modal"]},
 }
 
 

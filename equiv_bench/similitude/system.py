@@ -14,7 +14,7 @@ A system file looks like::
       kind: sliding_mode
       gains: {lambda: 1.76 1/s, K: 10 1/s^2, Delta: 0.03 1/s}
     base: [m1, k1, Omega]    # optional: base variables of the pi groups
-    options: {J1: J1xx}      # optional settings (J1 for rigid arms, segments for links)
+    options: {J1: J1xx}      # optional settings (J1 for rigid arms; discretisation, segments for links)
 
 Every value is parsed into SI by :mod:`equiv_bench.similitude.units`; an unknown key, a missing
 parameter, a value of the wrong dimension or sign is an :class:`InputError`.
@@ -33,7 +33,9 @@ from equiv_bench.errors import InputError, article
 from equiv_bench.similitude.parameters import (
     CATALOGUE,
     DEFAULT_BASE,
+    DEFAULT_SEGMENTS,
     DERIVED,
+    DISCRETISATIONS,
     KINDS,
     OPTION_DEFAULTS,
     find_spec,
@@ -236,6 +238,11 @@ def _parse_options(kind: str, raw: object, source: str) -> dict[str, Any]:
     check_keys(raw, tuple(defaults), source, "options.")
     options = dict(defaults) | dict(raw)
     if kind == "flexible_link":
+        disc = options["discretisation"]
+        if not isinstance(disc, str) or disc not in DISCRETISATIONS:
+            raise InputError(source, "options.discretisation", disc, f"one of {', '.join(DISCRETISATIONS)} (how the beam is cut into hinged segments)")
+        if "segments" not in raw:
+            options["segments"] = DEFAULT_SEGMENTS[disc]
         seg = options["segments"]
         if isinstance(seg, bool) or not isinstance(seg, int) or not 1 <= seg <= MAX_SEGMENTS:
             raise InputError(source, "options.segments", seg, f"a whole number of segments from 1 to {MAX_SEGMENTS}")

@@ -19,4 +19,5 @@ controller:
     Kp: 162.57321589187308 kg*m^2*s^-2
     Kd: 190.18593806392974 kg*m^2*s^-1
 options:
-  segments: 10
+  discretisation: modal
+  segments: 5
