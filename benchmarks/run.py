@@ -77,12 +77,15 @@ def rigid_pid_zoh() -> Experiment:
     return load_experiment(EXPERIMENTS / "rigid_arm_pid.yaml")
 
 
-def link_system_file(segments: int, folder: Path) -> Path:
-    """The Earth link's system file with ``options: {segments: N}``, written to ``folder``."""
-    path = folder / f"flexible_link_earth_{segments}.yaml"
+def link_system_file(segments: int, folder: Path, discretisation: str = "uniform") -> Path:
+    """The Earth link's system file with ``options: {discretisation: ..., segments: N}``, written to ``folder``.
+
+    Uniform by default: the tables of docs/benchmarks.md measure the uniform chain's cost against N.
+    """
+    path = folder / f"flexible_link_earth_{discretisation}_{segments}.yaml"
     if not path.exists():
         data = yaml.safe_load(EARTH_LINK.read_text())
-        data["options"] = dict(data.get("options") or {}) | {"segments": segments}
+        data["options"] = dict(data.get("options") or {}) | {"discretisation": discretisation, "segments": segments}
         path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
 

@@ -3,7 +3,8 @@
 # law of Table 4 (mapped to the Moon by Eq. 32) through a 1 rad step. `equiv-bench sweep`
 # builds Moon links within the tolerances below (length, section, material, hub inertias) and
 # counts how many stay within 2e-2 rad of the Earth link's nondimensional joint angles
-# (docs/tolerances.md). Each run is 153,733 steps of the 10-segment link.
+# (docs/tolerances.md). Each run is 31,950 steps of the 5-segment modal link (153,733 of the
+# uniform 10-segment chain it had before: docs/tolerances.md measures both side by side).
 name: flexible_link_pd_tolerances
 description: Moon link built within machining and material tolerances, PD step of both hub joints
 system1: systems/flexible_link_earth.yaml

@@ -21,7 +21,7 @@ from equiv_bench.models.flexible_link import (
     section_area,
 )
 from equiv_bench.models.hub_beam import frequency_function, hub_beam_frequencies, hub_beam_roots, hub_beams
-from equiv_bench.models.link_checks import static_compliance
+from equiv_bench.models.link_checks import shape_macs, static_compliance
 from equiv_bench.models.modes import natural_frequencies, stiffness_and_mass
 from equiv_bench.models.timestep import check_healthy, default_timestep, disable_autoreset
 from equiv_bench.similitude.design import load_design
@@ -388,8 +388,10 @@ def test_torsion_only_with_G_and_Jt(systems, models) -> None:
     jx = s.value("rho") / section_area(s.values()) * (s.value("Ix") + s.value("Iy"))
     shaft = (2 * np.arange(1, 4) - 1) * math.pi / 2 * math.sqrt(26e9 * 1.406e-9 / (jx * s.value("l") ** 2))
     assert plane_frequencies(uniform)["torsion"][0] == pytest.approx(shaft[0], rel=5e-3)
-    modal = flexible_link_spec(s).compile()
-    assert plane_frequencies(modal)["torsion"][:3] == pytest.approx(shaft, rel=1e-9)
+    modal = flexible_link_spec(s).compile()  # the first torsion mode, its shape and the static twist
+    assert plane_frequencies(modal)["torsion"][0] == pytest.approx(shaft[0], rel=1e-9)
+    assert shape_macs(modal)["torsion"][0] >= 0.99
+    assert static_compliance(modal)["torsion"] == pytest.approx(s.value("l") / (26e9 * 1.406e-9), rel=1e-9)
     assert first_flexible(modal, "horizontal") == pytest.approx(first_flexible(models["earth"], "horizontal"), rel=1e-12)
 
 

@@ -194,7 +194,8 @@ def test_fit_matches_its_modes_at_every_hub_ratio(n) -> None:
     K, M = torsion_matrices(n, MODAL_HINGE_FRACTION, np.array(twist.factors))
     omegas = np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real))[: twist.modes]
     assert omegas == pytest.approx((2 * np.arange(1, twist.modes + 1) - 1) * math.pi / 2, rel=100 * fit_tolerance(n))
-    assert twist.modes == (2 if n == 4 else fitted_modes(n))
+    assert np.sum(1 / (n * np.array(twist.factors))) == pytest.approx(1.0, rel=100 * fit_tolerance(n))
+    assert twist.modes == min(1, fitted_modes(n))
 
 
 # ------------------------------------------------------------------ the analytic side

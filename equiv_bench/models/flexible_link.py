@@ -22,7 +22,8 @@ fraction ``f`` along it: ``f = 1/2`` for ``discretisation: uniform``, 0.36 for `
   factors ``c_k`` fitted per plane (:mod:`equiv_bench.models.modal_fit`) so that the first three
   flexible modes are the hub-beam's (Eq. 4-5) for the plane's hub ratio ``Ih / (rho l^3)`` and the
   static tip deflection is the cantilever's ``F l^3 / (3 E I)``; torsion likewise against the
-  clamped-free shaft. The factors are functions of the hub ratio and ``N`` only.
+  clamped-free shaft's first mode; the joints 0.36 along each segment. The factors are functions
+  of pi groups (the hub ratio, the section's rotary-inertia ratio ``I / (A l^2)``) and ``N`` only.
 - Full segments with the hinges at their ends (``layout="clamp"``, uniform only) are second order
   too when the clamp spring is ``2 E I / dl``; ``layout="clamp-naive"`` has the ``E I / dl`` clamp
   spring that docs/mujoco_notes.md warns about (first order). Both are kept for the convergence
@@ -153,15 +154,22 @@ def _read(system: System) -> _Link:
 
 
 def flexible_link_spec(
-    system: System, segments: int | None = None, *, discretisation: str | None = None, layout: str = "midpoint"
+    system: System,
+    segments: int | None = None,
+    *,
+    discretisation: str | None = None,
+    layout: str = "midpoint",
+    hinge_fraction: float | None = None,
 ) -> mujoco.MjSpec:
     """The MjSpec of a flexible link: hub, ``segments`` bending segments, tip site, motors.
 
     ``segments`` and ``discretisation`` default to the system's options (``modal`` or
     ``uniform``). ``layout`` is for ``uniform`` only: ``"midpoint"`` (the model; second order) or,
     for convergence studies, ``"clamp"`` / ``"clamp-naive"`` (full segments, hinges at their
-    ends, clamp spring ``2 E I / dl`` or ``E I / dl``). The timestep is
-    :func:`~equiv_bench.models.timestep.default_timestep` of the compiled model's fastest mode.
+    ends, clamp spring ``2 E I / dl`` or ``E I / dl``); ``hinge_fraction`` moves the modal
+    layout's joints (default :data:`~equiv_bench.models.modal_fit.MODAL_HINGE_FRACTION`), for
+    studies of it only. The timestep is :func:`~equiv_bench.models.timestep.default_timestep` of
+    the compiled model's fastest mode.
     """
     disc = str(system.options.get("discretisation", OPTION_DEFAULTS["flexible_link"]["discretisation"]) if discretisation is None else discretisation)
     n = int(system.options.get("segments", DEFAULT_SEGMENTS.get(disc, 1)) if segments is None else segments)
@@ -173,6 +181,8 @@ def flexible_link_spec(
         raise ValueError(f"layout must be one of {LAYOUTS}, got {layout!r}")
     if disc == "modal" and layout != "midpoint":
         raise ValueError(f"layout {layout!r} is a uniform layout (discretisation: uniform)")
+    if hinge_fraction is not None and (disc != "modal" or not 0.0 < hinge_fraction < 1.0):
+        raise ValueError(f"hinge_fraction is for the modal layout, strictly between 0 and 1, got {hinge_fraction!r}")
     p = _read(system)
     ln, dl, s = p.length, p.length / n, p.side
     t0 = 1.0 / p.Omega  # the system's unit of time
@@ -232,10 +242,10 @@ def flexible_link_spec(
 
     # Stiffness factors of each joint (units of the uniform E I / dl, G Jt / dl), per plane.
     if disc == "modal":
-        cz = bending_fit(inertia_ratio(p.Ih1, p.rho, ln), p.Ix / (p.area * ln**2), n).factors
-        cy = bending_fit(inertia_ratio(p.Ih2, p.rho, ln), p.Iy / (p.area * ln**2), n).factors
-        ct = torsion_fit(n).factors if p.GJt is not None else (1.0,) * n
-        fraction = MODAL_HINGE_FRACTION
+        fraction = MODAL_HINGE_FRACTION if hinge_fraction is None else float(hinge_fraction)
+        cz = bending_fit(inertia_ratio(p.Ih1, p.rho, ln), p.Ix / (p.area * ln**2), n, fraction).factors
+        cy = bending_fit(inertia_ratio(p.Ih2, p.rho, ln), p.Iy / (p.area * ln**2), n, fraction).factors
+        ct = torsion_fit(n, fraction).factors if p.GJt is not None else (1.0,) * n
     else:
         cz = cy = ct = (1.0,) * n
         fraction = UNIFORM_HINGE_FRACTION

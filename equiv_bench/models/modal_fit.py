@@ -28,13 +28,14 @@ frequencies are the Euler-Bernoulli hub-beam's.
 compliance with the hub locked, ``sum_k (1 - s_k)^2 / (N c_k)``, equals ``1/3``. With ``N > K + 1``
 unknowns many stiffness sets solve them; the one taken is the nearest to uniform (smallest
 ``|z|``): ``scipy.optimize.least_squares`` (Levenberg-Marquardt) on ``[r(z), MU z]``, then
-minimum-norm Gauss-Newton steps ``z <- z - J^+ r(z)`` on the equations alone until they hold to
-rounding. The Jacobian is analytic: ``d omega_k / d z_i = N c_i v_ki^2 / (2 omega_k)`` for
+Gauss-Newton steps ``z <- J^+ (J z - r(z))``, whose fixed points are exactly the critical points of
+``|z|^2`` on the solution set, until the equations hold to rounding. The Jacobian is analytic: ``d omega_k / d z_i = N c_i v_ki^2 / (2 omega_k)`` for
 ``M``-normalised eigenvectors ``v_k`` (first-order eigenvalue perturbation, ``K`` diagonal).
 
 Torsion is the same problem on the clamped-free shaft (the hub has no torsion joint): a piece
 turns by the sum of the twists before it, its polar inertia is ``L`` (in ``j_x l``), stiffness in
-``G J_t / l``, target ``omega_k = (2k - 1) pi / 2`` and static twist compliance ``1``.
+``G J_t / l``, target ``omega_k = (2k - 1) pi / 2`` and static twist compliance ``1``; only the
+first mode is matched (:data:`MODAL_TORSION_MODES`).
 """
 
 from __future__ import annotations
@@ -51,15 +52,20 @@ import scipy.optimize
 from equiv_bench.models.hub_beam import hub_beam_roots
 
 #: Where a segment's joint sits in the modal layout, as a fraction of the segment from its hub end
-#: (the uniform layout's midpoint is 1/2). Chosen, not fitted: over hub ratios 0.1 to 10 at
-#: N = 5 and 6 it maximises the worst MAC of the third mode shape (0.9955 at N = 5, against 0.98
-#: at the midpoint) and keeps the step response within 0.1% of its peak, with fitted stiffnesses
-#: within 0.75-1.75 of uniform (``benchmarks/flexible_convergence.py --hinge-scan``).
+#: (the uniform layout's midpoint is 1/2). Chosen, not fitted, from a scan over hub ratios 0.1,
+#: 1 and 10 at N = 5 and 6 (``benchmarks/flexible_convergence.py --hinge-scan``): the worst MAC of
+#: the third mode shape is 0.9952 at N = 5 (the scan's best, 0.9966 at 0.40; 0.980 at the
+#: midpoint), the chain's step response is within 0.1% of its peak (the least of the scan, with
+#: 0.34) and the fitted stiffnesses within 0.97-1.19 of uniform.
 MODAL_HINGE_FRACTION = 0.36
 #: The uniform layout's joints sit at the segments' midpoints (the midpoint rule, second order).
 UNIFORM_HINGE_FRACTION = 0.5
 #: Flexible modes per plane the modal fit matches (with the static tip compliance).
 MODAL_MODES = 3
+#: Torsion modes it matches (with the static twist): the first. Matching more by the stiffnesses
+#: alone bends the shapes the joints' position suits to bending: at 5 segments two modes give
+#: the third shape a MAC of 0.81, three of 0.33, against 0.92 with one (docs/flexible_link.md).
+MODAL_TORSION_MODES = 1
 #: Weight of ``|z|`` in the first (regularised) stage of the fit.
 MU = 1e-2
 _POLISH_STEPS = 40
@@ -212,33 +218,34 @@ def _significant(x: float) -> float:
     return float(f"{x:.{PI_DIGITS}g}")
 
 
-def bending_fit(eta: float, rotary: float, n: int) -> ModalFit:
+def bending_fit(eta: float, rotary: float, n: int, fraction: float = MODAL_HINGE_FRACTION) -> ModalFit:
     """Joint stiffnesses of one bending plane of the modal layout: hub ratio ``eta = I_h / (rho l^3)``,
-    rotary-inertia ratio ``rotary = I / (A l^2)``, ``n`` segments.
+    rotary-inertia ratio ``rotary = I / (A l^2)``, ``n`` segments (joints ``fraction`` along them).
 
     A function of these two pi groups (to :data:`PI_DIGITS` digits), ``n`` and
     :data:`MODAL_MODES` only: two equivalent links get the same factors, whatever their size.
     """
-    return _bending_fit(_significant(eta), _significant(rotary), n)
+    return _bending_fit(_significant(eta), _significant(rotary), n, fraction)
 
 
 @lru_cache(maxsize=4096)
-def _bending_fit(eta: float, rotary: float, n: int) -> ModalFit:
-    s = hinge_positions(n, MODAL_HINGE_FRACTION)
+def _bending_fit(eta: float, rotary: float, n: int, fraction: float) -> ModalFit:
+    s = hinge_positions(n, fraction)
     targets = hub_beam_roots(eta, fitted_modes(n)) ** 2
 
     def chain(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return bending_matrices(eta, n, MODAL_HINGE_FRACTION, c, rotary)
+        return bending_matrices(eta, n, fraction, c, rotary)
 
     return _fit(chain, np.arange(1, n + 1), 1.0 - s, targets, 1.0 / 3.0, rigid=1)
 
 
 @lru_cache(maxsize=256)
-def torsion_fit(n: int) -> ModalFit:
-    """Torsion joint stiffnesses of the modal layout (the clamped-free shaft), ``n`` segments."""
-    targets = (2.0 * np.arange(1, fitted_modes(n) + 1) - 1.0) * math.pi / 2.0
+def torsion_fit(n: int, fraction: float = MODAL_HINGE_FRACTION) -> ModalFit:
+    """Torsion joint stiffnesses of the modal layout, ``n`` segments: the clamped-free shaft's first
+    :data:`MODAL_TORSION_MODES` modes and its static twist ``l / (G J_t)``."""
+    targets = (2.0 * np.arange(1, min(MODAL_TORSION_MODES, fitted_modes(n)) + 1) - 1.0) * math.pi / 2.0
 
     def chain(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return torsion_matrices(n, MODAL_HINGE_FRACTION, c)
+        return torsion_matrices(n, fraction, c)
 
     return _fit(chain, np.arange(n), np.ones(n), targets, 1.0, rigid=0)
