@@ -1,8 +1,8 @@
 """Convergence and accuracy of the flexible link's hinge chain against the analytic hub-beam (Eq. 4-5).
 
-Run: ``.venv/bin/python benchmarks/flexible_convergence.py`` (about a minute; ``--parts`` to
-choose, ``--hinge-scan`` adds the scan below). Prints, as Markdown tables (docs/flexible_link.md
-quotes them):
+Run: ``.venv/bin/python benchmarks/flexible_convergence.py`` (about five minutes, most of it the
+uniform 40-segment step responses; ``--parts`` to choose, ``--hinge-scan`` adds the scan below).
+Prints, as Markdown tables (docs/flexible_link.md quotes them):
 
 1. ``uniform``: the Earth link (paper Table 4), horizontal plane, uniform chain, for N = 4 ... 40
    segments: the first and second flexible frequencies and their relative errors, the local order
