@@ -295,3 +295,38 @@ def test_modes_command_shows_mac_and_static_deflection(capsys) -> None:
     for plane in PLANES:  # the uniform chain's static deflection: the midpoint rule, low by 1 / (4 N^2)
         assert data["static"][plane]["relative_error"] == pytest.approx(-1 / 400, rel=1e-9)
     assert [r["mac"] for r in data["modes"]][:2] == pytest.approx([1.0, 1.0], abs=1e-4)
+
+
+# ------------------------------------------------------------------ the paper's flexible experiment, both layouts
+def _flexible_pd(folder: Path, discretisation: str, segments: int, moon_errors: dict[str, float] | None = None) -> Path:
+    """``flexible_link_pd.yaml``, 1 Earth second, with both links ``discretisation``/``segments`` (system files in ``folder``)."""
+    import yaml
+
+    earth = yaml.safe_load(EARTH.read_text()) | {"options": {"discretisation": discretisation, "segments": segments}}
+    (folder / "earth.yaml").write_text(yaml.safe_dump(earth, sort_keys=False))
+    design = yaml.safe_load((EXPERIMENTS / "designs" / "flexible_link_moon.yaml").read_text()) | {"system": "earth.yaml"}
+    design.pop("output")
+    (folder / "moon.yaml").write_text(yaml.safe_dump(design, sort_keys=False))
+    exp = yaml.safe_load((EXPERIMENTS / "flexible_link_pd.yaml").read_text())
+    exp |= {"system1": "earth.yaml", "system2": {"design": "moon.yaml"} | ({"errors": moon_errors} if moon_errors else {}), "duration": {"system1": "1 s"}}
+    path = folder / f"flexible_link_pd_{discretisation}.yaml"
+    path.write_text(yaml.safe_dump(exp, sort_keys=False))
+    return path
+
+
+@pytest.mark.parametrize(("discretisation", "segments"), [("modal", 5), ("uniform", 10)])
+def test_flexible_experiment_is_equivalent_to_rounding_in_both_layouts(tmp_path: Path, discretisation: str, segments: int) -> None:
+    """Sec. VI.B (1 Earth second): the Earth and Moon links agree to rounding in every channel, in
+    either layout (measured, relative: 6e-14 modal, 2e-13 uniform at the worst, the tip deflection);
+    negative control: a Moon hub inertia one part in a million heavy moves the joint angles by
+    2.7e-7 of their scale."""
+    from equiv_bench.experiment.files import load_experiment
+    from equiv_bench.experiment.runner import run
+
+    result = run(load_experiment(_flexible_pd(tmp_path, discretisation, segments)))
+    assert result.prepared.sides["system1"].nominal.options["discretisation"] == discretisation
+    assert result.prepared.sides["system2"].nominal.options == {"discretisation": discretisation, "segments": segments}
+    relative = {c: e.relative for c, e in result.comparison.errors.items()}
+    assert set(relative) >= {"q", "qd", "torque", "deflection"} and max(relative.values()) < 1e-11, relative
+    broken = run(load_experiment(_flexible_pd(tmp_path, discretisation, segments, {"Ih1": 1e-6})))
+    assert broken.comparison.errors["q"].relative > 1e-9
