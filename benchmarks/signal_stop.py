@@ -26,11 +26,11 @@ EXPERIMENTS = ROOT / "experiments"
 
 
 def long_flexible_run(folder: Path) -> Path:
-    """The shipped flexible-link PD experiment lasting 60 s (a run that would take half a minute)."""
+    """The shipped flexible-link PD experiment lasting 600 s (a run that would take half a minute or more)."""
     data = yaml.safe_load((EXPERIMENTS / "flexible_link_pd.yaml").read_text())
     data["system1"] = str(EXPERIMENTS / data["system1"])
     data["system2"] = {k: str(EXPERIMENTS / v) if k == "design" else v for k, v in data["system2"].items()}
-    data["duration"] = {"system1": "60 s"}
+    data["duration"] = {"system1": "600 s"}
     path = folder / "flexible_link_pd_long.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path

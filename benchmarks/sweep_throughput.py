@@ -5,7 +5,7 @@ Run: ``.venv/bin/python benchmarks/sweep_throughput.py`` (about ten minutes on 2
 machine, the versions, the load average before and after, and the date.
 
 For the rigid arm (the Earth arm of ``experiments/rigid_arm_pd_tolerances.yaml``) and the
-flexible link (the Moon link of ``experiments/flexible_link_pd_tolerances.yaml``, 10 segments)
+flexible link (the Moon link of ``experiments/flexible_link_pd_tolerances.yaml`` as shipped: 5 modal segments)
 it measures, on ``os.cpu_count()`` threads and ``--samples`` runs (as-built plants drawn from
 the file's tolerances), each law's closed loop as a sweep runs it (the models prepared, the law
 in numpy between ``mujoco.batch`` steps, every row logged and handed over), against two yardsticks

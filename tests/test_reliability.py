@@ -372,9 +372,10 @@ def wait_for_mujoco(proc: subprocess.Popen[str], timeout: float = 30.0) -> None:
 @pytest.mark.parametrize("after", [0.0, 0.5, 1.5])
 def test_a_signal_at_any_moment_is_one_line(tmp_path: Path, sig: signal.Signals, code: int, after: float) -> None:
     """Ctrl-C or SIGTERM during the imports (as soon as MuJoCo loads) or the simulation: one line, its
-    exit status, nothing half-written; and at once: a run that went on would take 30 s or more, the
-    limit is 10 s (a hang limit for a loaded machine; the time it takes is benchmarks/signal_stop.py's)."""
-    long_run = trimmed_yaml(tmp_path, "flexible_link_pd.yaml", duration={"system1": "60 s"})
+    exit status, nothing half-written; and at once: a run that went on would take 30 s or more (600
+    Earth seconds of the 5-segment link, 3.2 million steps per system), the limit is 10 s (a hang
+    limit for a loaded machine; the time it takes is benchmarks/signal_stop.py's)."""
+    long_run = trimmed_yaml(tmp_path, "flexible_link_pd.yaml", duration={"system1": "600 s"})
     proc = cli("run", long_run, "--results", tmp_path / "r", "--no-progress")
     wait_for_mujoco(proc)
     time.sleep(after)

@@ -56,6 +56,7 @@ from equiv_bench.models import build_model
 from equiv_bench.output import framing, gl, video
 from equiv_bench.output.frames import GHOST_RGB, SOLID_RGB, Layout, overlay
 from equiv_bench.output.report import write_run
+from equiv_bench.similitude.system import load_system
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 OPTIONS = video.VideoOptions(fps=10, seconds=1, width=640, height=360, keyframes=3, progress=False)
@@ -265,7 +266,8 @@ LAYOUT_SBS = Layout.of("side-by-side", 640, 360)
 def test_flexible_link_bending_is_magnified_alike(runs: dict[str, Path]) -> None:
     folder = runs["flexible"]
     mag = info(folder)["magnification"]
-    assert mag["auto"] and mag["elastic_joints"] == 20 and mag["k"] == 10, mag
+    bends = 2 * load_system(EXPERIMENTS / "systems" / "flexible_link_earth.yaml").options["segments"]  # two planes
+    assert mag["auto"] and mag["elastic_joints"] == bends and mag["k"] == 10, mag
     assert mag["caption"] == "bending drawn ×10 (auto)"
     # The largest deflection the video measures is the run's own logged tip deflection (over the clip's frames).
     tracks = video.load_tracks(folder)
@@ -291,7 +293,7 @@ def test_magnify_scales_only_the_elastic_joints(link_design: object) -> None:
     model = build_model(link_design.system1)  # type: ignore[attr-defined]
     elastic = framing.elastic_joints(model)
     names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in elastic]
-    assert len(names) == 20 and all(n.startswith("bend") for n in names)
+    assert len(names) == 2 * link_design.system1.options["segments"] and all(n.startswith("bend") for n in names)  # type: ignore[attr-defined]
     assert "joint1" not in names and "joint2" not in names  # the actuated hub joints
     rng = np.random.default_rng(1)
     q = rng.normal(scale=0.01, size=(3, model.nq))
