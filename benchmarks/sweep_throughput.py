@@ -5,7 +5,7 @@ Run: ``.venv/bin/python benchmarks/sweep_throughput.py`` (about ten minutes on 2
 machine, the versions, the load average before and after, and the date.
 
 For the rigid arm (the Earth arm of ``experiments/rigid_arm_pd_tolerances.yaml``), the
-flexible link (the Moon link of ``experiments/flexible_link_pd_tolerances.yaml``, 10 segments)
+flexible link (the Moon link of ``experiments/flexible_link_pd_tolerances.yaml`` as shipped: 5 modal segments)
 and the seven-joint MJCF arm (the Earth arm of ``experiments/arm7_pd_tolerances.yaml``, its
 sampled models made from the file's fields but the motors' gear, so that the native PD row runs
 the same arms) it measures, on ``os.cpu_count()`` threads and ``--samples`` runs (as-built plants drawn from
