@@ -30,6 +30,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="comma-separated unknowns or patterns to identify (joint.*.damping; -NAME removes; default auto: a system file's m_i, J_iyy, Ih_i, "
                         "cv_i, fc_i, payload, delay; an MJCF arm's joint armature, damping, frictionloss, encoder offset, body mass and centre of mass, delay)")  # fmt: skip
     p.add_argument("--joints", metavar="LIST", help="an MJCF design's joints the log names, in its column order (default: every named hinge)")
+    p.add_argument("--torque", choices=("commanded", "measured"), default="commanded",
+                   help="what the log's torque columns are: the controller's commands (default; output error by simulation) or measured joint "
+                        "torques (torque sensors: the inverse-dynamics residual, linear in the inertial parameters)")  # fmt: skip
+    p.add_argument("--validate", metavar="FRACTION", type=float, default=0.3,
+                   help="hold out the last FRACTION of each log's time and report both models' residual on it (default 0.3; 0: none)")
     p.add_argument("--experiment", type=Path, help="an experiment whose system 1 is the flight arm: pi groups against it, ranked by effect, and the compensation check")
     p.add_argument("--timestep", metavar="SECONDS", type=float, help="the identification model's step (default: the design model's)")
     p.add_argument("--window", metavar="TAU", type=float,
@@ -110,7 +115,12 @@ def cmd_identify(args: argparse.Namespace) -> int:
     from equiv_bench.identify.output import write_identification
 
     joints = [j.strip() for j in args.joints.split(",") if j.strip()] if args.joints else None
-    design = load_design(args.system, joints)
+    design = load_design(args.system, joints, others_held=args.torque == "measured")
+    if args.torque == "measured" and design.kind == "system":  # measured torques: the generated model's bodies and joints
+        from equiv_bench.identify.designs import ModelDesign
+        from equiv_bench.models import build_xml
+
+        design = ModelDesign.from_xml(build_xml(design.system), design.name, design.joint_names)
     root = check_output_dir(args.results, what="results folder (--results)")
     check_results_folder(root, design.name)  # where the identification goes, before the fit
     if args.timestep is not None and not args.timestep > 0:
@@ -119,21 +129,32 @@ def cmd_identify(args: argparse.Namespace) -> int:
     if not window > 0:
         raise InputError("<argument>", "--window", args.window, "a positive window length in nondimensional time")
     logs = [read_log(p, design.n_joints, design.joint_names) for p in args.logs]
-    unknowns = expand(args.free, design.candidates(logs), design.default_unknowns(), "<argument>", design.not_seen())
+    table = design.candidates(logs)
+    if args.torque == "measured":
+        from equiv_bench.identify.measured import measured_unknowns
+
+        unknowns = measured_unknowns(design, logs, args.free)
+    else:
+        unknowns = expand(args.free, table, design.default_unknowns(args.torque), "<argument>", design.not_seen())
     exp = load_experiment(args.experiment) if args.experiment else None
     if exp is not None:
         _check_experiment_prototype(exp, design)  # before the fit: the experiment's system 2 is this design
     with progress_bar(None, "identify", not args.no_progress, unit="iteration") as bar:
         say = (lambda line: bar.write(line, file=sys.stderr)) if not args.no_progress else None
         ident = identify(design, logs, unknowns, timestep=args.timestep, window=window / design.Omega, progress=bar.update,
-                         max_seconds=args.max_seconds, say=say)  # fmt: skip
+                         max_seconds=args.max_seconds, say=say, torque=args.torque, validate=args.validate, candidates=table)  # fmt: skip
     flight = _flight(exp, ident, not args.no_progress) if exp is not None else None
     folder = write_identification(ident, root, flight)
+    data = ident.to_dict()
     if args.json:
-        print(json_line({"run_dir": str(folder), "seconds": ident.seconds, "parameters": [e.to_dict() for e in ident.estimates]} | ({"flight": flight} if flight else {})))
+        print(json_line({"run_dir": str(folder), "seconds": ident.seconds, "parameters": data["parameters"], "validation": data["validation"],
+                         "assessment": data["assessment"], "logs_as_read": data["logs_as_read"]} | ({"flight": flight} if flight else {})))  # fmt: skip
         return 0
+    print(ident.assessment.banner)
+    unit = "rad" if ident.problem.kind == "commanded" else "of the torque"
+    size = f"{ident.problem.W} windows" if ident.problem.kind == "commanded" else f"{sum(ident.problem.chunk_sizes())} samples"
     print(f"{design.name}: identified from {len(logs)} log{'s' if len(logs) > 1 else ''} in {ident.seconds:.1f} s "
-          f"({ident.iterations} iterations, {ident.problem.W} windows, RMS residual {', '.join(f'{x:.3g}' for x in ident.residual_rms)} rad)")  # fmt: skip
+          f"({ident.iterations} iterations, {size}, RMS residual {', '.join(f'{x:.3g}' for x in ident.residual_rms)} {unit})")  # fmt: skip
     width = max(9, *(len(e.unknown.name) for e in ident.estimates))
     print(f"  {'parameter':<{width}} {'design':>12} {'identified':>13} {'+-':>10} {'change':>9}  unit")
     for e in ident.estimates:
@@ -144,6 +165,9 @@ def cmd_identify(args: argparse.Namespace) -> int:
         else:
             print(f"  {u.name:<{width}} {_fmt(u.design):>12} {'unidentifiable':>13} {'':>10} {'':>9}  {e.note}")
     print("  (+-: every identified parameter within its interval together with 95%, plus the model's step error)")
+    if ident.validation is not None:
+        for line in ident.validation.lines():
+            print(line)
     seen = ident.to_dict()["not_identifiable_from_planar_motion"]
     if seen:
         print(f"  not seen by planar motion (kept at design): {', '.join(seen)}")

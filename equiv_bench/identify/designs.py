@@ -67,6 +67,11 @@ def offset_unknown(name: str, j: int) -> Unknown:
                    "encoder offset: the logged angle minus the true angle", role="offset", joint=j)  # fmt: skip
 
 
+def bias_unknown(name: str, j: int, tau_scale: float) -> Unknown:
+    return Unknown(name, TORQUE, 0.0, 0.0, 0.01 * tau_scale, -tau_scale, tau_scale,
+                   "torque sensor bias: the measured torque minus the true one", role="bias", joint=j, zero_is_absence=True)  # fmt: skip
+
+
 def delay_unknown(Omega: float) -> Unknown:
     t0 = 1.0 / Omega
     return Unknown(DELAY, TIME, 0.0, 0.5e-3 * t0, 1e-3 * t0, 0.0, 0.25 * t0, "transport delay from a torque command to the joint", role="delay")
@@ -150,10 +155,15 @@ class SystemDesign:
     def candidates(self, logs: Sequence[Log]) -> dict[str, Unknown]:
         table = {k: u for k, u in candidates(self.system, logs).items() if k != DELAY}
         table |= {offset_name(self, j): offset_unknown(offset_name(self, j), j) for j in range(self.n_joints)}
+        tau_s = log_scales(logs)[0] if logs else np.ones(self.n_joints)
+        table |= {f"tau{j + 1}_bias": bias_unknown(f"tau{j + 1}_bias", j, float(tau_s[j])) for j in range(self.n_joints)}
         return table | {DELAY: delay_unknown(self.Omega)}
 
-    def default_unknowns(self) -> list[str]:
-        return default_free(self.system)
+    def default_unknowns(self, torque: str = "commanded") -> list[str]:
+        names = default_free(self.system)
+        if torque == "measured":  # a torque sensor's log: no delay, a bias per joint
+            names = [n for n in names if n != DELAY] + [f"tau{j + 1}_bias" for j in range(self.n_joints)]
+        return names
 
     def not_seen(self) -> dict[str, str]:
         return NOT_SEEN
@@ -211,7 +221,8 @@ class SystemDesign:
 
 
 def _measurement(name: str) -> bool:
-    return name == DELAY or name.endswith("_offset") or name.endswith(".offset")
+    """A unknown of the log's hardware (delay, encoder offset, torque sensor bias), not of the arm."""
+    return name == DELAY or name.endswith(("_offset", ".offset", "_bias", ".torque_bias"))
 
 
 def _not_seen(name: str) -> bool:
@@ -236,7 +247,9 @@ class ModelDesign:
     default_window = 0.5
 
     @classmethod
-    def load(cls, path: str | Path, joints: Sequence[str] | None = None) -> ModelDesign:
+    def load(cls, path: str | Path, joints: Sequence[str] | None = None, *, others_held: bool = False) -> ModelDesign:
+        """``others_held``: degrees of freedom the log does not record (a gripper's fingers) are allowed, held at
+        the model's ``qpos0`` (measured torques: the inverse dynamics of the logged joints needs no more)."""
         from equiv_bench.mjcf import load_spec
 
         p = Path(path)
@@ -251,7 +264,7 @@ class ModelDesign:
             if j < 0 or model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
                 raise InputError(p, "joints", n, f"a named hinge joint of the model: {', '.join(h for h in hinges if h)}")
         jm = JointMap.of_model(model, names, range(len(names)))
-        if not jm.covers_all_dofs(model):
+        if not jm.covers_all_dofs(model) and not others_held:
             others = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(model.dof_jntid[d])) or f"#{int(model.dof_jntid[d])}"
                       for d in range(model.nv) if d not in jm.dofs]  # fmt: skip
             raise InputError(p, "joints", names, f"every degree of freedom of the model driven by the log (also {', '.join(dict.fromkeys(others))}): a log records them all")
@@ -322,6 +335,7 @@ class ModelDesign:
             table[f"joint.{name}.frictionloss"] = Unknown(f"joint.{name}.frictionloss", TORQUE, f, f or 1e-4 * tau_s[j], f or 0.01 * tau_s[j],
                                                           0.0, max(5 * f, tau_s[j]), "Coulomb friction (frictionloss)")  # fmt: skip
             table[f"joint.{name}.offset"] = offset_unknown(f"joint.{name}.offset", j)
+            table[f"joint.{name}.torque_bias"] = bias_unknown(f"joint.{name}.torque_bias", j, float(tau_s[j]))
             table[f"joint.{name}.gain"] = Unknown(f"joint.{name}.gain", DIMENSIONLESS, 1.0, 1.0, 1.0, 0.5, 2.0,
                                                   "torque applied per unit of logged command (a motor constant off)", role="gain", joint=j,
                                                   zero_is_absence=False)  # fmt: skip
@@ -335,7 +349,7 @@ class ModelDesign:
                 table[f"body.{body}.ipos[{k}]"] = Unknown(f"body.{body}.ipos[{k}]", LENGTH, c, c, 0.05 * extent, c - 0.5 * extent, c + 0.5 * extent,
                                                           f"centre of mass, {'xyz'[k]} in the body frame", zero_is_absence=False)  # fmt: skip
             try:
-                theta = sysid.model_modifier.theta_inertia_from_body(self.spec, body)
+                theta = self.theta0(body)
             except np.linalg.LinAlgError:  # a point mass (no rotational inertia): no pseudo-inertia to parameterise
                 continue
             lows, highs = _theta_bounds(theta)
@@ -347,7 +361,14 @@ class ModelDesign:
                 )  # fmt: skip
         return table | {DELAY: delay_unknown(self.Omega)}
 
-    def default_unknowns(self) -> list[str]:
+    def default_unknowns(self, torque: str = "commanded") -> list[str]:
+        """Commanded torques: joint armature, damping, frictionloss and offset, body mass and centre of mass, the
+        delay. Measured (joint torque sensors, a problem linear in the inertial parameters): joint armature,
+        damping, frictionloss and torque bias, and every moving body's whole pseudo-inertia."""
+        if torque == "measured":
+            names = [f"joint.{j}.{a}" for j in self.joint_names for a in ("armature", "damping", "frictionloss", "torque_bias")]
+            table = self.candidates([])
+            return names + [n for b in self.moving_bodies() for n in (f"body.{b}.inertia[{k}]" for k in range(10)) if n in table]
         names = [f"joint.{j}.{a}" for j in self.joint_names for a in ("armature", "damping", "frictionloss", "offset")]
         names += [f"body.{b}.{a}" for b in self.moving_bodies() for a in ("mass", "ipos[0]", "ipos[1]", "ipos[2]")]
         return [*names, DELAY]
@@ -368,10 +389,11 @@ class ModelDesign:
     def apply(self, spec: mujoco.MjSpec, values: dict[str, float], joints: Sequence[str] | None = None) -> None:
         """Write ``values`` (addresses, SI) into ``spec``; measurement unknowns (offset, delay) are not the model's."""
         thetas: dict[str, dict[int, float]] = {}
+        full: dict[str, dict[int, float]] = {}
         for name, v in values.items():
             if _measurement(name):
                 continue
-            m = re.fullmatch(r"(joint|body)\.(.+)\.(armature|damping|frictionloss|gain|mass|ipos|inertia)(?:\[(\d)\])?", name)
+            m = re.fullmatch(r"(joint|body)\.(.+)\.(armature|damping|frictionloss|gain|mass|ipos|inertia|fullinertia)(?:\[(\d)\])?", name)
             if m is None:
                 raise KeyError(name)
             kind, element, attr, index = m.group(1), m.group(2), m.group(3), m.group(4)
@@ -389,13 +411,24 @@ class ModelDesign:
                 obj.ipos = pos
             elif attr == "inertia":
                 thetas.setdefault(element, {})[int(index)] = float(v)
+            elif attr == "fullinertia":
+                full.setdefault(element, {})[int(index)] = float(v)
             else:
                 setattr(obj, attr, float(v))
+        for body, parts in full.items():
+            write_fullinertia(spec.body(body), parts)
         for body, parts in thetas.items():
-            theta = sysid.model_modifier.theta_inertia_from_body(spec, body)
+            theta = self.theta0(body).copy()
             for k, v in parts.items():
                 theta[k] = v
-            sysid.model_modifier.apply_body_theta_inertia(spec, body, theta)
+            write_theta(spec.body(body), theta)
+
+    def theta0(self, body: str) -> np.ndarray:
+        """The design body's ten pseudo-inertia parameters (``mujoco.sysid``'s, computed once: each call compiles)."""
+        cache = self.__dict__.setdefault("_thetas", {})
+        if body not in cache:
+            cache[body] = sysid.model_modifier.theta_inertia_from_body(self.spec, body)
+        return cache[body]
 
     def plant_spec(self, values: dict[str, float]) -> mujoco.MjSpec:
         """The identification plant: the design with ``values``, each joint driven by an added torque motor of gear 1."""
@@ -483,6 +516,52 @@ def _explicit_inertials(spec: mujoco.MjSpec, model: mujoco.MjModel) -> None:
         body.ialt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT
 
 
+def theta_pi(theta: np.ndarray) -> np.ndarray:
+    """The ten inertial parameters ``[m, m c, Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`` (about the body's origin, in its
+    frame) of ``mujoco.sysid``'s pseudo-inertia parameters."""
+    pi = sysid.model_modifier.pi_from_theta(theta)
+    inertia = pi[4:].reshape(3, 3)
+    return np.array([pi[0], *pi[1:4], inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2], inertia[1, 2]])
+
+
+def write_theta(body: mujoco.MjsBody, theta: np.ndarray) -> None:
+    """The body's explicit inertial from pseudo-inertia parameters: what ``mujoco.sysid.apply_body_theta_inertia``
+    writes, without its inference (a compile of the whole spec per call)."""
+    pi = theta_pi(theta)
+    m, c = float(pi[0]), pi[1:4] / pi[0]
+    I_o = np.array([[pi[4], pi[7], pi[8]], [pi[7], pi[5], pi[9]], [pi[8], pi[9], pi[6]]])
+    I_c = I_o - m * (c @ c * np.eye(3) - np.outer(c, c))
+    body.explicitinertial = True
+    body.mass = m
+    body.ipos = c
+    body.inertia = np.zeros(3)
+    body.iquat = np.array([1.0, 0.0, 0.0, 0.0])
+    body.fullinertia = np.array([I_c[0, 0], I_c[1, 1], I_c[2, 2], I_c[0, 1], I_c[0, 2], I_c[1, 2]])
+
+
+def body_com_inertia(body: mujoco.MjsBody) -> np.ndarray:
+    """A spec body's 3x3 inertia about its centre of mass, in the body frame (from ``fullinertia``, or ``inertia`` and ``iquat``)."""
+    f = np.asarray(body.fullinertia, dtype=float)
+    if np.all(np.isfinite(f)) and np.any(f != 0):
+        return np.array([[f[0], f[3], f[4]], [f[3], f[1], f[5]], [f[4], f[5], f[2]]])
+    R = np.empty(9)
+    mujoco.mju_quat2Mat(R, np.asarray(body.iquat, dtype=float) / np.linalg.norm(body.iquat))
+    R = R.reshape(3, 3)
+    return R @ np.diag(np.asarray(body.inertia, dtype=float)) @ R.T
+
+
+def write_fullinertia(body: mujoco.MjsBody, parts: dict[int, float]) -> None:
+    """Set components of a body's inertia about its centre of mass (``Ixx Iyy Izz Ixy Ixz Iyz`` in the body frame)."""
+    I_c = body_com_inertia(body)
+    six = [I_c[0, 0], I_c[1, 1], I_c[2, 2], I_c[0, 1], I_c[0, 2], I_c[1, 2]]
+    for k, v in parts.items():
+        six[k] = v
+    body.explicitinertial = True
+    body.inertia = np.zeros(3)
+    body.iquat = np.array([1.0, 0.0, 0.0, 0.0])
+    body.fullinertia = np.array(six, dtype=float)
+
+
 def _theta_bounds(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``mujoco.sysid.body_inertia_param``'s default bounds of the pseudo-inertia parameters."""
     lo, hi = np.array(theta, dtype=float), np.array(theta, dtype=float)
@@ -495,13 +574,14 @@ def _theta_bounds(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 Design = SystemDesign | ModelDesign
 
 
-def load_design(path: str | Path, joints: Sequence[str] | None = None) -> Design:
-    """A system file (YAML) or an MJCF model (.xml) as the design to identify against."""
+def load_design(path: str | Path, joints: Sequence[str] | None = None, *, others_held: bool = False) -> Design:
+    """A system file (YAML) or an MJCF model (.xml) as the design to identify against (``others_held``:
+    :meth:`ModelDesign.load`)."""
     from equiv_bench.similitude.system import load_system
 
     p = Path(path)
     if p.suffix.lower() == ".xml":
-        return ModelDesign.load(p, joints)
+        return ModelDesign.load(p, joints, others_held=others_held)
     if joints:
         raise InputError("<argument>", "--joints", ",".join(joints), "no --joints with a system file (its joints are joint1 .. jointn)")
     system = load_system(p)

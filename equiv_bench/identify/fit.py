@@ -144,8 +144,39 @@ class Problem:
         self.threads = threads or os.cpu_count() or 1
         self._pool = mujoco.rollout.Rollout(nthread=self.threads if self.threads > 1 else 0)
 
+    kind = "commanded"
+
     def close(self) -> None:
         self._pool.close()
+
+    # ------------------------------------------------------------ what the fit and its checks ask
+    def chunk_sizes(self) -> list[int]:
+        """Samples of each stretch of the residual that is one time series (a window)."""
+        return [w.q.shape[0] for w in self.windows]
+
+    def noise_floor(self) -> float:
+        """The logs' angle noise (rad), what a residual of a right model comes down to."""
+        from equiv_bench.identify.identify import angle_noise
+
+        return angle_noise(self.logs)
+
+    def step_shift(self, x: np.ndarray, free: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """Twice the Gauss-Newton shift of the optimum when the model's step is halved (Euler: first order in h)."""
+        r_half = self.residual(x, h=self.h / 2)
+        D = self.scale_vector()[free]
+        shift = -np.linalg.lstsq(J * D[None, :], r_half, rcond=None)[0] * D
+        return 2 * np.abs(shift)
+
+    def describe(self) -> dict[str, object]:
+        return {
+            "method": "output error, multiple shooting: windows replayed open loop from the logged torque in MuJoCo (mujoco.rollout), "
+            "least squares by mujoco.minimize, intervals by mujoco.sysid.calculate_intervals (95% together) plus the step error",
+            "torque": "commanded",
+            "windows": self.W,
+            "window_s": self.nstep * self.h,
+            "timestep_s": self.h,
+            "samples": int(sum(w.q.size for w in self.windows)),
+        }
 
     # ------------------------------------------------------------ the vector
     @property

@@ -77,6 +77,7 @@ class Estimate:
     step_error: float  #: the identification model's step error (twice the shift when h is halved)
     identifiable: bool
     note: str = ""
+    from_prior: bool = False  #: measured torques: the estimate of a quantity the log does not resolve (its prior holds it near the design)
 
     @property
     def interval(self) -> float:
@@ -104,6 +105,8 @@ class Estimate:
                 "relative_change": _finite(relative_change(u.design, self.value)),
                 "relative_interval": self.interval / abs(self.value) if self.value else None,
             }
+        elif self.from_prior:
+            out |= {"identified": None, "estimate_near_prior": self.value, "interval": _finite(self.interval)}
         else:
             out |= {"identified": None, "held_at": self.value, "interval_when_free": _finite(self.interval)}
         return out | ({"note": self.note} if self.note else {})
@@ -128,8 +131,15 @@ class Identification:
     fits: int
     seconds: float
     trace: dict[str, list[Any]] = field(default_factory=dict)
-    predicted: list[np.ndarray] = field(default_factory=list)  #: every window's identified-model angles at its samples
+    predicted: list[np.ndarray] = field(default_factory=list)  #: every window's identified-model angles at its samples (measured: torques per piece)
     predicted_design: list[np.ndarray] = field(default_factory=list)  #: the same for the design (the fit's start)
+    reports: list[Any] = field(default_factory=list)  #: what cleaning did to each log (:class:`~equiv_bench.identify.cleaning.LogReport`)
+    validation: Any = None  #: on the held-out data (:class:`~equiv_bench.identify.validation.Validation`), or None
+    assessment: Any = None  #: whether the model explains the log (:class:`~equiv_bench.identify.validation.Assessment`)
+
+    @property
+    def explained(self) -> bool:
+        return self.assessment is None or self.assessment.explained
 
     def estimate(self, name: str) -> Estimate:
         return next(e for e in self.estimates if e.unknown.name == name)
@@ -169,15 +179,12 @@ class Identification:
             "free_in_final_fit": self.free,
             "covariance_statistical": {"order": self.free, "matrix": self.covariance.tolist()},
             "not_identifiable_from_planar_motion": self.design.not_seen_parameters(),
+            "logs_as_read": [r.to_dict() for r in self.reports],
+            "validation": self.validation.to_dict() if self.validation is not None else None,
+            "assessment": self.assessment.to_dict() if self.assessment is not None else None,
             "held_at_design": self.design.held_at_design([e.unknown.name for e in self.estimates]),
-            "fit": {
-                "method": "output error, multiple shooting: windows replayed open loop from the logged torque in MuJoCo (mujoco.rollout), "
-                "least squares by mujoco.minimize, intervals by mujoco.sysid.calculate_intervals (95% together) plus the step error",
-                "windows": self.problem.W,
-                "window_s": self.problem.nstep * self.problem.h,
-                "timestep_s": self.problem.h,
-                "samples": int(sum(w.q.size for w in self.problem.windows)),
-                "residual_rms_rad": {f"q{j + 1}": float(self.residual_rms[j]) for j in range(n)},
+            "fit": self.problem.describe() | {
+                ("residual_rms_rad" if self.problem.kind == "commanded" else "residual_rms_relative"): {f"q{j + 1}": float(self.residual_rms[j]) for j in range(n)},
                 "residual_correlation_inflation": self.inflation,
                 "iterations": self.iterations,
                 "fits": self.fits,
@@ -218,9 +225,13 @@ class WallBudget:
         worst = per * MAX_ITERATIONS * max(free, 1)
         if per * 3 > self.seconds:  # not even three iterations fit
             raise InputError("<argument>", "--max-seconds", self.seconds, f"at least {per * 3:.0f} s: one iteration of this fit takes {per:.1f} s "
-                             f"({problem.W} windows, {free} unknowns)")  # fmt: skip
-        return (f"identify: {problem.W} windows, {free} unknowns; an iteration takes {per:.2g} s, at most {MAX_ITERATIONS} per fit "
+                             f"({_size(problem)}, {free} unknowns)")  # fmt: skip
+        return (f"identify: {_size(problem)}, {free} unknowns; an iteration takes {per:.2g} s, at most {MAX_ITERATIONS} per fit "
                 f"(at worst about {worst:.0f} s with every refit; budget --max-seconds {self.seconds:g})")  # fmt: skip
+
+
+def _size(problem: Any) -> str:
+    return f"{problem.W} windows" if problem.kind == "commanded" else f"{sum(problem.chunk_sizes())} samples of measured torque"
 
 
 def _solve(
@@ -283,7 +294,7 @@ def correlation_inflation(problem: Problem, r: np.ndarray, lags: int = MAX_LAG) 
     this long-run factor (the effective sample count is N over it; largest over the joints),
     estimated from the residual's autocorrelation inside the windows. At least 1."""
     n = problem.n
-    sizes = [w.q.shape[0] for w in problem.windows]
+    sizes = problem.chunk_sizes()
     chunks = np.split(r.reshape(-1, n), np.cumsum(sizes)[:-1])
     var = np.mean(r.reshape(-1, n) ** 2, axis=0)
     worst = 1.0
@@ -334,21 +345,26 @@ def _structural(problem: Problem, x: np.ndarray, free: np.ndarray, partners: dic
     effect = np.array([norms[seen][k] / D[i] * (problem.unknowns[i].magnitude(x[i]) if i < problem.P else np.inf) for k, i in enumerate(cols)])
     order = np.argsort(-effect, kind="stable")
     A = Js[:, seen][:, order] / norms[seen][order][None, :]
-    _, R = scipy.linalg.qr(A, mode="economic")
-    sines = np.abs(np.diag(R))
+    G = A.T @ A  # Gram-Schmidt in this order, done on the Gram matrix (the columns are long, they are few)
     kept: list[int] = []
+    L = np.zeros((len(order), len(order)))  # Cholesky factor of the kept columns' Gram matrix
     for k, c in enumerate(order):
         i = cols[c]
-        if sines[k] > STRUCTURAL_SINE or i >= problem.P:  # a window's start stays free whatever
+        g = G[kept, k]
+        w = scipy.linalg.solve_triangular(L[: len(kept), : len(kept)], g, lower=True) if kept else np.zeros(0)
+        sine = math.sqrt(max(G[k, k] - float(w @ w), 0.0))
+        if sine > STRUCTURAL_SINE or i >= problem.P:  # a window's start stays free whatever
+            L[len(kept), : len(kept)] = w
+            L[len(kept), len(kept)] = max(sine, 1e-12)
             kept.append(k)
             continue
-        coef = np.linalg.lstsq(R[: k, kept] if kept else np.zeros((k, 0)), R[:k, k], rcond=None)[0] if kept else np.zeros(0)
+        coef = scipy.linalg.solve_triangular(L[: len(kept), : len(kept)].T, w, lower=False) if kept else np.zeros(0)
         top = np.argsort(-np.abs(coef))[:3]
         names = [problem.names[cols[order[kept[j]]]] if cols[order[kept[j]]] < problem.P else "the windows' start states" for j in top if abs(coef[j]) > 1e-3]
         names = list(dict.fromkeys(names))
         name = problem.names[i]
         held[name] = (f"the logs see it only in a combination with {', '.join(names)}" if names else "the logs see it only in a combination with others") + (
-            f" (sine {sines[k]:.1e} to their span at the design)"
+            f" (sine {sine:.1e} to their span at the design)"
         )
         for other in names:
             if other in problem.names:
@@ -379,7 +395,7 @@ def _unresolvable(problem: Problem, x: np.ndarray, free: np.ndarray, J: np.ndarr
     """Hold, before the fit, every parameter whose interval at the logs' own noise floor would be over
     :data:`HOPELESS` times its magnitude (first order at the design): the fit could only report it
     unidentifiable after a refit per parameter."""
-    sigma = angle_noise(problem.logs)
+    sigma = problem.noise_floor()
     if sigma <= 0:
         return
     D = problem.scale_vector()
@@ -403,7 +419,7 @@ def _unresolvable(problem: Problem, x: np.ndarray, free: np.ndarray, J: np.ndarr
             if half > HOPELESS * magnitude:
                 drop.append(i)
                 held[problem.names[i]] = (
-                    f"the logs cannot resolve it: at their noise floor ({sigma:.2g} rad) its interval would be {half:.3g}, "
+                    f"the logs cannot resolve it: at their noise floor ({sigma:.2g}{' rad' if problem.kind == 'commanded' else ' of the torque'}) its interval would be {half:.3g}, "
                     f"{half / magnitude:.3g} times its {'value' if u.zero_is_absence and u.design != 0 else 'typical magnitude'}"
                 )
         if not drop:
@@ -413,25 +429,22 @@ def _unresolvable(problem: Problem, x: np.ndarray, free: np.ndarray, J: np.ndarr
             x[i] = problem.unknowns[i].design
 
 
-def _correlations(J: np.ndarray, D: np.ndarray, k: int) -> np.ndarray:
-    """Correlations of entry ``k``'s estimate with the others', from a slightly regularised inverse of J^T J.
-
-    (Where J^T J is singular, e.g. two parameters only their sum is seen of, the plain inverse
-    gives no usable sign; the regularised one shows the direction the data cannot see.)"""
+def _regularised_inverse(J: np.ndarray, D: np.ndarray) -> np.ndarray:
+    """A slightly regularised inverse of the scaled ``J^T J`` (where it is singular, e.g. two parameters only
+    their sum is seen of, the plain inverse gives no usable sign; the regularised one shows the direction the
+    data cannot see)."""
     Js = J * D[None, :]
     H = Js.T @ Js
     H += np.eye(len(H)) * 1e-10 * np.trace(H) / len(H)
-    C = np.linalg.inv(H)
+    return np.linalg.inv(H)
+
+
+def _correlations(C: np.ndarray, k: int) -> np.ndarray:
+    """Correlations of entry ``k``'s estimate with the others', from :func:`_regularised_inverse`."""
     d = np.sqrt(np.diag(C))
     return C[k] / (d[k] * d)
 
 
-def _step_error(problem: Problem, x: np.ndarray, free: np.ndarray, J: np.ndarray) -> np.ndarray:
-    """Twice the Gauss-Newton shift of the optimum when the model's step is halved (Euler: first order in h)."""
-    r_half = problem.residual(x, h=problem.h / 2)
-    D = problem.scale_vector()[free]
-    shift = -np.linalg.lstsq(J * D[None, :], r_half, rcond=None)[0] * D
-    return 2 * np.abs(shift)
 
 
 def identify(
@@ -445,13 +458,73 @@ def identify(
     progress: Any = None,
     max_seconds: float | None = None,
     say: Any = None,
+    torque: str = "commanded",
+    validate: float = 0.0,
+    candidates: dict[str, Unknown] | None = None,
 ) -> Identification:
     """Identify ``unknowns`` of ``design`` from ``logs`` (see the module docstring); ``progress(1)`` per iteration.
 
+    The logs are cleaned first (:mod:`~equiv_bench.identify.cleaning`: stale rows, gaps, what cannot
+    be its unit), the last ``validate`` of each held out (:mod:`~equiv_bench.identify.validation`).
+    ``torque``: ``commanded`` (output error, rollouts) or ``measured`` (joint torque sensors: the
+    inverse-dynamics residual, :mod:`~equiv_bench.identify.measured`). ``candidates``: every unknown
+    the design has (the fit's checks try those it lacks as the cause of a residual it cannot explain).
     The fit stops with an :class:`InputError` past ``max_seconds`` of wall time (default
     :data:`MAX_SECONDS`); ``say(line)`` gets the up-front estimate of what it costs."""
+    from equiv_bench.identify.cleaning import check_rate, clean_all
+    from equiv_bench.identify.validation import assess, split
+    from equiv_bench.identify.validation import validate as validation_of
+
     design = design_of(design)
+    if torque not in ("commanded", "measured"):
+        raise InputError("<argument>", "--torque", torque, "commanded (the controller's commands, the default) or measured (joint torque sensors)")
     start_time = time.perf_counter()
+    pieces, reports = clean_all(list(logs))
+    fit_logs, held_logs = split(pieces, validate)
+    if say is not None:
+        for rep in reports:
+            for line in rep.lines():
+                say(line)
+    max_seconds = MAX_SECONDS if max_seconds is None else max_seconds
+    if not (max_seconds > 0 and math.isfinite(max_seconds)):
+        raise InputError("<argument>", "--max-seconds", max_seconds, "a positive number of seconds")
+    budget = WallBudget(max_seconds, start_time)
+    if torque == "measured":
+        from equiv_bench.identify.cleaning import check_rate_measured
+        from equiv_bench.identify.inverse import SMOOTHING_SECONDS
+        from equiv_bench.identify.measured import TorqueProblem, identify_measured
+
+        for lg in fit_logs:
+            check_rate_measured(lg, SMOOTHING_SECONDS)
+        problem: Any = TorqueProblem(design, fit_logs, unknowns)
+        check_log_of_design(problem)
+        ident = identify_measured(problem, unknowns, start_time)
+        ident.reports = reports
+        ident.validation = validation_of(ident, held_logs, validate) if held_logs else None
+        ident.assessment = assess(ident, ident.validation, candidates or {})
+        ident.seconds = time.perf_counter() - start_time
+        return ident
+    else:
+        for lg in fit_logs:
+            check_rate(lg)
+        problem = _commanded_problem(design, fit_logs, unknowns, timestep, window, threads)
+    try:
+        check_log_of_design(problem)
+        line = budget.estimate(problem, len(unknowns))
+        if say is not None:
+            say(line)
+        ident = _identify(problem, design, start_time, progress, budget)
+        ident.reports = reports
+        ident.validation = validation_of(ident, held_logs, validate) if held_logs else None
+        ident.assessment = assess(ident, ident.validation, candidates or {})
+        ident.seconds = time.perf_counter() - start_time
+        return ident
+    finally:
+        problem.close()
+
+
+def _commanded_problem(design: Design, logs: Sequence[Log], unknowns: Sequence[Unknown], timestep: float | None, window: float | None,
+                       threads: int | None) -> Problem:  # fmt: skip
     h = timestep or design.timestep()
     w = window or 2.0 / design.Omega
     fastest = min(min(lg.tau.period, lg.q.period) for lg in logs)
@@ -462,19 +535,7 @@ def identify(
         )  # fmt: skip
     if not w > 2 * h:
         raise InputError("<argument>", "--window", w * design.Omega, f"a window of several steps ({h:g} s each)")
-    max_seconds = MAX_SECONDS if max_seconds is None else max_seconds
-    if not (max_seconds > 0 and math.isfinite(max_seconds)):
-        raise InputError("<argument>", "--max-seconds", max_seconds, "a positive number of seconds")
-    budget = WallBudget(max_seconds, start_time)
-    problem = Problem(design, logs, unknowns, timestep=h, window=w, threads=threads)
-    try:
-        check_log_of_design(problem)
-        line = budget.estimate(problem, len(unknowns))
-        if say is not None:
-            say(line)
-        return _identify(problem, design, start_time, progress, budget)
-    finally:
-        problem.close()
+    return Problem(design, logs, unknowns, timestep=h, window=w, threads=threads)
 
 
 #: Past this share of the logged torque unexplained by the design's inverse dynamics of the logged motion,
@@ -488,7 +549,7 @@ def check_log_of_design(problem: Problem) -> None:
     from equiv_bench.identify.inverse import torque_mismatch
 
     try:
-        mismatch = torque_mismatch(problem.model({}), problem.joints, problem.logs)
+        mismatch = torque_mismatch(problem.design.model({}), problem.joints, problem.logs)
     except ValueError:  # a log too short to differentiate: the windows' own checks speak for it
         return
     if mismatch > WRONG_DESIGN:
@@ -515,7 +576,7 @@ def _identify(problem: Problem, design: Design, start_time: float, progress: Any
         fits += 1
         r = problem.residual(x)
         stat, cov, J, inflation = _intervals(problem, x, free, r)
-        step = _step_error(problem, x, free, J)
+        step = problem.step_shift(x, free, J)
         names = [n for n, f in zip(problem.names, free[:P], strict=True) if f]
         total = (stat + step)[: len(names)]
         values = x[:P][free[:P]]
@@ -528,9 +589,10 @@ def _identify(problem: Problem, design: Design, start_time: float, progress: Any
         if worst < 0 or rel[worst] <= 1:
             break
         D_free = problem.scale_vector()[free]  # J's columns, before any of this round's parameters is held
+        C = _regularised_inverse(J, D_free)
         for k in [worst, *(k for k in np.flatnonzero(rel > HOPELESS) if k != worst)]:
             name = names[k]
-            corr = _correlations(J, D_free, k)[: len(names)]
+            corr = _correlations(C, k)[: len(names)]
             confounded = [names[c] for c in np.flatnonzero(np.abs(corr) > CONFOUNDED) if c != k]
             width = f"{total[k]:.3g}" if np.isfinite(total[k]) else "unbounded"
             what = "value" if unknowns[k].zero_is_absence else "typical magnitude"

@@ -38,18 +38,22 @@ class Kinematics:
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
-    tau: np.ndarray
+    tau: np.ndarray  #: the logged torque at ``t`` (held; or, measured, interpolated and smoothed as ``q`` is)
+    tau_raw: np.ndarray  #: the same before smoothing
 
 
-def kinematics(log: Log, smoothing: float = SMOOTHING_SECONDS) -> Kinematics:
-    """The log's angles smoothed and differentiated (module docstring) on a uniform grid inside its span."""
+def kinematics(log: Log, smoothing: float = SMOOTHING_SECONDS, *, smooth_torque: bool = False) -> Kinematics:
+    """The log's angles smoothed and differentiated (module docstring) on a uniform grid inside its span.
+
+    ``smooth_torque``: the torque is a measured signal (interpolated, then filtered as the angles are, so
+    both have the filter's phase); else a command, held between its stamps."""
     t0, t1 = log.span
     h = log.q.period
     n = max(3, math.floor((t1 - t0) / h) + 1)
     t = t0 + h * np.arange(n)
     t = t[t <= t1 + 1e-12]
     q = np.stack([np.interp(t, log.q.t, log.q.values[:, j]) for j in range(log.n_joints)], axis=1)
-    width = max(POLYORDER + 2, round(smoothing / h) | 1)
+    width = filter_width(smoothing, h)
     if width > len(t):
         width = len(t) if len(t) % 2 else len(t) - 1
     if width <= POLYORDER:
@@ -57,10 +61,20 @@ def kinematics(log: Log, smoothing: float = SMOOTHING_SECONDS) -> Kinematics:
     qs = scipy.signal.savgol_filter(q, width, POLYORDER, axis=0)
     qd = scipy.signal.savgol_filter(q, width, POLYORDER, deriv=1, delta=h, axis=0)
     qdd = scipy.signal.savgol_filter(q, width, POLYORDER, deriv=2, delta=h, axis=0)
-    k = np.clip(np.searchsorted(log.tau.t, t + 1e-9 * h, side="right") - 1, 0, len(log.tau.t) - 1)
+    if smooth_torque:
+        tau_raw = np.stack([np.interp(t, log.tau.t, log.tau.values[:, j]) for j in range(log.n_joints)], axis=1)
+        tau = scipy.signal.savgol_filter(tau_raw, width, POLYORDER, axis=0)
+    else:
+        k = np.clip(np.searchsorted(log.tau.t, t + 1e-9 * h, side="right") - 1, 0, len(log.tau.t) - 1)
+        tau = tau_raw = log.tau.values[k]
     edge = width // 2  # the filter's ends are extrapolations: left out
     keep = slice(edge, len(t) - edge) if len(t) > 2 * edge + 2 else slice(None)
-    return Kinematics(t[keep], qs[keep], qd[keep], qdd[keep], log.tau.values[k][keep])
+    return Kinematics(t[keep], qs[keep], qd[keep], qdd[keep], tau[keep], tau_raw[keep])
+
+
+def filter_width(smoothing: float, h: float) -> int:
+    """The Savitzky-Golay window (samples, odd) of ``smoothing`` seconds on a grid of period ``h``."""
+    return max(POLYORDER + 2, round(smoothing / h) | 1)
 
 
 def inverse_torque(model: mujoco.MjModel, joints: Any, kin: Kinematics) -> np.ndarray:

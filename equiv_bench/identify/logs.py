@@ -175,9 +175,24 @@ def _unit_factor(file: Path, name: str, unit: str, dimension: Dimension, expecte
 def _joint_column(name: str, joint_names: list[str] | None) -> str:
     """``q_<joint>`` (``qd_``, ``tau_``) of a named joint as its numbered column (``q3``); any other name as it is."""
     m = re.fullmatch(r"(q|qd|tau)_(.+)", name)
-    if m and joint_names and m.group(2) in joint_names:
-        return f"{m.group(1)}{joint_names.index(m.group(2)) + 1}"
+    if m and joint_names:
+        j = match_joint(m.group(2), joint_names)
+        if j is not None:
+            return f"{m.group(1)}{j + 1}"
     return name
+
+
+def match_joint(name: str, joint_names: list[str]) -> int | None:
+    """The index of the model joint a log's joint name means: the same name, else the one name that differs only
+    by a robot's prefix (``panda_joint1`` for ``joint1``, ``arm/joint1`` for ``joint1``, or the other way)."""
+    if name in joint_names:
+        return joint_names.index(name)
+
+    def prefixed(long: str, short: str) -> bool:
+        return long.endswith(short) and len(long) > len(short) and long[-len(short) - 1] in "_/:.-"
+
+    hits = [j for j, jn in enumerate(joint_names) if prefixed(name, jn) or prefixed(jn, name)]
+    return hits[0] if len(hits) == 1 else None
 
 
 def _read_csv(

@@ -50,7 +50,12 @@ def write_identification(ident: Identification, results_root: Path, flight: dict
 
 
 def _series(ident: Identification, log: int, which: str) -> tuple[np.ndarray, np.ndarray]:
-    """One log's windows stitched: sample times and ``which`` (measured, identified, design) angles."""
+    """One log's windows stitched: sample times and ``which`` (measured, identified, design) angles; for measured
+    torques, one log's pieces: the torques."""
+    if ident.problem.kind == "measured":  # one piece of a log (between its gaps)
+        problem = ident.problem
+        pick = {"measured": problem.kin[log].tau, "identified": ident.predicted[log], "design": ident.predicted_design[log]}
+        return problem.kin[log].t, pick[which]
     idx = [i for i, w in enumerate(ident.problem.windows) if w.log == log]
     t = np.concatenate([ident.problem.windows[i].t for i in idx])
     source = {
@@ -70,6 +75,7 @@ def write_fit_plot(ident: Identification, path: Path) -> Path:
 
     n = ident.design.n_joints
     names = ident.design.joint_names
+    angles = ident.problem.kind == "commanded"
     t, q = _series(ident, 0, "measured")
     _, qi = _series(ident, 0, "identified")
     _, qdz = _series(ident, 0, "design")
@@ -80,19 +86,20 @@ def write_fit_plot(ident: Identification, path: Path) -> Path:
         ax.plot(t, q[:, j], ".", ms=1.5, color="k", label="measured")
         ax.plot(t, qdz[:, j], lw=0.8, color="#c44e52", alpha=0.8, label="design model")
         ax.plot(t, qi[:, j], lw=0.8, color="#4c72b0", label="identified model")
-        ax.set_ylabel(f"q{j + 1} (rad)")
-        ax.set_title(f"{names[j]} (each window from its own start, driven by the logged torque)", fontsize=10)
+        ax.set_ylabel(f"{'q' if angles else 'tau'}{j + 1} ({'rad' if angles else 'N m'})")
+        ax.set_title(f"{names[j]} (each window from its own start, driven by the logged torque)" if angles
+                     else f"{names[j]} (measured joint torque; the models' inverse dynamics of the logged motion)", fontsize=10)  # fmt: skip
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
         r = axes[1, j] if wide else axes[j, 1]
-        r.plot(t, (q[:, j] - qi[:, j]) * 1e3, lw=0.5, color="#4c72b0")
-        r.set_ylabel(f"q{j + 1} measured - identified (mrad)")
+        r.plot(t, (q[:, j] - qi[:, j]) * (1e3 if angles else 1.0), lw=0.5, color="#4c72b0")
+        r.set_ylabel(f"q{j + 1} measured - identified (mrad)" if angles else f"tau{j + 1} measured - identified (N m)")
         if wide or j == n - 1:
             r.set_xlabel("t (s)")
             ax.set_xlabel("" if wide else "t (s)")
         r.grid(alpha=0.3)
-    fig.suptitle(f"{ident.design.name}: identification from {Path(ident.logs[0].source).name} (RMS residual "
-                 + ", ".join(f"{x * 1e3:.3g} mrad" for x in ident.residual_rms) + ")")  # fmt: skip
+    residual = ", ".join(f"{x * 1e3:.3g} mrad" for x in ident.residual_rms) if angles else ", ".join(f"{x:.2%}" for x in ident.residual_rms)
+    fig.suptitle(f"{ident.design.name}: identification from {Path(ident.logs[0].source).name} (RMS residual {residual})")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -105,7 +112,10 @@ def _parameter_dicts(ident: Identification) -> tuple[Any, Any, np.ndarray]:
 
     opt, init = sysid.ParameterDict(), sysid.ParameterDict()
     intervals = []
-    start = dict(zip(ident.problem.names, ident.problem.start_vector()[: ident.problem.P], strict=True))
+    if ident.problem.kind == "commanded":
+        start = dict(zip(ident.problem.names, ident.problem.start_vector()[: ident.problem.P], strict=True))
+    else:  # a linear estimate starts from the design
+        start = {e.unknown.name: e.unknown.design for e in ident.estimates}
     for e in ident.identified:
         u = e.unknown
         label = f"{u.name} [{u.unit}]" if u.unit else u.name
@@ -160,11 +170,17 @@ def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, An
     for name, why in data["not_identifiable_from_planar_motion"].items():
         items.append({"type": "info", "title": f"{name} not seen", "message": f"{why}; kept at its design value"})
     fit = data["fit"]
+    if fit["torque"] == "commanded":
+        what = (f"{fit['windows']} windows of {fit['window_s']:.3g} s, {fit['samples']} angle samples, RMS residual "
+                + ", ".join(f"{k} {v:.3g} rad" for k, v in fit["residual_rms_rad"].items()))  # fmt: skip
+    else:
+        what = (f"{fit['samples']} samples of measured joint torque in {fit['pieces']} piece(s), RMS residual relative to the torque "
+                + ", ".join(f"{k} {v:.2%}" for k, v in fit["residual_rms_relative"].items()))  # fmt: skip
+    assessment = data.get("assessment") or {}
     items.append({
-        "type": "success", "title": "Fit",
-        "message": f"{fit['windows']} windows of {fit['window_s']:.3g} s, {fit['samples']} angle samples, RMS residual "
-        + ", ".join(f"{k} {v:.3g} rad" for k, v in fit["residual_rms_rad"].items())
-        + f"; {fit['iterations']} iterations in {fit['seconds']:.1f} s; intervals: {fit['confidence']:.0%}, statistical plus step error",
+        "type": "success" if assessment.get("explained", True) else "warning", "title": "Fit",
+        "message": f"{assessment.get('banner', '')} {what}; {fit['iterations']} iterations in {fit['seconds']:.1f} s; "
+        f"intervals: {fit['confidence']:.0%}, statistical plus step error",
     })  # fmt: skip
     if flight is not None and "compensation" in flight:
         c = flight["compensation"]
@@ -185,13 +201,15 @@ def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, An
     names = [e.unknown.name for e in ident.identified]
     order = [ident.free.index(nm) for nm in names]
     rb.add_section(Covariance("Covariance and correlation (statistical)", ident.covariance[np.ix_(order, order)], opt, anchor="covariance"))
-    mapping = {f"q{j + 1}": (sysid.SignalType.MjStateQPos, np.array([j])) for j in range(ident.design.n_joints)}
+    kind = sysid.SignalType.MjStateQPos if ident.problem.kind == "commanded" else sysid.SignalType.MjSensor
+    mapping = {f"{'q' if ident.problem.kind == 'commanded' else 'tau'}{j + 1}": (kind, np.array([j])) for j in range(ident.design.n_joints)}
     for k, lg in enumerate(ident.logs):
         ts = {}
         for which in ("measured", "design", "identified"):
             t, q = _series(ident, k, which)
             ts[which] = sysid.TimeSeries(t, q, mapping)
-        rb.add_section(SignalReport(f"Angles: {Path(lg.source).name}", None, ts_dict=ts, max_datapoints=3000))  # type: ignore[arg-type]
+        what = "Angles" if ident.problem.kind == "commanded" else "Measured joint torques"
+        rb.add_section(SignalReport(f"{what}: {Path(lg.source).name}", None, ts_dict=ts, max_datapoints=3000))  # type: ignore[arg-type]
     res = optimize_result(ident)
     if res.extras.get("objective"):
         rb.add_section(
@@ -264,7 +282,7 @@ def write_prediction_plot(pred: Prediction, path: Path) -> Path:
     nd1 = pred.result.nondimensional["system1"]
     keep = np.isin(nd1["tau"], comp.tau)
     n = nd1["q"].shape[1]
-    fig, axes = plt.subplots(2, n, figsize=(6 * n, 7), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(3, n, figsize=(6 * n, 10), sharex=True, squeeze=False)
     tau = comp.tau
     for j in range(n):
         ax = axes[0, j]
@@ -283,10 +301,18 @@ def write_prediction_plot(pred: Prediction, path: Path) -> Path:
         e.semilogy(tau, pred.bound["q"][:, j], color="#c44e52", lw=1.2, label="bound")
         e.semilogy(tau, pred.first_order["q"][:, j], color="#4c72b0", lw=0.8, ls="--", label="first order (sensitivity x deviation)")
         e.semilogy(tau, pred.monte_carlo["q"][:, j], color="#55a868", lw=0.8, ls=":", label=f"Monte Carlo ({pred.samples} prototypes)")
-        e.set_xlabel(r"nondimensional time $\tau = \Omega t$")
         e.set_ylabel("angle error (rad)")
         e.grid(alpha=0.3, which="both")
         e.legend(fontsize=8)
+        u = axes[2, j]  # the torque: the logged one mapped by the torque scale against the flight arm's own
+        sim_u = nd1["torque"][keep][:, j]
+        u.fill_between(tau, sim_u - pred.bound["torque"][:, j], sim_u + pred.bound["torque"][:, j], color="#c44e52", alpha=0.2, label="flight simulation +- bound")
+        u.plot(tau, sim_u, color="#c44e52", lw=1, label="flight arm, simulated")
+        u.plot(tau, comp.system2_on_grid["torque"][:, j], color="k", lw=0.8, label="predicted from the prototype log")
+        u.set_xlabel(r"nondimensional time $\tau = \Omega t$")
+        u.set_ylabel(rf"torque $\hat u_{j + 1}$ (nondimensional)")
+        u.grid(alpha=0.3)
+        u.legend(fontsize=8)
     fig.suptitle(f"{pred.prepared.experiment.name}: the flight arm predicted from {Path(pred.log.source).name}")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
@@ -308,10 +334,13 @@ def identification_page(data: dict[str, Any], folder: Path) -> str:
     params = data["parameters"]
     flagged = [p for p in params if not p.get("identifiable", True)]
     fit = data["fit"]
+    residual = (", ".join(f"{k} {v:.3g} rad" for k, v in fit["residual_rms_rad"].items()) if "residual_rms_rad" in fit
+                else ", ".join(f"{k} {v:.2%} of the torque" for k, v in fit["residual_rms_relative"].items()))  # fmt: skip
+    assessment = data.get("assessment") or {}
     lines = [
+        *([assessment["banner"]] if assessment.get("banner") else []),
         f"{sum(1 for p in params if p.get('identifiable', True))} parameters identified from {len(data['logs'])} log(s), "
-        f"{len(flagged)} flagged unidentifiable and held at the design value; RMS residual "
-        + ", ".join(f"{k} {v:.3g} rad" for k, v in fit["residual_rms_rad"].items()),
+        f"{len(flagged)} flagged unidentifiable and held at the design value; RMS residual {residual}",
         f"Intervals: {fit['confidence_meaning']}.",
     ]
     rows, marks = [], []

@@ -67,6 +67,25 @@ def noise_sigma(values: np.ndarray) -> np.ndarray:
     return np.median(np.abs(d2), axis=0) / (0.6745 * math.sqrt(6))
 
 
+def stamp_precision(t: np.ndarray) -> float:
+    """The resolution the log's time stamps were written with (s): the decimal digit the stamps end at (9-digit
+    stamps of a 12 s log: 1e-8 s), or the floats' own spacing."""
+    t = np.asarray(t, dtype=float)
+    if not len(t):
+        return 0.0
+    for d in range(0, 16):
+        scaled = t * 10.0**d
+        if np.all(np.abs(scaled - np.round(scaled)) <= 1e-3):
+            return 10.0**-d
+    return float(np.spacing(np.max(np.abs(t))))
+
+
+def pairing_tolerance(stamps: np.ndarray, period: float) -> float:
+    """How close an instant must be to a command's stamp to be its instant: twice the stamps' precision (and at
+    least a millionth of the period), at most a quarter of the period."""
+    return float(min(max(2.0 * stamp_precision(stamps), 1e-6 * period), 0.25 * period))
+
+
 def log_trajectory(log: Log, t: np.ndarray | None = None, offsets: np.ndarray | None = None) -> Trajectory:
     """The log at the instants ``t`` (default: its angle samples): ``q`` and ``qd`` (logged, or the
     gradient of q) interpolated linearly, ``u`` the command held (zero-order hold: the latest
@@ -80,7 +99,7 @@ def log_trajectory(log: Log, t: np.ndarray | None = None, offsets: np.ndarray | 
         qd = resample(log.qd.t, log.qd.values, t)
     else:
         qd = resample(log.q.t, np.gradient(log.q.values, log.q.t, axis=0), t)
-    tol = 1e-6 * log.tau.period  # an instant equal to a command's stamp up to rounding is that instant
+    tol = pairing_tolerance(log.tau.t, log.tau.period)  # an instant equal to a command's stamp as the log writes it is that instant
     k = np.clip(np.searchsorted(log.tau.t, t + tol, side="right") - 1, 0, len(log.tau.t) - 1)
     return Trajectory(t=t, q=q, qd=qd, u=log.tau.values[k])
 
@@ -354,7 +373,7 @@ def identified_of(ident: Identification) -> Identified:
         covariance=ident.covariance,
         free=list(ident.free),
         scales={e.unknown.name: e.unknown.scale for e in ident.estimates},
-        residual_rms=ident.residual_rms,
+        residual_rms=ident.residual_rms if ident.problem.kind == "commanded" else np.array(ident.problem.angle_noise()),
         bounds={e.unknown.name: (e.unknown.lower, e.unknown.upper) for e in ident.estimates},
         designs={e.unknown.name: e.unknown.design for e in ident.estimates},
         dimensions={e.unknown.name: e.unknown.dimension for e in ident.estimates},
@@ -390,7 +409,7 @@ def load_identified(folder: str | Path) -> Identified:
             covariance=np.array(cov["matrix"], dtype=float).reshape(len(free), len(free)),
             free=free,
             scales={r["parameter"]: r.get("scale", 0.0) for r in params},
-            residual_rms=np.array(list(data["fit"]["residual_rms_rad"].values()), dtype=float),
+            residual_rms=np.array(list((data["fit"].get("residual_rms_rad") or data["fit"]["angle_noise_rad"]).values()), dtype=float),
             bounds={r["parameter"]: (r["lower"], r["upper"]) for r in params if "lower" in r},
             designs={r["parameter"]: r["design"] for r in params},
             dimensions={r["parameter"]: Dimension.parse(r["dimension"]) for r in params if "dimension" in r},

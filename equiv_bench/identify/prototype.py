@@ -45,9 +45,11 @@ def run_prototype(
     label: str = "system2",
     substeps: int = 1,
     rng: np.random.Generator | None = None,
+    every_step: bool = False,
 ) -> PrototypeRun:
     """Simulate ``label`` of the experiment with ``plant`` as built (a system, or the side's plant MJCF
-    with the as-built values in place) and ``timing`` (module docstring)."""
+    with the as-built values in place) and ``timing`` (module docstring). ``every_step``: the
+    trajectory at every physics step (a data logger samples it anywhere), else on the experiment's grid."""
     side = prepared.sides[label]
     if isinstance(plant, str):
         built = replace(side, xml=plant, compensate=False)
@@ -67,7 +69,7 @@ def run_prototype(
         ref.start,
         side.duration,
         sample_steps=1,
-        log_stride=side.log_stride * substeps,
+        log_stride=1 if every_step else side.log_stride * substeps,
         where=f"{prepared.experiment.source}: {label} as built ({plant.name if isinstance(plant, System) else side.name})",
     )
     traj = replace(traj, u=traj.extra["command"])

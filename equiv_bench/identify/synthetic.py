@@ -40,7 +40,7 @@ import math
 import re
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -52,12 +52,13 @@ from equiv_bench.experiment.files import load_experiment
 from equiv_bench.experiment.runner import parse_gains, prepare
 from equiv_bench.experiment.simulate import Trajectory, simulate
 from equiv_bench.identify.designs import ModelDesign, offset_name
+from equiv_bench.identify.logger import Logger, link_torques
 from equiv_bench.identify.logs import Log
 from equiv_bench.identify.prototype import run_prototype
 from equiv_bench.identify.timing import Sensor, Timed, Timing
-from equiv_bench.models import build_model
+from equiv_bench.models import build_model, build_xml
 from equiv_bench.similitude.system import System, load_system, read_yaml, system_from_dict
-from equiv_bench.similitude.units import DIMENSIONLESS, FREQUENCY, TIME, Dimension, format_si, parse_quantity
+from equiv_bench.similitude.units import DIMENSIONLESS, FREQUENCY, TIME, TORQUE, Dimension, format_si, parse_quantity
 
 
 class _Strict(BaseModel):
@@ -100,6 +101,34 @@ class Sensors(_Strict):
     qd: SensorSpec | None = None
 
 
+class LoggerSpec(_Strict):
+    """A real data logger's imperfections (:mod:`~equiv_bench.identify.logger`): without this section the
+    log is what the controller read and commanded, at its sensors' own instants."""
+
+    rate: str
+    """Median row rate, e.g. '1 kHz'."""
+    jitter: float = Field(default=0.0, ge=0, lt=1)
+    """Each period +- this share of itself."""
+    late: float = Field(default=0.0, ge=0, le=1)
+    """Probability that a row comes late, after up to ``late_max``."""
+    late_max: str = "0 s"
+    stale: float = Field(default=0.0, ge=0, lt=1)
+    """Probability that a row repeats the previous row's values under its new time stamp."""
+    gaps: list[str] = Field(default_factory=list)
+    """Where a gap starts (nothing written for ``gap``)."""
+    gap: str = "0 s"
+    torque: Literal["commanded", "measured"] = "commanded"
+    """The controller's latest command, or what joint torque sensors measure (the link-side torque)."""
+    torque_noise: str | float = 0.0
+    torque_resolution: str | float = 0.0
+    torque_bias: list[str | float] = Field(default_factory=list)
+    """Measured torque: the sensors' bias per joint."""
+    friction_seen: bool = False
+    """Measured torque: the sensors sit before the joints' bearings, so they see the joints' damping and
+    Coulomb friction (the applied torque less the rotor's inertia); else the rigid links' torque only."""
+    velocities: bool = False
+
+
 class Recipe(_Strict):
     system: str | None = None
     model: str | None = None
@@ -110,6 +139,7 @@ class Recipe(_Strict):
     controller_period: str | None = None
     delay: str = "0 s"
     sensors: Sensors
+    logger: LoggerSpec | None = None
     substeps: int = Field(default=4, ge=1, le=100)
     seed: int = Field(default=0, ge=0)
     max_steps: int = Field(default=20_000_000, ge=1)
@@ -324,17 +354,32 @@ class LogPlan:
     (:func:`plan_log`); :meth:`run` simulates it."""
 
     recipe: Recipe
-    design: System
-    truth: System
+    design: Any
+    truth: Any
     delay: float  #: s
     steps: int  #: physics steps the log takes
     step: float  #: s, the physics step of the reality
-    _simulate: Any  #: () -> (Timed, Trajectory, description)
+    _simulate: Any  #: () -> (Timed, Trajectory, description); the trajectory at every physics step when there is a logger
+    logger: Logger | None = None
+    plant: Any = None  #: () -> (the true plant's MjModel, its JointMap): what a torque sensor measures
+    rng: Any = None
 
     def run(self) -> Synthetic:
-        """Simulate the as-built arm and record what its sensors and controller would have logged."""
+        """Simulate the as-built arm and record what its sensors and controller (or its data logger) logged."""
         timed, traj, describe = self._simulate()
-        log = replace(timed.log(self.recipe.source), source=self.recipe.source)
+        if self.logger is None:
+            log = replace(timed.log(self.recipe.source), source=self.recipe.source)
+        else:
+            link = None
+            if self.logger.torque == "measured":
+                model, joints = self.plant()
+                qdd = np.vstack([np.diff(traj.qd, axis=0) / self.step, np.zeros((1, traj.qd.shape[1]))])
+                if self.logger.friction_seen:  # the applied torque less what the rotor's inertia takes
+                    link = traj.u - qdd * model.dof_armature[joints.dof_index][None, :]
+                else:
+                    link = link_torques(model, joints, traj.q, traj.qd, qdd)
+            sensor = timed.timing.q or Sensor()
+            log = self.logger.write(traj.t, traj.q, traj.qd, np.array(timed.cmd_t), np.array(timed.cmd_u), link, sensor, self.rng, self.recipe.source)
         q_sensor, qd_sensor = timed.timing.q, timed.timing.qd
         info = {
             "recipe": self.recipe.source,
@@ -400,11 +445,20 @@ def plan_log(recipe: Recipe) -> LogPlan:
         steps = round(side.duration / side.timestep) * recipe.substeps
         _check_budget(recipe, steps, h)
 
+        logger = make_logger(recipe, design.n_joints)
+
         def simulate_experiment() -> tuple[Timed, Trajectory, str]:
-            run = run_prototype(prepared, plant, Timing(None, delay, q_sensor, qd_sensor), substeps=recipe.substeps, rng=rng)
+            run = run_prototype(prepared, plant, Timing(None, delay, q_sensor, qd_sensor), substeps=recipe.substeps, rng=rng,
+                                every_step=logger is not None)  # fmt: skip
             return run.controller, run.trajectory, f"experiment {exp.name} ({exp.source}), system2 side"
 
-        return LogPlan(recipe, design, truth, delay, steps, h, simulate_experiment)
+        def experiment_plant() -> tuple[Any, Any]:
+            from equiv_bench.experiment.runner import plant_model
+
+            built = replace(side, xml=plant if isinstance(plant, str) else build_xml(plant))
+            return plant_model(built), side.joints
+
+        return LogPlan(recipe, design, truth, delay, steps, h, simulate_experiment, logger, experiment_plant, rng)
     if recipe.model is not None:
         mdesign = ModelDesign.load(base / recipe.model)
         values = true_values(recipe, mdesign)
@@ -445,16 +499,53 @@ def plan_log(recipe: Recipe) -> LogPlan:
     steps = math.ceil(duration / h) if math.isfinite(duration / h) else recipe.max_steps + 1
     _check_budget(recipe, steps, h)
 
+    logger = make_logger(recipe, n)
+
     def simulate_excitation() -> tuple[Timed, Trajectory, str]:
         inner = cls(gains, n, design_model() if cls.NEEDS_MODEL else None, **({"joints": joints} if joints is not None else {}))
         timed = Timed(inner, Timing(period, delay, q_sensor, qd_sensor), h, rng)
+        stride = 1 if logger is not None else max(1, math.ceil(duration / h / 20000))  # a logger samples the true run anywhere
         traj = simulate(
             model, timed, reference.target, reference.target(0.0).q, duration,
-            log_stride=max(1, math.ceil(duration / h / 20000)), where=f"{recipe.source}: {truth.name}", joints=joints,
+            log_stride=stride, where=f"{recipe.source}: {truth.name}", joints=joints,
         )  # fmt: skip
         return timed, traj, f"multi-sine excitation under {exc.controller.kind}"
 
-    return LogPlan(recipe, design, truth, delay, steps, h, simulate_excitation)
+    def excitation_plant() -> tuple[Any, Any]:
+        from equiv_bench.control.joints import JointMap
+
+        return model, joints if joints is not None else JointMap.first(n)
+
+    return LogPlan(recipe, design, truth, delay, steps, h, simulate_excitation, logger, excitation_plant, rng)
+
+
+def make_logger(recipe: Recipe, n: int) -> Logger | None:
+    """The recipe's ``logger:`` section, checked (units, lengths), or ``None``."""
+    spec = recipe.logger
+    if spec is None:
+        return None
+    key = "logger"
+    rate = _quantity(recipe, f"{key}.rate", spec.rate, FREQUENCY, "a row rate, e.g. '1 kHz'", True)
+    gaps = tuple(_quantity(recipe, f"{key}.gaps[{i}]", g, TIME, "a time, e.g. '4.2 s'") for i, g in enumerate(spec.gaps))
+    bias = tuple(_signed_any(recipe, f"{key}.torque_bias[{j}]", b, TORQUE) for j, b in enumerate(spec.torque_bias))
+    if bias and len(bias) != n:
+        raise InputError(recipe.source, f"{key}.torque_bias", spec.torque_bias, f"{n} biases (one per joint)")
+    return Logger(
+        rate=rate, jitter=spec.jitter, late=spec.late, late_max=_quantity(recipe, f"{key}.late_max", spec.late_max, TIME, "a time, e.g. '8.8 ms'"),
+        stale=spec.stale, gaps=gaps, gap=_quantity(recipe, f"{key}.gap", spec.gap, TIME, "a time, e.g. '50 ms'"),
+        torque=spec.torque, torque_noise=_quantity(recipe, f"{key}.torque_noise", spec.torque_noise, TORQUE, "a torque noise (std), e.g. '0.05 N*m'"),
+        torque_resolution=_quantity(recipe, f"{key}.torque_resolution", spec.torque_resolution, TORQUE, "a torque resolution, e.g. '0.01 N*m'"),
+        torque_bias=bias, friction_seen=spec.friction_seen, velocities=spec.velocities,
+    )  # fmt: skip
+
+
+def _signed_any(recipe: Recipe, key: str, value: object, dim: Dimension) -> float:
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and value == 0:
+        return 0.0
+    q = parse_quantity(value, file=recipe.source, key=key)
+    if q.dimension != dim:
+        raise InputError(recipe.source, key, value, f"a value of dimension {dim}, not {q.dimension}")
+    return q.value
 
 
 def make_log(recipe: Recipe) -> Synthetic:
