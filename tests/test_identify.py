@@ -266,3 +266,57 @@ def test_predict_check_fails_a_log_outside_the_bound(identified: tuple[Path, dic
     argv = ["predict", str(PROTOTYPE_PD), str(log), "--identified", str(identified[0]), "--samples", "2", "--results", str(tmp_path / "r"), "--no-progress", "--json"]
     assert main([*argv, "--check"]) == 1
     assert json.loads(capsys.readouterr().out)["prediction"]["within_bound"] is False
+
+
+@pytest.fixture(scope="module")
+def offset_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The excitation with joint 2's encoder zeroed 2 mrad off (the issue's case), 4 s."""
+    recipe = load_recipe(RECIPES / "rigid_arm_earth_excitation.yaml")
+    built = recipe.as_built.model_copy(update={"set": {**recipe.as_built.set, "q2_offset": "2 mrad"}})
+    syn = make_log(recipe.model_copy(update={"duration": "4 s", "as_built": built}))
+    return write_log(tmp_path_factory.mktemp("offset") / "offset.csv", syn.log, ("test",))
+
+
+def test_an_offset_the_fit_lacks_is_named_not_reported_as_identified(offset_log: Path, tmp_path: Path) -> None:
+    """Without the offset among the unknowns the model cannot explain the log, and the banner says why."""
+    rc, out = _cli(["identify", str(EARTH), str(offset_log), "--results", str(tmp_path), "--json", "--no-progress"])
+    assert rc == 0
+    a = json.loads(out)["assessment"]
+    assert not a["explained"], a
+    assert "encoder offset" in a["likely_cause"], a
+
+
+def test_an_offset_among_the_unknowns_is_identified(offset_log: Path, tmp_path: Path) -> None:
+    """The negative control of the one above: with q2_offset free the same log is explained and the offset found."""
+    rc, out = _cli(["identify", str(EARTH), str(offset_log), "--unknowns", "auto,q2_offset", "--results", str(tmp_path), "--json", "--no-progress"])
+    assert rc == 0
+    data = json.loads(out)
+    assert data["assessment"]["explained"], data["assessment"]
+    (off,) = [p for p in data["parameters"] if p["parameter"] == "q2_offset"]
+    assert abs(off["identified"] - 0.002) <= off["interval"] and off["interval"] < 0.001
+
+
+def test_a_log_in_degrees_labelled_radians_is_one_error_at_once(excitation: tuple[Synthetic, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    _, log = excitation
+    text = log.read_text().splitlines()
+    header_at = next(i for i, line in enumerate(text) if line.startswith("t ["))
+    rows = [",".join(f"{float(c) * 57.29578:.6f}" if 1 <= k <= 2 and c else c for k, c in enumerate(line.split(","))) for line in text[header_at + 1 :]]
+    bad = tmp_path / "degrees.csv"
+    bad.write_text("\n".join([text[header_at], *rows]) + "\n")
+    rc = main(["identify", str(EARTH), str(bad), "--results", str(tmp_path / "r"), "--no-progress"])
+    captured = capsys.readouterr()
+    assert rc == 2 and "column q" in captured.err and "[deg]" in captured.err and "Traceback" not in captured.err, captured.err
+    assert "iteration" not in captured.out + captured.err  # refused before the fit, not after it
+
+
+def test_a_50_hz_log_is_refused_before_the_fit(excitation: tuple[Synthetic, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The issue's 50 Hz log: its commands, held between stamps 20 ms apart, are not what the arm got."""
+    syn, _ = excitation
+    lg = syn.log
+    keep_q = np.isclose(np.mod(lg.q.t + 1e-9, 0.02), 0.0, atol=1e-6)
+    keep_u = np.isclose(np.mod(lg.tau.t + 1e-9, 0.02), 0.0, atol=1e-6)
+    slow = Log(lg.source, Channel(lg.q.t[keep_q], lg.q.values[keep_q]), Channel(lg.tau.t[keep_u], lg.tau.values[keep_u]))
+    path = write_log(tmp_path / "slow.csv", slow, ("50 Hz",))
+    rc = main(["identify", str(EARTH), str(path), "--results", str(tmp_path / "r"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "50 Hz" in err and "Traceback" not in err, err

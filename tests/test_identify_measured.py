@@ -169,3 +169,37 @@ def test_a_log_sampled_too_seldom_for_the_smoothing_derivative_is_one_error(tmp_
     err = capsys.readouterr().err
     assert code == 2 and "50 Hz" in err and "Traceback" not in err
     assert not (tmp_path / "r").exists() or not any((tmp_path / "r").rglob("identification.json"))
+
+
+def test_a_gripper_the_log_does_not_record_is_held_and_prefixed_names_match(friction_seen: tuple[dict, dict], tmp_path: Path) -> None:
+    """A public model often carries a gripper whose fingers the arm's log does not record, and names its
+    joints with the robot's prefix: the fingers are held at the model's qpos0 (measured torques need no more),
+    the log's ``q_panda_joint1`` columns are the model's ``joint1``."""
+    import contextlib
+    import io
+
+    xml = ARM7.read_text().replace(
+        '<site name="flange" pos="0 0 0.107" size="0.01"/>',
+        '<site name="flange" pos="0 0 0.107" size="0.01"/>\n'
+        '<body name="finger" pos="0 0 0.12"><joint name="finger_joint" type="slide" axis="1 0 0" range="0 0.04"/>'
+        '<geom type="box" size="0.01 0.01 0.02" mass="0.02"/></body>',
+    )
+    model = tmp_path / "arm7_gripper.xml"
+    model.write_text(xml)
+    folder = Path(friction_seen[0]["run_dir"])  # the friction-seen run's folder: its log is beside the results
+    log = folder.parents[2] / "log.csv"
+    lines = log.read_text().splitlines()
+    header_at = next(i for i, line in enumerate(lines) if line.startswith("t ["))
+    header = lines[header_at]
+    for j in range(7, 0, -1):
+        header = header.replace(f"q{j} [", f"q_panda_joint{j} [").replace(f"tau{j} [", f"tau_panda_joint{j} [")
+    renamed = tmp_path / "prefixed.csv"
+    renamed.write_text("\n".join([*lines[:header_at], header, *lines[header_at + 1 :]]) + "\n")
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = main(["identify", str(model), str(renamed), "--torque", "measured", "--results", str(tmp_path / "r"), "--json", "--no-progress"])
+    assert code == 0, out.getvalue()
+    data = json.loads(out.getvalue())
+    assert data["validation"]["joints"] == [f"joint{j}" for j in range(1, 8)]
+    overall = data["validation"]["relative"]["overall"]
+    assert overall["identified"] < 0.5 * overall["nominal"]

@@ -466,9 +466,15 @@ class ModelDesign:
         path.write_text(scaled_xml(self.spec.copy()))
 
     def write_as_built(self, values: dict[str, float], path: Path) -> str:
+        from equiv_bench.errors import EquivBenchError
         from equiv_bench.mjcf.transform import scaled_xml
 
-        path.write_text(scaled_xml(self.as_built_spec(values)))
+        try:
+            text = scaled_xml(self.as_built_spec(values))
+        except ValueError as e:  # MuJoCo refuses a body its compiler cannot accept: one line, nothing written
+            raise EquivBenchError(f"{self.source}: the identified model is not one MuJoCo can compile ({' '.join(str(e).split())}); "
+                                  "identify with fewer unknowns (--unknowns) or a longer, richer log") from None  # fmt: skip
+        path.write_text(text)
         return path.name
 
     @property

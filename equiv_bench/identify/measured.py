@@ -17,15 +17,18 @@ log poses a linear least-squares problem, without any simulation (``--torque mea
   expected), viscous ``c_v`` and Coulomb ``f_c`` friction (a smooth sign, ``v_0`` = 1% of the
   joint's 99th-percentile speed), and the sensor's bias ``b``.
 
-**Estimator.** Maximum a posteriori, by bounded linear least squares (``scipy.optimize.lsq_linear``:
-armature and friction >= 0): the residual, over the measured torque's overall RMS, with a prior per
-unknown (the design's value, of width :data:`PRIOR_WIDTH` of its magnitude): the directions the
-log cannot see (a base link's mass, the base parameters' null space) stay at the design, the others
-are the data's. The noise variance comes from the residual, widened by its correlation
-(:func:`~equiv_bench.identify.identify.correlation_inflation`); the posterior covariance gives the
-intervals (95% together, Šidák). **Physically consistent**: a body whose estimate is no real body
-(its pseudo-inertia not positive definite) is refit over ``mujoco.sysid``'s log-Cholesky
-parameters (``InertiaType.Pseudo``), which are one for any value.
+**Estimator.** Maximum a posteriori: the weighted residual (over the measured torque's overall RMS)
+is reduced once by a QR decomposition of the column-normalised regressor (``|c - R x|^2`` plus what
+no parameter can explain), with a prior per unknown (the design's value, of width :data:`PRIOR_WIDTH`
+of the quantity's own magnitude): the directions the log cannot see (a base link's mass, the base
+parameters' null space) stay near the design, the others are the data's. It is solved by bounded
+Levenberg-Marquardt steps (:func:`_gauss_newton`, each a ``scipy.optimize.lsq_linear`` problem:
+armature and friction >= 0), in each body's ten inertial parameters (the model is linear in them);
+a body whose estimate is no real body (its pseudo-inertia not positive definite) is refit over
+``mujoco.sysid``'s log-Cholesky parameters, which are one for any value (physically consistent).
+The noise variance comes from the full linear model's residual, widened by its correlation
+(:func:`~equiv_bench.identify.identify.correlation_inflation`); the Laplace approximation at the
+estimate gives the covariance of the physical quantities and the intervals (95% together, Šidák).
 
 **Reported** per moving body: mass, centre of mass ``ipos[0..2]`` and inertia about it in the body
 frame ``fullinertia[0..5]`` (``Ixx Iyy Izz Ixy Ixz Iyz``, as MJCF writes it), their intervals by
@@ -310,7 +313,7 @@ class TorqueProblem:
         return {
             "method": "inverse-dynamics residual of measured joint torques: Savitzky-Golay derivatives, the rigid-body regressor "
             "linear in the inertial parameters, armature, viscous and Coulomb friction, sensor bias; maximum a posteriori by bounded "
-            f"linear least squares (scipy lsq_linear) with a prior of {PRIOR_WIDTH:.0%} of each unknown at the design; physically "
+            f"Levenberg-Marquardt (scipy lsq_linear steps) with a prior of {PRIOR_WIDTH:.0%} of each unknown at the design; physically "
             "consistent bodies (mujoco.sysid's pseudo-inertia where needed); intervals from the posterior covariance (95% together)",
             "torque": "measured",
             "pieces": len(self.kin),
@@ -518,7 +521,16 @@ def _prior(problem: TorqueProblem, names: Sequence[str]) -> tuple[np.ndarray, np
             m = float(phys[0])
             size = max(float(np.linalg.norm(phys[1:4])), 0.05 * extent)
             k = PHYSICAL.index(what)
-            typical = [m, size, size, size, *([max(float(np.max(phys[4:7])), m * size**2)] * 6)][k]
+            # an inertia component's own size: a thin link's small moment has a small prior, so what the log sees only
+            # in a sum (a base link's moment about its joint with the joint's armature) moves where the prior is wide
+            big = max(float(np.max(phys[4:7])), 1e-12)
+            if 4 <= k < 7:
+                typical = max(abs(float(phys[k])), 0.01 * big)
+            elif k >= 7:
+                a, b = {7: (4, 5), 8: (4, 6), 9: (5, 6)}[k]
+                typical = max(abs(float(phys[k])), 0.1 * min(float(phys[a]), float(phys[b])), 1e-3 * big)
+            else:
+                typical = [m, size, size, size][k]
             mean.append(float(phys[k]))
         else:
             j = problem.design.joint_names.index(owner)
@@ -570,8 +582,7 @@ def fit_linear(problem: TorqueProblem, chosen: set[str]) -> LinearFit:
     inflation = 1.0
     for _ in range(2):  # the noise from the first fit, widened by its correlation; the second fit weighs the data by it
         v = _gauss_newton(par, v, red.c, Rs, sigma, mean, width)
-        bad = par.bad_bodies(v)
-        if bad:  # a body that is no real body: refit it over log-Cholesky parameters (real for any value)
+        while bad := par.bad_bodies(v):  # a body that is no real body: refit it over log-Cholesky parameters (real for any value)
             x_now = par.x(v)
             par = Parameterisation(problem, chosen, frozenset(bad) | par_theta(par))
             v = _gauss_newton(par, par.from_x(x_now), red.c, Rs, sigma, mean, width)
