@@ -78,10 +78,20 @@ def cmd_make_log(args: argparse.Namespace) -> int:
     with staged_files(out, truth_path) as (tmp_log, tmp_truth):  # both files whole, or neither
         write_log(tmp_log, syn.log, comments)
         syn.truth.write(tmp_truth)
+    _recipe_stability(plan, syn)
     lg = syn.log
     print(f"{out}: {lg.q.t[-1] - lg.q.t[0]:.3g} s; angles at {1 / lg.q.period:.4g} Hz, torques at {1 / lg.tau.period:.4g} Hz; {syn.info['motion']}")
     print(f"  truth: {truth_path} ({', '.join(_differences(syn.design, syn.truth))}; delay {syn.delay:g} s)")
     return 0
+
+
+def _recipe_stability(plan: Any, syn: Any) -> None:
+    """One warning line on stderr when the recipe's delay or gains make its loop unstable or poorly damped."""
+    from equiv_bench.identify.stability import recipe_stability
+
+    line = recipe_stability(plan, syn.trajectory).warning()
+    if line:
+        print(line, file=sys.stderr)
 
 
 def _differences(design: Any, truth: Any) -> list[str]:
@@ -188,6 +198,7 @@ def _flight(exp: Any, ident: Any, progress: bool) -> dict[str, Any]:
     known.check_design(prepared.sides["system2"], exp.source)
     with progress_bar(2 * len(known.intervals), "sensitivity", progress) as bar:
         sens = sensitivities(prepared, known, progress=bar.update)
+    stability = _stability(prepared, known)
     return {
         "experiment": exp.name,
         "experiment_source": exp.source,
@@ -195,7 +206,19 @@ def _flight(exp: Any, ident: Any, progress: bool) -> dict[str, Any]:
         "pi_groups": pi_group_table(flight_side.nominal, known, sens, prepared),
         "sensitivity_runs": sens.runs,
         "compensation": compensation_check(exp, known),
+        "stability": stability,
     }
+
+
+def _stability(prepared: Any, known: Any, label: str = "system2") -> dict[str, Any]:
+    """The experiment's loop on the identified prototype with the identified delay (and the flight arm's):
+    :func:`~equiv_bench.identify.stability.experiment_stability`; each warning one line on stderr."""
+    from equiv_bench.identify.stability import experiment_stability
+
+    out = experiment_stability(prepared, known.delay, known.plant_xml(prepared.sides[label]))
+    for line in out["warnings"]:
+        print(line, file=sys.stderr)
+    return out
 
 
 # ------------------------------------------------------------------ predict
@@ -213,10 +236,11 @@ def cmd_predict(args: argparse.Namespace) -> int:
         raise InputError("<argument>", "--samples", args.samples, "at least 1 Monte Carlo sample")
     with progress_bar(2 * len(ident.intervals) + args.samples, "predict", not args.no_progress) as bar:
         pred = predict(exp, log, ident, samples=args.samples, seed=args.seed, progress=bar.update)
+    stability = _stability(pred.prepared, ident)  # a warning line when the identified delay makes the loop unstable
     folder = write_prediction(pred, root)
     d = pred.to_dict()
     if args.json:
-        print(json_line({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")}))
+        print(json_line({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")} | {"stability": stability}))
         return 1 if args.check and not d["prediction"]["within_bound"] else 0
     p = d["prediction"]
     print(f"{exp.name}: the flight arm {p['flight_arm']} predicted from {args.log} (time x {p['time_scale_flight_over_prototype']:.6g}, torque x {p['torque_scale_flight_over_prototype']:.6g})")

@@ -17,6 +17,8 @@ Given an experiment whose system 1 is the flight arm and system 2 the prototype'
   model stays the nominal one), and the same without compensation as the negative control.
   With a zero-order hold the compensation computed at a sample instant is held over the period
   while the state moves, so it is exact only when applied every step: that run is made too.
+  System 2's commands act the identified transport delay late (as on the prototype), so a delay that
+  makes the loop unstable shows here too (:mod:`~equiv_bench.identify.stability`).
 """
 
 from __future__ import annotations
@@ -32,10 +34,11 @@ import scipy.stats
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.compare import resample
 from equiv_bench.experiment.files import Experiment
-from equiv_bench.experiment.runner import Prepared, prepare, run
+from equiv_bench.experiment.runner import Prepared, prepare
 from equiv_bench.identify.designs import Design, ModelDesign, SystemDesign, offset_name
 from equiv_bench.identify.identify import each_alpha
 from equiv_bench.identify.prototype import run_prototype
+from equiv_bench.identify.stability import run_with_delay
 from equiv_bench.identify.timing import Sensor, Timing
 from equiv_bench.identify.unknowns import DELAY
 from equiv_bench.similitude.pi_groups import pi_groups
@@ -308,17 +311,20 @@ def compensation_check(exp: Experiment, ident: Identified) -> dict[str, Any]:
     System 2's plant is the identified prototype (its MJCF with the identified values), its
     controller designed on the nominal system."""
     out: dict[str, Any] = {"plant": "the identified as-built prototype (system 2), its controller designed on the nominal system"}
-    cases = [("compensated", True, exp.controller.period), ("uncompensated", False, exp.controller.period)]
+    d = ident.delay
+    cases = [("compensated", True, exp.controller.period, d), ("uncompensated", False, exp.controller.period, d)]
     if exp.controller.period is not None:  # Eq. 25 is exact only where it is applied: every step
-        cases.append(("compensated_every_step", True, None))
-    for key, compensate, period in cases:
+        cases.append(("compensated_every_step", True, None, d))
+    if d > 0:  # Eq. 25 itself, without the hardware's delay: exact every step
+        cases.append(("compensated_every_step_without_delay", True, None, 0.0))
+    for key, compensate, period, delay in cases:
         controller = exp.controller.model_copy(update={"compensation": compensate, "period": period})
         e = exp.model_copy(update={"controller": controller, "tolerances": None})
         prepared = prepare(e)
         side = prepared.sides["system2"]
         built = replace(side, plant=ident.system if ident.system is not None else side.plant, xml=ident.plant_xml(side), compensate=compensate)
         prepared.sides["system2"] = built
-        r = run(e, prepared=prepared)
+        r = run_with_delay(e, prepared, delay)  # the prototype's commands act the identified delay late
         out[key] = {
             "verdict": r.verdict.text,
             "equivalent": r.equivalent,
@@ -326,8 +332,9 @@ def compensation_check(exp: Experiment, ident: Identified) -> dict[str, Any]:
             "channels": {c: v.to_dict() for c, v in r.verdict.channels.items()},
         }
     out["delay_note"] = (
-        f"the transport delay ({ident.delay:.3g} s) is hardware timing, which Eq. 25 does not compensate; "
-        "its effect on the motion is in the ranking (Pi_delay)"
+        f"system 2 runs with the identified transport delay ({ident.delay:.3g} s): hardware timing, which Eq. 25 does not "
+        "compensate; its effect on the motion is in the ranking (Pi_delay), its effect on stability under 'stability'"
     )
+    out["delay_s"] = d
     out["set"] = {k: v for k, v in ident.values.items() if k in ident.intervals}
     return out

@@ -143,7 +143,11 @@ class LoopStability:
         if self.status == "stable":
             return None
         zeta_at = min(self.points, key=lambda p: p.worst_damping)
-        what = f"UNSTABLE (spectral radius {self.spectral_radius:.4f} > 1" if not self.stable else f"POORLY DAMPED (spectral radius {self.spectral_radius:.4f}"
+        what = (
+            f"UNSTABLE (spectral radius {self.spectral_radius:.4f} > 1"
+            if not self.stable
+            else f"POORLY DAMPED (spectral radius {self.spectral_radius:.4f}"
+        )
         sim = ""
         margin = f"; stable below a delay of {self.margin * 1e3:.3g} ms" if self.margin else ""
         if self.simulation is not None:
@@ -439,3 +443,57 @@ def run_with_delay(exp: Any, prepared: Prepared, delay: float, label: str = "sys
             log_stride=side.log_stride, where=f"{exp.source}: {lbl} ({side.name}) with a {delay:.3g} s delay", joints=side.joints,
         )  # fmt: skip
     return evaluate(prepared, trajectories)
+
+
+# ------------------------------------------------------------------ a make-log recipe
+def recipe_stability(plan: Any, trajectory: Any = None) -> LoopStability:
+    """The loop a make-log recipe runs (``plan``: :func:`~equiv_bench.identify.synthetic.plan_log`'s): its
+    law on the arm as built (``plan.truth``) with the recipe's delay. An experiment's motion is its
+    prototype side; an excitation's law is linearised at the excitation's centre and at centre +-
+    amplitude. ``trajectory`` (the log's own true states, when it was simulated) is the simulation."""
+    from pathlib import Path
+
+    from equiv_bench.control import load_controller_class
+    from equiv_bench.experiment.files import load_experiment
+    from equiv_bench.experiment.runner import parse_gains, prepare
+    from equiv_bench.identify import synthetic as syn
+    from equiv_bench.models import build_model, build_xml
+    from equiv_bench.similitude.units import TIME
+
+    recipe = plan.recipe
+    base = Path(recipe.source).parent
+    if recipe.motion.experiment is not None:
+        prepared = prepare(load_experiment(base / recipe.motion.experiment))
+        side = prepared.sides["system2"]
+        truth = plan.truth
+        xml = build_xml(truth) if not isinstance(truth, syn.ModelTruth) else truth.design.plant_xml(side, truth.values)
+        out = side_stability(prepared, "system2", plan.delay, xml, simulate_run=False)
+        ref_peak = _reference_peak_speed(prepared, "system2")
+    else:
+        exc = recipe.motion.excitation
+        truth = plan.truth
+        if isinstance(truth, syn.ModelTruth):
+            model, joints, design_model = truth.design.plant_model(truth.values), truth.design.joints, truth.design.plant_model({})
+        else:
+            model, joints, design_model = build_model(truth), JointMap.first(truth.n_joints), build_model(plan.design)
+        n = joints.n
+        cls = load_controller_class(exc.controller.kind, file=recipe.source, key="motion.excitation.controller.kind")
+        gains = parse_gains(cls, syn._GainsView(exc.controller, recipe.source), n)  # type: ignore[arg-type]
+        law = cls(gains, n, design_model if cls.NEEDS_MODEL else None, joints=joints)
+        h = model.opt.timestep / recipe.substeps
+        model.opt.timestep = h
+        period = (
+            syn._quantity(recipe, "controller_period", recipe.controller_period, TIME, "a period", True) if recipe.controller_period else h
+        )
+        ms = syn.multisine(recipe, n, np.random.default_rng(recipe.seed))
+        amp = np.sum(ms.amplitudes, axis=1)
+        points = [ms.center, ms.center + amp, ms.center - amp]
+        out = assess(model, law, joints, points, period, plan.delay, side="arm as built", system=getattr(truth, "name", "the arm"),
+                     controller=exc.controller.kind, Ki=_ki(gains))  # fmt: skip
+        ref_peak = float(np.sum(ms.amplitudes * 2 * np.pi * ms.frequencies, axis=1).max())
+    if trajectory is not None:
+        peak = float(np.max(np.abs(trajectory.qd)))
+        out.simulation = {"peak_qd_rad_s": peak, "reference_peak_qd_rad_s": ref_peak, "growth": peak / ref_peak,
+                          "diverged": bool(peak / ref_peak > DIVERGED_GROWTH), "seconds_simulated": float(trajectory.t[-1]),
+                          "what": "the log's own run (the true states)"}  # fmt: skip
+    return out
