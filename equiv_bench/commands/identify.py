@@ -25,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("identify", help="the as-built parameters of a prototype from its logs (mujoco.sysid), with intervals")
     p.add_argument("system", type=Path, metavar="DESIGN", help="the prototype's design: a rigid_arm system file, or an MJCF model of any arm (.xml)")
-    p.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="log CSVs (columns 't [s]', 'q1 [rad]' or 'q_<joint> [rad]', 'tau1 [N*m]', ...) or a run's system CSV")
+    p.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="log CSVs (columns 't [s]', 'q1 [rad]' or 'q_<joint> [rad]', 'tau1 [N*m]', ...), a run's system CSV, or ROS 2 bags (--topic)")
     p.add_argument("--unknowns", "--free", dest="free", metavar="LIST",
                    help="comma-separated unknowns or patterns to identify (joint.*.damping; -NAME removes; default auto: a system file's m_i, J_iyy, Ih_i, "
                         "cv_i, fc_i, payload, delay; an MJCF arm's joint armature, damping, frictionloss, encoder offset, body mass and centre of mass, delay)")  # fmt: skip
@@ -38,11 +38,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--topic", metavar="TOPIC", help="a ROS 2 bag log's sensor_msgs/msg/JointState topic (default /joint_states)")
     p.set_defaults(func=cmd_identify)
 
     p = sub.add_parser("predict", help="the flight arm's motion predicted from a prototype log, with a bound, judged as run judges")
     p.add_argument("experiment", type=Path, help="system 1: the flight arm; system 2: the prototype's design; the log is system 2 running it")
-    p.add_argument("log", type=Path, help="the prototype's log of the experiment (a CSV with units in its header, or a run folder of system 2)")
+    p.add_argument("log", type=Path, help="the prototype's log of the experiment (a CSV with units in its header, a run folder of system 2, or a ROS 2 bag: --topic)")
     p.add_argument("--identified", type=Path, required=True, metavar="FOLDER", help="an identify output folder (the deviations the bound comes from)")
     p.add_argument("--samples", type=int, default=32, metavar="N", help="Monte Carlo prototypes (default 32)")
     p.add_argument("--check", action="store_true", help="exit 1 unless every channel's prediction error is within its bound (for CI)")
@@ -50,6 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--topic", metavar="TOPIC", help="a ROS 2 bag log's sensor_msgs/msg/JointState topic (default /joint_states)")
     p.set_defaults(func=cmd_predict)
 
 
@@ -116,7 +118,6 @@ def cmd_identify(args: argparse.Namespace) -> int:
     from equiv_bench.experiment.files import load_experiment
     from equiv_bench.identify.designs import expand, load_design
     from equiv_bench.identify.identify import identify
-    from equiv_bench.identify.logs import read_log
     from equiv_bench.identify.output import write_identification
 
     joints = [j.strip() for j in args.joints.split(",") if j.strip()] if args.joints else None
@@ -128,7 +129,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     window = design.default_window if args.window is None else args.window
     if not window > 0:
         raise InputError("<argument>", "--window", args.window, "a positive window length in nondimensional time")
-    logs = [read_log(p, design.n_joints, design.joint_names) for p in args.logs]
+    logs = [_read(p, design, args.topic) for p in args.logs]
     unknowns = expand(args.free, design.candidates(logs), design.default_unknowns(), "<argument>", design.not_seen())
     exp = load_experiment(args.experiment) if args.experiment else None
     if exp is not None:
@@ -173,6 +174,18 @@ def cmd_identify(args: argparse.Namespace) -> int:
         print(f"    without it: {comp['uncompensated']['verdict']}")
     print(f"  written: {folder} ({design.as_built_file}, identification.json, sysid_report.html)")
     return 0
+
+
+def _read(path: Path, design: Any, topic: str | None) -> Any:
+    """The log at ``path`` (a CSV, a run, a ROS 2 bag) for ``design``'s joints; what a bag's log left out, one line on stderr."""
+    from equiv_bench.identify.bags import bag_note
+    from equiv_bench.identify.logs import read_log
+
+    log = read_log(path, design.n_joints, design.joint_names, topic=topic)
+    note = bag_note(log)
+    if note:
+        print(note, file=sys.stderr)
+    return log
 
 
 def _check_experiment_prototype(exp: Any, design: Any) -> None:
@@ -224,13 +237,12 @@ def _stability(prepared: Any, known: Any, label: str = "system2") -> dict[str, A
 # ------------------------------------------------------------------ predict
 def cmd_predict(args: argparse.Namespace) -> int:
     from equiv_bench.experiment.files import load_experiment
-    from equiv_bench.identify.logs import read_log
     from equiv_bench.identify.output import write_prediction
     from equiv_bench.identify.predict import load_identified, predict
 
     exp = load_experiment(args.experiment)
     ident = load_identified(args.identified)
-    log = read_log(args.log, ident.design.n_joints, ident.design.joint_names)
+    log = _read(args.log, ident.design, args.topic)
     root = check_output_dir(args.results, what="results folder (--results)")
     if args.samples < 1:
         raise InputError("<argument>", "--samples", args.samples, "at least 1 Monte Carlo sample")

@@ -19,7 +19,8 @@ values (``equiv_bench.similitude.units``: pint, any unit of the right dimension)
 Signals sampled at different rates share the file: a cell is left empty where that signal was
 not sampled at that instant. The joints of one signal are sampled together (all ``q`` cells of
 a line are filled, or none). A run folder's own per-system output (``results/<experiment>/<run>/
-system2.csv``, beside its ``report.json``), or the run folder itself (its ``trajectories.npz``), is a log too.
+system2.csv``, beside its ``report.json``), or the run folder itself (its ``trajectories.npz``), is a log too;
+so is a ROS 2 bag of ``sensor_msgs/msg/JointState`` (:mod:`equiv_bench.identify.bags`).
 
 Every problem (a missing column, a unit of the wrong dimension, a time that does not increase,
 a NaN, text where a number belongs) is one :class:`InputError` naming the file, the column,
@@ -98,13 +99,21 @@ class Log:
 
 
 # ------------------------------------------------------------------ reading
-def read_log(path: str | Path, n_joints: int | None = None, joint_names: list[str] | None = None) -> Log:
-    """Read a log CSV, or a run folder's output (``n_joints``: what the system has).
+def read_log(path: str | Path, n_joints: int | None = None, joint_names: list[str] | None = None, topic: str | None = None) -> Log:
+    """Read a log CSV, a ROS 2 bag, or a run folder's output (``n_joints``: what the system has).
+
+    A bag (a folder with ``metadata.yaml``, or a ``.mcap`` / ``.db3`` file) is read by
+    :func:`~equiv_bench.identify.bags.read_bag`: its ``JointState`` messages on ``topic``
+    (default ``/joint_states``), joints matched to ``joint_names`` by name.
 
     A run folder (with ``report.json`` and ``trajectories.npz``) is its system 2, the prototype
     of the testbench's experiments; ``RUN/system1.csv`` or ``RUN/system2.csv`` names the system
     (read from the CSV when the run wrote one, else from ``trajectories.npz``)."""
     p = Path(path)
+    from equiv_bench.identify.bags import is_bag, read_bag  # bags build on this module's Log
+
+    if is_bag(p):
+        return _check_joints(read_bag(p, n_joints, joint_names, topic), n_joints, p)
     if p.is_dir():
         if (p / "report.json").is_file() and (p / "trajectories.npz").is_file():
             log = _read_run_npz(p, "system2")
