@@ -54,28 +54,41 @@ def is_bag(path: str | Path) -> bool:
     return p.is_dir() and ((p / "metadata.yaml").is_file() or any(f.suffix.lower() in BAG_SUFFIXES for f in p.iterdir()))
 
 
-def _prefixed(longer: str, shorter: str) -> bool:
-    return len(longer) > len(shorter) and longer.endswith(shorter) and longer[-len(shorter) - 1] in _SEPARATORS
+def _prefixes(bag_names: Sequence[str], model_names: Sequence[str]) -> list[tuple[str, str]]:
+    """Every ``(bag prefix, model prefix)`` (one of them empty) that some bag name and model name differ by."""
+    out: dict[tuple[str, str], None] = {("", ""): None}
+    for b in bag_names:
+        for m in model_names:
+            if len(b) > len(m) and b.endswith(m) and b[-len(m) - 1] in _SEPARATORS:
+                out[(b[: -len(m)], "")] = None
+            elif len(m) > len(b) and m.endswith(b) and m[-len(b) - 1] in _SEPARATORS:
+                out[("", m[: -len(b)])] = None
+    return list(out)
 
 
 def match_joints(bag_names: Sequence[str], model_names: Sequence[str], file: str | Path, topic: str) -> tuple[list[int], list[str]]:
-    """``(index in bag_names of each model joint, the bag's names no model joint took)`` (module docstring)."""
-    index: list[int] = []
-    for m in model_names:
-        exact = [k for k, b in enumerate(bag_names) if b == m]
-        found = exact or [k for k, b in enumerate(bag_names) if _prefixed(b, m) or _prefixed(m, b)]
-        if len(found) != 1:
-            what = "is not among them" if not found else f"matches {len(found)} of them ({', '.join(bag_names[k] for k in found)})"
-            raise InputError(
-                file, f"topic {topic}: JointState.name", list(bag_names),
-                f"every joint of the model ({', '.join(model_names)}) once, by name or with a prefix such as "
-                f"robot_{m} (joint {m} {what})",
-            )  # fmt: skip
-        index.append(found[0])
-    taken = set(index)
-    if len(taken) != len(index):
-        raise InputError(file, f"topic {topic}: JointState.name", list(bag_names), f"a bag joint for each of the model's ({', '.join(model_names)}), not one for two")
-    return index, [b for k, b in enumerate(bag_names) if k not in taken]
+    """``(index in bag_names of each model joint, the bag's names no model joint took)``.
+
+    A joint matches by the same name, or with one robot prefix the same for every joint, on the bag's
+    side (``panda_joint1`` for ``joint1``) or on the model's: the exact names first, then the prefix
+    that matches every model joint (so ``panda_finger_joint1`` does not take ``joint1`` from
+    ``panda_joint1``: no ``panda_finger_joint2`` matches ``joint2``)."""
+    where = {b: k for k, b in enumerate(bag_names)}
+    best: list[int | None] = [None] * len(model_names)
+    for bp, mp in _prefixes(bag_names, model_names):
+        found = [where.get(bp + m[len(mp) :]) if m.startswith(mp) else None for m in model_names]
+        if all(k is not None for k in found):
+            index = [int(k) for k in found if k is not None]
+            taken = set(index)
+            return index, [b for k, b in enumerate(bag_names) if k not in taken]
+        if sum(k is not None for k in found) > sum(k is not None for k in best):
+            best = found
+    missing = [m for m, k in zip(model_names, best, strict=True) if k is None]
+    raise InputError(
+        file, f"topic {topic}: JointState.name", list(bag_names),
+        f"every joint of the model ({', '.join(model_names)}) by name, or with one prefix such as robot_{model_names[0]} "
+        f"for all of them (missing: {', '.join(missing)})",
+    )  # fmt: skip
 
 
 def _open(p: Path) -> Any:
@@ -83,7 +96,9 @@ def _open(p: Path) -> Any:
 
     if p.is_dir() and not (p / "metadata.yaml").is_file():
         files = sorted(f.name for f in p.iterdir() if f.suffix.lower() in BAG_SUFFIXES)
-        raise InputError(p, "metadata.yaml", None, f"a bag folder with its metadata.yaml, or the storage file itself named ({', '.join(files)})")
+        raise InputError(
+            p, "metadata.yaml", None, f"a bag folder with its metadata.yaml, or the storage file itself named ({', '.join(files)})"
+        )
     try:
         reader = Reader(p)
         reader.open()
@@ -172,16 +187,26 @@ def _log(p: Path, topic: str, messages: list[tuple[int, int, Any]], n_joints: in
             continue
         kept, repeats = _unique(samples, p, topic, fname)
         if len(kept) < 2:
-            raise InputError(p, f"topic {topic}: JointState.{fname}", f"{len(kept)} samples", f"at least two messages with the joints' {fname}")
+            raise InputError(
+                p, f"topic {topic}: JointState.{fname}", f"{len(kept)} samples", f"at least two messages with the joints' {fname}"
+            )
         channels[sig] = Channel(np.array([(ns - t0) / 1e9 for ns, _ in kept]), np.vstack([v for _, v in kept]))
         if repeats:
             dropped[sig] = repeats
-    time_from = "header.stamp" if from_header == len(messages) else ("bag time stamp" if from_header == 0 else f"header.stamp ({from_header} messages), else the bag time stamp")
-    comments = [f"ROS 2 bag {p}, topic {topic}: {len(messages)} {JOINT_STATE} messages; time from {time_from}, counted from the first message's"]
+    time_from = (
+        "header.stamp"
+        if from_header == len(messages)
+        else ("bag time stamp" if from_header == 0 else f"header.stamp ({from_header} messages), else the bag time stamp")
+    )
+    comments = [
+        f"ROS 2 bag {p}, topic {topic}: {len(messages)} {JOINT_STATE} messages; time from {time_from}, counted from the first message's"
+    ]
     if ignored:
         comments.append(f"joints in the bag but not in the model, ignored: {', '.join(ignored)}")
     if dropped:
-        comments.append("messages repeating an earlier one's time and values, dropped: " + ", ".join(f"{_FIELDS[s]} {n}" for s, n in dropped.items()))
+        comments.append(
+            "messages repeating an earlier one's time and values, dropped: " + ", ".join(f"{_FIELDS[s]} {n}" for s, n in dropped.items())
+        )
     mapping = {m: b for m, b in zip(names, _first_names(messages, names, p, topic), strict=True)}
     meta: dict[str, object] = {
         "bag": {"path": str(p), "topic": topic, "messages": len(messages), "time_from": time_from, "start_ns": t0,
@@ -242,10 +267,7 @@ def write_bag(
         conn = writer.add_connection(topic, JOINT_STATE, typestore=store)
         for ns in sorted(at):
             stamp = start_ns + ns
-            fields = {
-                fname: (np.concatenate([at[ns][sig], pad]) if sig in at[ns] else np.zeros(0))
-                for sig, fname in _FIELDS.items()
-            }
+            fields = {fname: (np.concatenate([at[ns][sig], pad]) if sig in at[ns] else np.zeros(0)) for sig, fname in _FIELDS.items()}
             sec, nsec = divmod(stamp, 1_000_000_000) if header_stamps else (0, 0)
             msg = JointState(header=Header(stamp=Time(sec=sec, nanosec=nsec), frame_id=""), name=names, **fields)
             writer.write(conn, stamp, store.serialize_cdr(msg, JOINT_STATE))

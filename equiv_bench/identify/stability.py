@@ -133,29 +133,38 @@ class LoopStability:
             "period_s": self.period, "delay_s": self.delay, "delay_periods": self.delay / self.period,
             "poorly_damped_below": POORLY_DAMPED, "delay_margin_s": self.margin,
             "points": [{"q_rad": p.q0.tolist(), "spectral_radius": p.spectral_radius, "worst_damping_ratio": p.worst_damping} for p in self.points],
-            "simulation": self.simulation, "notes": self.notes,
+            "efold_s": self.efold_seconds, "simulation": self.simulation, "notes": self.notes, "warning": self.warning(),
             "method": "sampled-data loop linearised about the reference (M from mj_fullM, the law's gains by central differences), "
                       "the delay exact by the modified z-transform; confirmed by simulating the experiment with the delay",
         }  # fmt: skip
+
+    @property
+    def efold_seconds(self) -> float | None:
+        """How long the worst mode takes to grow (unstable) or decay by a factor e: ``T / |ln rho|``."""
+        rho = self.spectral_radius
+        return self.period / abs(math.log(rho)) if rho > 0 and rho != 1 else None
 
     def warning(self) -> str | None:
         """One line when the loop is unstable or poorly damped, else ``None``."""
         if self.status == "stable":
             return None
         zeta_at = min(self.points, key=lambda p: p.worst_damping)
-        what = (
-            f"UNSTABLE (spectral radius {self.spectral_radius:.4f} > 1"
-            if not self.stable
-            else f"POORLY DAMPED (spectral radius {self.spectral_radius:.4f}"
-        )
-        sim = ""
+        if not self.stable:
+            what = f"UNSTABLE (spectral radius {self.spectral_radius:.4f} > 1: it grows e-fold every {self.efold_seconds:.3g} s"
+        else:
+            what = f"POORLY DAMPED (spectral radius {self.spectral_radius:.4f}"
         margin = f"; stable below a delay of {self.margin * 1e3:.3g} ms" if self.margin else ""
+        sim = ""
         if self.simulation is not None:
             s = self.simulation
-            sim = f"; simulated with the delay, |qd| reaches {s['peak_qd_rad_s']:.3g} rad/s ({s['growth']:.3g} x the reference's)"
+            if s["diverged"]:
+                sim = f"; simulated with the delay, |qd| reaches {s['peak_qd_rad_s']:.3g} rad/s ({s['growth']:.3g} x the reference's)"
+            elif not self.stable:
+                sim = (f"; the {s.get('seconds_simulated', 0):.3g} s simulated with the delay do not diverge yet "
+                       f"(|qd| {s['peak_qd_rad_s']:.3g} rad/s): a longer run, or less friction, would")  # fmt: skip
         return (f"WARNING: {self.system}'s closed loop ({self.controller} every {self.period * 1e3:.3g} ms, delay {self.delay * 1e3:.3g} ms "
                 f"= {self.delay / self.period:.2f} periods) is {what}, worst damping ratio {self.worst_damping:.3f} at {zeta_at.worst_mode_Hz:.3g} Hz)"
-                f"{sim}{margin}: its results on this arm do not stand for the designed loop")  # fmt: skip
+                f"{margin}{sim}: its results on this arm do not stand for the designed loop")  # fmt: skip
 
 
 # ------------------------------------------------------------------ the linear algebra
