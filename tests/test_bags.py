@@ -74,13 +74,20 @@ def _cli(argv: list[str]) -> tuple[int, str]:
     return rc, out.getvalue()
 
 
-def test_identify_gives_the_same_parameters_from_the_bag(logs: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """And ``--experiment`` on a 5 ms delay: the experiment's PD loop is reported unstable (issue 23, item 5)."""
-    base = ["identify", str(EARTH), "--unknowns", UNKNOWNS, "--results", str(tmp_path), "--json", "--no-progress"]
-    rc, out = _cli([*base[:2], str(logs["csv"]), *base[2:], "--experiment", str(PROTOTYPE_PD)])
+@pytest.fixture(scope="module")
+def identified(logs: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, list[str], list[str]]:
+    """``identify`` of the CSV with ``--experiment`` (JSON, stderr's warnings), and the arguments for the bag."""
+    base = ["identify", str(EARTH), "--unknowns", UNKNOWNS, "--results", str(tmp_path_factory.mktemp("results")), "--json", "--no-progress"]
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        rc, out = _cli([*base[:2], str(logs["csv"]), *base[2:], "--experiment", str(PROTOTYPE_PD)])
     assert rc == 0
-    csv = json.loads(out)
-    warned = [line for line in capsys.readouterr().err.splitlines() if line.startswith("WARNING")]
+    return json.loads(out), [line for line in err.getvalue().splitlines() if line.startswith("WARNING")], base
+
+
+def test_identify_gives_the_same_parameters_from_the_bag(logs: dict[str, Path], identified: tuple[dict, list[str], list[str]],
+                                                         capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    csv, _, base = identified
     rc, out = _cli([*base[:2], str(logs["sqlite3"]), *base[2:], "--topic", "/joint_states"])
     assert rc == 0
     bag = json.loads(out)
@@ -92,10 +99,26 @@ def test_identify_gives_the_same_parameters_from_the_bag(logs: dict[str, Path], 
         assert b[name]["identified"] == pytest.approx(a[name]["identified"], rel=1e-9, abs=1e-12), name
         assert b[name]["interval"] == pytest.approx(a[name]["interval"], rel=1e-6), name
     assert a["delay"]["identified"] > 0.004  # the 5 ms delay seen
-    stability = csv["flight"]["stability"]["prototype"]
-    assert stability["status"] == "unstable" and stability["spectral_radius"] > 1
-    assert warned and "UNSTABLE" in warned[0] and "earth_arm" in warned[0]
-    assert csv["flight"]["compensation"]["delay_s"] == a["delay"]["identified"]
+
+
+def test_identify_and_predict_report_the_unstable_loop(identified: tuple[dict, list[str], list[str]], tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    """The identified delay (4.4 ms of a true 5 ms here) makes the experiment's PD loop unstable (issue 23, item 5):
+    identify --experiment and predict say so in one line each side, and in their JSON."""
+    csv, warned, _ = identified
+    stability = csv["flight"]["stability"]
+    assert stability["prototype"]["status"] == "unstable" and stability["prototype"]["spectral_radius"] > 1
+    assert stability["prototype"]["delay_s"] == csv["flight"]["compensation"]["delay_s"] > 0.004  # the check ran with it
+    assert len(warned) == 2 and "UNSTABLE" in warned[0] and "earth_arm" in warned[0] and "moon_arm" in warned[1]
+    recipe = load_recipe(EXPERIMENTS / "prototype_logs" / "rigid_arm_earth_pd_run.yaml")
+    run_log = write_log(tmp_path / "run.csv", make_log(recipe.model_copy(update={"delay": "5 ms", "substeps": 1})).log)
+    rc, out = _cli(["predict", str(PROTOTYPE_PD), str(run_log), "--identified", csv["run_dir"], "--samples", "1",
+                    "--results", str(tmp_path / "results"), "--json", "--no-progress"])  # fmt: skip
+    assert rc == 0
+    pred = json.loads(out)
+    assert pred["stability"]["prototype"]["status"] == "unstable"
+    warned = [line for line in capsys.readouterr().err.splitlines() if line.startswith("WARNING")]
+    assert len(warned) == 2 and warned[0].startswith("WARNING: earth_arm") and "UNSTABLE" in warned[0]
 
 
 def _bad_bags(tmp_path: Path, log: Log) -> dict[str, tuple[Path, list[str], str]]:

@@ -153,7 +153,7 @@ class LoopStability:
             what = f"UNSTABLE (spectral radius {self.spectral_radius:.4f} > 1: it grows e-fold every {self.efold_seconds:.3g} s"
         else:
             what = f"POORLY DAMPED (spectral radius {self.spectral_radius:.4f}"
-        margin = f"; stable below a delay of {self.margin * 1e3:.3g} ms" if self.margin else ""
+        margin = f"; stable below a delay of {self.margin * 1e3:.4g} ms" if self.margin else ""
         sim = ""
         if self.simulation is not None:
             s = self.simulation
@@ -161,8 +161,8 @@ class LoopStability:
                 sim = f"; simulated with the delay, |qd| reaches {s['peak_qd_rad_s']:.3g} rad/s ({s['growth']:.3g} x the reference's)"
             elif not self.stable:
                 sim = (f"; the {s.get('seconds_simulated', 0):.3g} s simulated with the delay do not diverge yet "
-                       f"(|qd| {s['peak_qd_rad_s']:.3g} rad/s): a longer run, or less friction, would")  # fmt: skip
-        return (f"WARNING: {self.system}'s closed loop ({self.controller} every {self.period * 1e3:.3g} ms, delay {self.delay * 1e3:.3g} ms "
+                       f"(|qd| {s['peak_qd_rad_s']:.3g} rad/s): a longer run would")  # fmt: skip
+        return (f"WARNING: {self.system}'s closed loop ({self.controller} every {self.period * 1e3:.3g} ms, delay {self.delay * 1e3:.4g} ms "
                 f"= {self.delay / self.period:.2f} periods) is {what}, worst damping ratio {self.worst_damping:.3f} at {zeta_at.worst_mode_Hz:.3g} Hz)"
                 f"{margin}{sim}: its results on this arm do not stand for the designed loop")  # fmt: skip
 
@@ -325,7 +325,7 @@ def linearise(model: mujoco.MjModel, law: Controller, joints: JointMap, q0: np.n
 
 
 def delay_margin(points: list[Linearised], most_periods: float = 40.0) -> float | None:
-    """The smallest delay (s) at which any point's loop loses stability (bisection to 1% of a period,
+    """The smallest delay (s) at which any point's loop loses stability (bisection to 0.1% of a period,
     from 0 up to ``most_periods`` periods); ``0`` if unstable without delay, ``None`` if stable up to there."""
     T = points[0].period
     rho = lambda d: max(p.at_delay(d) for p in points)  # noqa: E731
@@ -336,7 +336,7 @@ def delay_margin(points: list[Linearised], most_periods: float = 40.0) -> float 
         lo, hi = hi, hi * 2
         if hi > most_periods * T:
             return None
-    while hi - lo > 0.01 * T:
+    while hi - lo > 1e-3 * T:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if rho(mid) < 1.0 else (lo, mid)
     return hi
