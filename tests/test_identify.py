@@ -124,12 +124,15 @@ def test_pi_groups_against_the_flight_arm_ranked_by_effect(identified: tuple[Pat
 
 
 def test_compensation_from_the_identified_model(identified: tuple[Path, dict]) -> None:
-    """Eq. 25 from the identified model makes the identified prototype move as the flight arm; without it, it does not."""
+    """Eq. 25 from the identified model makes the identified prototype move as the flight arm; without it, it does not.
+    The check runs with the identified delay (issue 23), which Eq. 25 does not remove; without it, Eq. 25 is exact."""
     comp = identified[1]["flight"]["compensation"]
-    exact, held, none = comp["compensated_every_step"], comp["compensated"], comp["uncompensated"]
+    exact, held, none = comp["compensated_every_step_without_delay"], comp["compensated"], comp["uncompensated"]
+    assert comp["delay_s"] == pytest.approx(TRUE_DELAY, rel=0.2)
     assert exact["channels"]["q"]["relative"] < 1e-8 and exact["channels"]["qd"]["relative"] < 1e-8
     assert not none["motion_equivalent"] and none["channels"]["q"]["relative"] > 1e-3
-    assert held["channels"]["q"]["relative"] < 0.1 * none["channels"]["q"]["relative"]
+    assert held["channels"]["q"]["relative"] < 0.5 * none["channels"]["q"]["relative"]
+    assert comp["compensated_every_step"]["channels"]["q"]["relative"] > 1e3 * exact["channels"]["q"]["relative"]  # the delay's part
     # The actuators deliver the compensation effort: the torques differ, and the verdict says so.
     assert not exact["equivalent"] and "compensation effort" in exact["verdict"]
 
