@@ -21,7 +21,7 @@ from numpy.polynomial import polynomial as poly
 
 from equiv_bench.cli import main
 from equiv_bench.control.joints import JointMap
-from equiv_bench.control.pd import PD
+from equiv_bench.control.pd import PD, PID
 from equiv_bench.experiment.files import load_experiment
 from equiv_bench.experiment.runner import prepare
 from equiv_bench.identify.stability import assess, run_with_delay, side_stability
@@ -58,6 +58,23 @@ def test_one_joint_pd_against_its_characteristic_polynomial(delay_periods: float
     # its margin is 23.7 periods (ms): 30 are past it, 2.5 are not (the negative control of each other)
     assert s.stable == (delay_periods < 30.0)
     assert s.stable == (expected < 1.0)
+
+
+def test_one_joint_pid_against_its_characteristic_polynomial() -> None:
+    """PID (rectangle rule, the integral updated before use): ``K_q(z) = Kp + Ki T z / (z - 1)`` on the angle, so
+    ``(z-1)^3 + T^2/(2I) (z+1) (Kp (z-1) + Ki T z) + Kd T/I (z-1)^2 = 0``."""
+    model = mujoco.MjModel.from_xml_string(ONE_JOINT)
+    Kp, Ki, Kd, T = 200.0, 2000.0, 30.0, 1e-3
+    s = assess(model, PID({"Kp": [Kp], "Ki": [Ki], "Kd": [Kd]}, 1), JointMap.first(1), [np.zeros(1)], T, 0.0, side="joint", system="one",
+               controller="pid", Ki=np.array([Ki]))  # fmt: skip
+    zm1 = np.array([-1.0, 1.0])
+    a = T**2 / (2 * INERTIA)
+    charpoly = poly.polyadd(
+        poly.polyadd(poly.polypow(zm1, 3), a * poly.polymul([1.0, 1.0], poly.polyadd(Kp * zm1, [0.0, Ki * T]))),
+        Kd * T / INERTIA * poly.polypow(zm1, 2),
+    )
+    assert s.spectral_radius == pytest.approx(float(np.max(np.abs(poly.polyroots(charpoly)))), rel=1e-7)
+    assert s.stable
 
 
 def test_short_period_gives_the_continuous_damping_ratio() -> None:

@@ -35,7 +35,8 @@ Systems*, ch. 4-6; not in the paper):
 5. **Confirmed by simulation**: the experiment run on the arm as built with the delay
    (:func:`~equiv_bench.identify.prototype.run_prototype`, Coulomb friction and every
    nonlinearity in): the peak joint speed against the reference's peak speed (or ``0.1 Omega``
-   for a set-point). A growth past :data:`DIVERGED_GROWTH` is a diverging run.
+   for a set-point). A peak past :data:`DIVERGED_GROWTH` times it, or a last fifth of the run
+   still moving at twice it, is a diverging run (:func:`growth`).
 """
 
 from __future__ import annotations
@@ -64,6 +65,8 @@ POORLY_DAMPED = 0.1
 POINTS = 5
 #: Peak simulated joint speed over the reference's peak speed past which the run diverges.
 DIVERGED_GROWTH = 10.0
+#: The last part of a simulated run (a fraction of it) whose speed says whether the loop settled.
+LATE = 0.2
 #: Relative step of the central differences (of the angles, in rad; of the velocities, rad/s; of the controls).
 FD_STEP = 1e-6
 
@@ -160,8 +163,8 @@ class LoopStability:
             if s["diverged"]:
                 sim = f"; simulated with the delay, |qd| reaches {s['peak_qd_rad_s']:.3g} rad/s ({s['growth']:.3g} x the reference's)"
             elif not self.stable:
-                sim = (f"; the {s.get('seconds_simulated', 0):.3g} s simulated with the delay do not diverge yet "
-                       f"(|qd| {s['peak_qd_rad_s']:.3g} rad/s): a longer run would")  # fmt: skip
+                sim = (f"; the {s.get('seconds_simulated', 0):.3g} s simulated with the delay (Coulomb friction in) do not diverge "
+                       f"(peak |qd| {s['peak_qd_rad_s']:.3g} rad/s): friction or the run's length holds the growth there")  # fmt: skip
         return (f"WARNING: {self.system}'s closed loop ({self.controller} every {self.period * 1e3:.3g} ms, delay {self.delay * 1e3:.4g} ms "
                 f"= {self.delay / self.period:.2f} periods) is {what}, worst damping ratio {self.worst_damping:.3f} at {zeta_at.worst_mode_Hz:.3g} Hz)"
                 f"{margin}{sim}: its results on this arm do not stand for the designed loop")  # fmt: skip
@@ -395,10 +398,19 @@ def _simulated(prepared: Prepared, label: str, xml: str, delay: float) -> dict[s
         r = run_prototype(prepared, xml, Timing(delay=delay), label=label)
     except EquivBenchError as err:
         return {"peak_qd_rad_s": math.inf, "reference_peak_qd_rad_s": ref_peak, "growth": math.inf, "diverged": True, "error": str(err)}
-    peak = float(np.max(np.abs(r.trajectory.qd)))
-    growth = peak / ref_peak
-    return {"peak_qd_rad_s": peak, "reference_peak_qd_rad_s": ref_peak, "growth": growth, "diverged": bool(growth > DIVERGED_GROWTH),
-            "seconds_simulated": float(r.trajectory.t[-1])}  # fmt: skip
+    return growth(r.trajectory.t, r.trajectory.qd, ref_peak)
+
+
+def growth(t: np.ndarray, qd: np.ndarray, reference_peak: float) -> dict[str, Any]:
+    """The simulation's verdict: the peak ``|qd|`` over the reference's peak speed, and over the last
+    :data:`LATE` of the run. Diverged when the peak passes :data:`DIVERGED_GROWTH` times the reference's,
+    or the last part still moves at more than twice the reference's peak (a loop that settles has stopped)."""
+    speed = np.abs(qd)
+    late = speed[t >= t[0] + (1 - LATE) * (t[-1] - t[0])]
+    peak, late_peak = float(np.max(speed)), float(np.max(late))
+    return {"peak_qd_rad_s": peak, "late_peak_qd_rad_s": late_peak, "reference_peak_qd_rad_s": reference_peak,
+            "growth": peak / reference_peak, "diverged": bool(peak > DIVERGED_GROWTH * reference_peak or late_peak > 2 * reference_peak),
+            "seconds_simulated": float(t[-1] - t[0])}  # fmt: skip
 
 
 def experiment_stability(prepared: Prepared, delay: float, xml: str | None = None, *, flight: bool = True) -> dict[str, Any]:
@@ -501,8 +513,5 @@ def recipe_stability(plan: Any, trajectory: Any = None) -> LoopStability:
                      controller=exc.controller.kind, Ki=_ki(gains))  # fmt: skip
         ref_peak = float(np.sum(ms.amplitudes * 2 * np.pi * ms.frequencies, axis=1).max())
     if trajectory is not None:
-        peak = float(np.max(np.abs(trajectory.qd)))
-        out.simulation = {"peak_qd_rad_s": peak, "reference_peak_qd_rad_s": ref_peak, "growth": peak / ref_peak,
-                          "diverged": bool(peak / ref_peak > DIVERGED_GROWTH), "seconds_simulated": float(trajectory.t[-1]),
-                          "what": "the log's own run (the true states)"}  # fmt: skip
+        out.simulation = growth(trajectory.t, trajectory.qd, ref_peak) | {"what": "the log's own run (the true states)"}
     return out
