@@ -168,7 +168,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
                 dev = f"{row['deviation']:+.4g} +- {_fmt(row['interval'], '.2g')} (flight 0)"
             print(f"    {row['rank']:>2}. {row['group']:<10} {dev:>30}   effect on q_hat {row['effect_q_hat_rad']:.3g} rad (+- {row['effect_interval_rad']:.2g})")
         comp = flight["compensation"]
-        print(f"  compensation (Eq. 25) from the identified model: {comp['compensated']['verdict']}")
+        print(f"  compensation (Eq. 25) from the identified model, with its delay ({comp.get('delay_s', 0) * 1e3:.3g} ms): {comp['compensated']['verdict']}")
         if "compensated_every_step" in comp:
             print(f"    applied every step (no hold): {comp['compensated_every_step']['verdict']}")
         print(f"    without it: {comp['uncompensated']['verdict']}")

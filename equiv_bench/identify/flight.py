@@ -330,6 +330,7 @@ def compensation_check(exp: Experiment, ident: Identified) -> dict[str, Any]:
             "equivalent": r.equivalent,
             "motion_equivalent": r.verdict.motion_equivalent,
             "channels": {c: v.to_dict() for c, v in r.verdict.channels.items()},
+            "delay_s": delay,
         }
     out["delay_note"] = (
         f"system 2 runs with the identified transport delay ({ident.delay:.3g} s): hardware timing, which Eq. 25 does not "
