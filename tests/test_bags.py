@@ -156,6 +156,29 @@ def test_a_bad_bag_is_one_error_line(logs: dict[str, Path], tmp_path: Path, caps
     assert not (tmp_path / "results").exists() or not any((tmp_path / "results").rglob("identification.json"))
 
 
+def test_another_device_s_messages_on_the_topic_are_skipped(tmp_path: Path) -> None:
+    """A gripper publishing its own JointState on the same topic: its messages are skipped and counted."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    JointState, Header, Time = (
+        store.types[k] for k in ("sensor_msgs/msg/JointState", "std_msgs/msg/Header", "builtin_interfaces/msg/Time")
+    )
+    path = tmp_path / "two_devices"
+    with Writer(path, version=9) as w:
+        c = w.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=store)
+        for k in range(10):
+            for names, v in ((["fr3_joint1", "fr3_joint2"], [0.1 * k, -0.1 * k]), (["fr3_finger_joint1"], [0.04])):
+                ns = 1_000_000 * k + (0 if len(names) == 2 else 500_000)
+                msg = JointState(header=Header(stamp=Time(sec=5, nanosec=ns), frame_id=""), name=names, position=np.array(v),
+                                 velocity=np.zeros(0), effort=np.array(v) * 10)  # fmt: skip
+                w.write(c, 5_000_000_000 + ns, store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+    log = read_log(path, 2, JOINTS)
+    assert log.meta["bag"]["messages_skipped"] == 10 and log.meta["bag"]["ignored_joints"] == ["fr3_finger_joint1"]
+    assert np.allclose(log.q.t, np.arange(10) * 1e-3) and np.allclose(log.tau.values[:, 1], -np.arange(10)) and log.qd is None
+
+
 def test_joint_names_match_with_a_prefix_on_either_side() -> None:
     assert match_joints(["panda_joint1", "panda_joint2", "panda_finger_joint1"], JOINTS, "bag", "/t") == ([0, 1], ["panda_finger_joint1"])
     assert match_joints(["joint2", "joint1"], ["ur5e/joint1", "ur5e/joint2"], "bag", "/t") == ([1, 0], [])

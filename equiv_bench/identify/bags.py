@@ -151,17 +151,33 @@ def _log(p: Path, topic: str, messages: list[tuple[int, int, Any]], n_joints: in
     stamps, from_header = [], 0
     rows: dict[str, list[tuple[int, np.ndarray]]] = {s: [] for s in _FIELDS}
     ignored: dict[str, None] = {}
-    cache: dict[tuple[str, ...], list[int]] = {}
+    cache: dict[tuple[str, ...], list[int] | None] = {}
+    first_error: InputError | None = None
+    for key in dict.fromkeys(tuple(msg.name) for _, _, msg in messages):
+        try:
+            cache[key], extra = match_joints(key, names, p, topic)
+            ignored.update(dict.fromkeys(extra))
+        except InputError as err:  # another device's joints on the topic (a gripper's own messages), if others have the model's
+            cache[key], first_error = None, first_error or err
+    if all(v is None for v in cache.values()):
+        assert first_error is not None
+        raise first_error
+    for key, idx in cache.items():
+        if idx is None:
+            ignored.update(dict.fromkeys(key))
+    first = next(k for k, v in cache.items() if v is not None)
+    mapping = {m: first[i] for m, i in zip(names, cache[first], strict=True)}  # type: ignore[arg-type]
+    skipped = 0
     for k, bag_ns, msg in messages:
+        key = tuple(msg.name)
+        idx = cache[key]
+        if idx is None:
+            skipped += 1
+            continue
         stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
         from_header += stamp != 0
         ns = stamp if stamp != 0 else bag_ns
         stamps.append(ns)
-        key = tuple(msg.name)
-        if key not in cache:
-            cache[key], extra = match_joints(key, names, p, topic)
-            ignored.update(dict.fromkeys(extra))
-        idx = cache[key]
         for sig, fname in _FIELDS.items():
             values = np.asarray(getattr(msg, fname), dtype=float)
             if values.size == 0:
@@ -178,6 +194,10 @@ def _log(p: Path, topic: str, messages: list[tuple[int, int, Any]], n_joints: in
                 raise InputError(p, f"topic {topic}, message {k + 1}: JointState.{fname}[{bad}]", float(picked[~finite][0]),
                                  "a finite value for every joint of the model (or the whole field empty or NaN: not sampled)")  # fmt: skip
             rows[sig].append((ns, picked))
+    if not stamps:
+        raise InputError(
+            p, f"topic {topic}: JointState.name", list(messages[0][2].name), f"the model's joints ({', '.join(names)}) in some message"
+        )
     channels: dict[str, Channel] = {}
     dropped: dict[str, int] = {}
     t0 = min(stamps)
@@ -193,9 +213,10 @@ def _log(p: Path, topic: str, messages: list[tuple[int, int, Any]], n_joints: in
         channels[sig] = Channel(np.array([(ns - t0) / 1e9 for ns, _ in kept]), np.vstack([v for _, v in kept]))
         if repeats:
             dropped[sig] = repeats
+    used = len(messages) - skipped
     time_from = (
         "header.stamp"
-        if from_header == len(messages)
+        if from_header == used
         else ("bag time stamp" if from_header == 0 else f"header.stamp ({from_header} messages), else the bag time stamp")
     )
     comments = [
@@ -203,22 +224,17 @@ def _log(p: Path, topic: str, messages: list[tuple[int, int, Any]], n_joints: in
     ]
     if ignored:
         comments.append(f"joints in the bag but not in the model, ignored: {', '.join(ignored)}")
+    if skipped:
+        comments.append(f"messages without any of the model's joints, skipped: {skipped}")
     if dropped:
         comments.append(
             "messages repeating an earlier one's time and values, dropped: " + ", ".join(f"{_FIELDS[s]} {n}" for s, n in dropped.items())
         )
-    mapping = {m: b for m, b in zip(names, _first_names(messages, names, p, topic), strict=True)}
     meta: dict[str, object] = {
-        "bag": {"path": str(p), "topic": topic, "messages": len(messages), "time_from": time_from, "start_ns": t0,
+        "bag": {"path": str(p), "topic": topic, "messages": used, "messages_skipped": skipped, "time_from": time_from, "start_ns": t0,
                 "joints": mapping, "ignored_joints": list(ignored), "duplicates_dropped": dropped},
     }  # fmt: skip
     return Log(str(p), channels["q"], channels["tau"], channels.get("qd"), comments=tuple(comments), meta=meta)
-
-
-def _first_names(messages: list[tuple[int, int, Any]], names: list[str], p: Path, topic: str) -> list[str]:
-    key = tuple(messages[0][2].name)
-    idx, _ = match_joints(key, names, p, topic)
-    return [key[i] for i in idx]
 
 
 def _unique(samples: list[tuple[int, np.ndarray]], p: Path, topic: str, fname: str) -> tuple[list[tuple[int, np.ndarray]], int]:
@@ -282,6 +298,8 @@ def bag_note(log: Log) -> str | None:
     parts = []
     if bag.get("ignored_joints"):
         parts.append(f"joints not in the model ignored: {', '.join(bag['ignored_joints'])}")
+    if bag.get("messages_skipped"):
+        parts.append(f"{bag['messages_skipped']} messages without the model's joints skipped")
     if bag.get("duplicates_dropped"):
         parts.append("repeated messages dropped: " + ", ".join(f"{_FIELDS[s]} {n}" for s, n in bag["duplicates_dropped"].items()))
     return f"{log.source} (topic {bag['topic']}): {'; '.join(parts)}" if parts else None
