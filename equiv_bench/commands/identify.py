@@ -25,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("identify", help="the as-built parameters of a prototype from its logs (mujoco.sysid), with intervals")
     p.add_argument("system", type=Path, metavar="DESIGN", help="the prototype's design: a rigid_arm system file, or an MJCF model of any arm (.xml)")
-    p.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="log CSVs (columns 't [s]', 'q1 [rad]' or 'q_<joint> [rad]', 'tau1 [N*m]', ...) or a run's system CSV")
+    p.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="log CSVs (columns 't [s]', 'q1 [rad]' or 'q_<joint> [rad]', 'tau1 [N*m]', ...), a run's system CSV, or ROS 2 bags (--topic)")
     p.add_argument("--unknowns", "--free", dest="free", metavar="LIST",
                    help="comma-separated unknowns or patterns to identify (joint.*.damping; -NAME removes; default auto: a system file's m_i, J_iyy, Ih_i, "
                         "cv_i, fc_i, payload, delay; an MJCF arm's joint armature, damping, frictionloss, encoder offset, body mass and centre of mass, delay)")  # fmt: skip
@@ -43,11 +43,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--topic", metavar="TOPIC", help="a ROS 2 bag log's sensor_msgs/msg/JointState topic (default /joint_states)")
     p.set_defaults(func=cmd_identify)
 
     p = sub.add_parser("predict", help="the flight arm's motion predicted from a prototype log, with a bound, judged as run judges")
     p.add_argument("experiment", type=Path, help="system 1: the flight arm; system 2: the prototype's design; the log is system 2 running it")
-    p.add_argument("log", type=Path, help="the prototype's log of the experiment (a CSV with units in its header, or a run folder of system 2)")
+    p.add_argument("log", type=Path, help="the prototype's log of the experiment (a CSV with units in its header, a run folder of system 2, or a ROS 2 bag: --topic)")
     p.add_argument("--identified", type=Path, required=True, metavar="FOLDER", help="an identify output folder (the deviations the bound comes from)")
     p.add_argument("--samples", type=int, default=32, metavar="N", help="Monte Carlo prototypes (default 32)")
     p.add_argument("--check", action="store_true", help="exit 1 unless every channel's prediction error is within its bound (for CI)")
@@ -55,6 +56,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--results", type=Path, default=Path("results"), help="results root (default: ./results)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--topic", metavar="TOPIC", help="a ROS 2 bag log's sensor_msgs/msg/JointState topic (default /joint_states)")
     p.set_defaults(func=cmd_predict)
 
 
@@ -83,10 +85,20 @@ def cmd_make_log(args: argparse.Namespace) -> int:
     with staged_files(out, truth_path) as (tmp_log, tmp_truth):  # both files whole, or neither
         write_log(tmp_log, syn.log, comments)
         syn.truth.write(tmp_truth)
+    _recipe_stability(plan, syn)
     lg = syn.log
     print(f"{out}: {lg.q.t[-1] - lg.q.t[0]:.3g} s; angles at {1 / lg.q.period:.4g} Hz, torques at {1 / lg.tau.period:.4g} Hz; {syn.info['motion']}")
     print(f"  truth: {truth_path} ({', '.join(_differences(syn.design, syn.truth))}; delay {syn.delay:g} s)")
     return 0
+
+
+def _recipe_stability(plan: Any, syn: Any) -> None:
+    """One warning line on stderr when the recipe's delay or gains make its loop unstable or poorly damped."""
+    from equiv_bench.identify.stability import recipe_stability
+
+    line = recipe_stability(plan, syn.trajectory).warning()
+    if line:
+        print(line, file=sys.stderr)
 
 
 def _differences(design: Any, truth: Any) -> list[str]:
@@ -111,7 +123,6 @@ def cmd_identify(args: argparse.Namespace) -> int:
     from equiv_bench.experiment.files import load_experiment
     from equiv_bench.identify.designs import expand, load_design
     from equiv_bench.identify.identify import identify
-    from equiv_bench.identify.logs import read_log
     from equiv_bench.identify.output import write_identification
 
     joints = [j.strip() for j in args.joints.split(",") if j.strip()] if args.joints else None
@@ -128,7 +139,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     window = design.default_window if args.window is None else args.window
     if not window > 0:
         raise InputError("<argument>", "--window", args.window, "a positive window length in nondimensional time")
-    logs = [read_log(p, design.n_joints, design.joint_names) for p in args.logs]
+    logs = [_read(p, design, args.topic) for p in args.logs]
     table = design.candidates(logs)
     if args.torque == "measured":
         from equiv_bench.identify.measured import measured_unknowns
@@ -181,12 +192,24 @@ def cmd_identify(args: argparse.Namespace) -> int:
                 dev = f"{row['deviation']:+.4g} +- {_fmt(row['interval'], '.2g')} (flight 0)"
             print(f"    {row['rank']:>2}. {row['group']:<10} {dev:>30}   effect on q_hat {row['effect_q_hat_rad']:.3g} rad (+- {row['effect_interval_rad']:.2g})")
         comp = flight["compensation"]
-        print(f"  compensation (Eq. 25) from the identified model: {comp['compensated']['verdict']}")
+        print(f"  compensation (Eq. 25) from the identified model, with its delay ({comp.get('delay_s', 0) * 1e3:.3g} ms): {comp['compensated']['verdict']}")
         if "compensated_every_step" in comp:
             print(f"    applied every step (no hold): {comp['compensated_every_step']['verdict']}")
         print(f"    without it: {comp['uncompensated']['verdict']}")
     print(f"  written: {folder} ({design.as_built_file}, identification.json, sysid_report.html)")
     return 0
+
+
+def _read(path: Path, design: Any, topic: str | None) -> Any:
+    """The log at ``path`` (a CSV, a run, a ROS 2 bag) for ``design``'s joints; what a bag's log left out, one line on stderr."""
+    from equiv_bench.identify.bags import bag_note
+    from equiv_bench.identify.logs import read_log
+
+    log = read_log(path, design.n_joints, design.joint_names, topic=topic)
+    note = bag_note(log)
+    if note:
+        print(note, file=sys.stderr)
+    return log
 
 
 def _check_experiment_prototype(exp: Any, design: Any) -> None:
@@ -212,6 +235,7 @@ def _flight(exp: Any, ident: Any, progress: bool) -> dict[str, Any]:
     known.check_design(prepared.sides["system2"], exp.source)
     with progress_bar(2 * len(known.intervals), "sensitivity", progress) as bar:
         sens = sensitivities(prepared, known, progress=bar.update)
+    stability = _stability(prepared, known)
     return {
         "experiment": exp.name,
         "experiment_source": exp.source,
@@ -219,28 +243,40 @@ def _flight(exp: Any, ident: Any, progress: bool) -> dict[str, Any]:
         "pi_groups": pi_group_table(flight_side.nominal, known, sens, prepared),
         "sensitivity_runs": sens.runs,
         "compensation": compensation_check(exp, known),
+        "stability": stability,
     }
+
+
+def _stability(prepared: Any, known: Any, label: str = "system2") -> dict[str, Any]:
+    """The experiment's loop on the identified prototype with the identified delay (and the flight arm's):
+    :func:`~equiv_bench.identify.stability.experiment_stability`; each warning one line on stderr."""
+    from equiv_bench.identify.stability import experiment_stability
+
+    out = experiment_stability(prepared, known.delay, known.plant_xml(prepared.sides[label]))
+    for line in out["warnings"]:
+        print(line, file=sys.stderr)
+    return out
 
 
 # ------------------------------------------------------------------ predict
 def cmd_predict(args: argparse.Namespace) -> int:
     from equiv_bench.experiment.files import load_experiment
-    from equiv_bench.identify.logs import read_log
     from equiv_bench.identify.output import write_prediction
     from equiv_bench.identify.predict import load_identified, predict
 
     exp = load_experiment(args.experiment)
     ident = load_identified(args.identified)
-    log = read_log(args.log, ident.design.n_joints, ident.design.joint_names)
+    log = _read(args.log, ident.design, args.topic)
     root = check_output_dir(args.results, what="results folder (--results)")
     if args.samples < 1:
         raise InputError("<argument>", "--samples", args.samples, "at least 1 Monte Carlo sample")
     with progress_bar(2 * len(ident.intervals) + args.samples, "predict", not args.no_progress) as bar:
         pred = predict(exp, log, ident, samples=args.samples, seed=args.seed, progress=bar.update)
+    stability = _stability(pred.prepared, ident)  # a warning line when the identified delay makes the loop unstable
     folder = write_prediction(pred, root)
     d = pred.to_dict()
     if args.json:
-        print(json_line({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")}))
+        print(json_line({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")} | {"stability": stability}))
         return 1 if args.check and not d["prediction"]["within_bound"] else 0
     p = d["prediction"]
     print(f"{exp.name}: the flight arm {p['flight_arm']} predicted from {args.log} (time x {p['time_scale_flight_over_prototype']:.6g}, torque x {p['torque_scale_flight_over_prototype']:.6g})")
