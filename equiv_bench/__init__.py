@@ -21,7 +21,15 @@ line, which imports it) costs nothing until one is asked for.
 from __future__ import annotations
 
 import importlib
+import os
 from typing import TYPE_CHECKING, Any
+
+# One BLAS thread unless the user asks for more: the testbench's matrices are small (a 7-joint arm's
+# regressor reduces to 100 x 100), where OpenBLAS's threads gain nothing, and beside MuJoCo's own thread
+# pools (mujoco.rollout, mujoco.batch) or other work on a 2-core machine they spin: an SVD of 196 x 98
+# took 492 ms with its default threads on a loaded machine, 10 ms with one (docs/benchmarks.md).
+for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 __version__ = "0.1.0"
 

@@ -203,3 +203,30 @@ def test_a_gripper_the_log_does_not_record_is_held_and_prefixed_names_match(fric
     assert data["validation"]["joints"] == [f"joint{j}" for j in range(1, 8)]
     overall = data["validation"]["relative"]["overall"]
     assert overall["identified"] < 0.5 * overall["nominal"]
+
+
+def test_the_same_log_as_a_ros2_bag_gives_the_same_figures(friction_seen: tuple[dict, dict], tmp_path: Path) -> None:
+    """The measured log written as a ROS 2 bag (effort = the torque sensors): the same validation figures and
+    parameters as its CSV (to the bag's nanosecond stamps)."""
+    import contextlib
+    import io
+
+    from equiv_bench.identify.bags import write_bag
+    from equiv_bench.identify.logs import read_log
+
+    data, _ = friction_seen
+    log_csv = Path(data["run_dir"]).parents[2] / "log.csv"
+    names = [f"joint{j}" for j in range(1, 8)]
+    bag = write_bag(tmp_path / "measured_bag", read_log(log_csv, 7, names), [f"panda_{n}" for n in names], storage="sqlite3")
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = main(["identify", str(ARM7), str(bag), "--torque", "measured", "--topic", "/joint_states",
+                     "--results", str(tmp_path / "r"), "--json", "--no-progress"])  # fmt: skip
+    assert code == 0, out.getvalue()
+    from_bag = json.loads(out.getvalue())
+    np.testing.assert_allclose(from_bag["validation"]["relative"]["identified"], data["validation"]["relative"]["identified"], rtol=1e-3)
+    csv_values = {p["parameter"]: (p["identified"], p["interval"]) for p in data["parameters"] if p["identified"] is not None}
+    bag_values = {p["parameter"]: p["identified"] for p in from_bag["parameters"] if p["identified"] is not None}
+    assert csv_values.keys() == bag_values.keys()
+    for k, (v, interval) in csv_values.items():  # the bag's nanosecond stamps against the CSV's digits: a hundredth of the interval
+        assert abs(bag_values[k] - v) <= 0.01 * interval, (k, bag_values[k], v, interval)

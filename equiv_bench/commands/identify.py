@@ -158,7 +158,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     folder = write_identification(ident, root, flight)
     data = ident.to_dict()
     if args.json:
-        print(json_line({"run_dir": str(folder), "seconds": ident.seconds, "parameters": data["parameters"], "validation": data["validation"],
+        print(json_line({"run_dir": str(folder), "seconds": ident.seconds, "parameters": data["parameters"], "validation": data["validation"], "validation_skipped": data.get("validation_skipped"),
                          "assessment": data["assessment"], "logs_as_read": data["logs_as_read"]} | ({"flight": flight} if flight else {})))  # fmt: skip
         return 0
     print(ident.assessment.banner)
@@ -179,6 +179,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
     if ident.validation is not None:
         for line in ident.validation.lines():
             print(line)
+    elif ident.validation_skipped:
+        print(f"  validation skipped: {ident.validation_skipped}")
     seen = ident.to_dict()["not_identifiable_from_planar_motion"]
     if seen:
         print(f"  not seen by planar motion (kept at design): {', '.join(seen)}")

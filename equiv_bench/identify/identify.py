@@ -135,6 +135,7 @@ class Identification:
     predicted_design: list[np.ndarray] = field(default_factory=list)  #: the same for the design (the fit's start)
     reports: list[Any] = field(default_factory=list)  #: what cleaning did to each log (:class:`~equiv_bench.identify.cleaning.LogReport`)
     validation: Any = None  #: on the held-out data (:class:`~equiv_bench.identify.validation.Validation`), or None
+    validation_skipped: str | None = None  #: why there is no validation though one was asked for
     assessment: Any = None  #: whether the model explains the log (:class:`~equiv_bench.identify.validation.Assessment`)
 
     @property
@@ -181,6 +182,7 @@ class Identification:
             "not_identifiable_from_planar_motion": self.design.not_seen_parameters(),
             "logs_as_read": [r.to_dict() for r in self.reports],
             "validation": self.validation.to_dict() if self.validation is not None else None,
+            "validation_skipped": self.validation_skipped,
             "assessment": self.assessment.to_dict() if self.assessment is not None else None,
             "held_at_design": self.design.held_at_design([e.unknown.name for e in self.estimates]),
             "fit": self.problem.describe() | {
@@ -284,6 +286,20 @@ def _solve(
 def each_alpha(count: int, alpha: float = ALPHA) -> float:
     """Šidák: the level of each of ``count`` intervals so that all hold together with ``1 - alpha``."""
     return 1.0 - (1.0 - alpha) ** (1.0 / max(count, 1))
+
+
+def _validated(ident: Identification, held: list[Log], fraction: float) -> tuple[Any, str | None]:
+    """``(validation, why skipped)``: the held-out data's residuals, or why they cannot be had (a held-out part
+    too short for one window of the fit: the identification stands, unvalidated, and says so)."""
+    from equiv_bench.errors import InputError
+    from equiv_bench.identify.validation import validate
+
+    if not held:
+        return None, None
+    try:
+        return validate(ident, held, fraction), None
+    except InputError as e:
+        return None, f"the held-out {fraction:.0%} of the log cannot be validated on ({e.expected}); a longer log, or --validate 0"
 
 
 def correlation_inflation(problem: Problem, r: np.ndarray, lags: int = MAX_LAG) -> float:
@@ -473,7 +489,6 @@ def identify(
     :data:`MAX_SECONDS`); ``say(line)`` gets the up-front estimate of what it costs."""
     from equiv_bench.identify.cleaning import check_rate, clean_all
     from equiv_bench.identify.validation import assess, split
-    from equiv_bench.identify.validation import validate as validation_of
 
     design = design_of(design)
     if torque not in ("commanded", "measured"):
@@ -500,7 +515,7 @@ def identify(
         check_log_of_design(problem)
         ident = identify_measured(problem, unknowns, start_time)
         ident.reports = reports
-        ident.validation = validation_of(ident, held_logs, validate) if held_logs else None
+        ident.validation, ident.validation_skipped = _validated(ident, held_logs, validate)
         ident.assessment = assess(ident, ident.validation, candidates or {})
         ident.seconds = time.perf_counter() - start_time
         return ident
@@ -515,7 +530,7 @@ def identify(
             say(line)
         ident = _identify(problem, design, start_time, progress, budget)
         ident.reports = reports
-        ident.validation = validation_of(ident, held_logs, validate) if held_logs else None
+        ident.validation, ident.validation_skipped = _validated(ident, held_logs, validate)
         ident.assessment = assess(ident, ident.validation, candidates or {})
         ident.seconds = time.perf_counter() - start_time
         return ident
