@@ -316,9 +316,9 @@ def test_a_50_hz_log_is_refused_before_the_fit(excitation: tuple[Synthetic, Path
     """The issue's 50 Hz log: its commands, held between stamps 20 ms apart, are not what the arm got."""
     syn, _ = excitation
     lg = syn.log
-    keep_q = np.isclose(np.mod(lg.q.t + 1e-9, 0.02), 0.0, atol=1e-6)
-    keep_u = np.isclose(np.mod(lg.tau.t + 1e-9, 0.02), 0.0, atol=1e-6)
-    slow = Log(lg.source, Channel(lg.q.t[keep_q], lg.q.values[keep_q]), Channel(lg.tau.t[keep_u], lg.tau.values[keep_u]))
+    every_q = round(0.02 / lg.q.period)  # every 20 ms: 50 Hz
+    every_u = round(0.02 / lg.tau.period)
+    slow = Log(lg.source, Channel(lg.q.t[::every_q], lg.q.values[::every_q]), Channel(lg.tau.t[::every_u], lg.tau.values[::every_u]))
     path = write_log(tmp_path / "slow.csv", slow, ("50 Hz",))
     rc = main(["identify", str(EARTH), str(path), "--results", str(tmp_path / "r"), "--no-progress"])
     err = capsys.readouterr().err
