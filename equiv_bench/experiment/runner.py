@@ -25,88 +25,20 @@ import mujoco
 import numpy as np
 
 from equiv_bench.control import Controller, load_controller_class, scale_gains
-from equiv_bench.control.compensation import Compensated
-from equiv_bench.control.joints import JointMap
 from equiv_bench.control.native_pd import NativePDCommand, actuator_reason, make_native
 from equiv_bench.control.pd import PD
 from equiv_bench.errors import InputError
-from equiv_bench.experiment.compare import Comparison, References, compare, nondimensionalize
+from equiv_bench.experiment.compare import Comparison, compare, nondimensionalize
 from equiv_bench.experiment.files import Duration, Experiment
 from equiv_bench.experiment.reference import JointReference
+from equiv_bench.experiment.setup import Prepared, SideSetup, apply_integrator, apply_solver, make_controller, plant_model  # noqa: F401 (the integrator and solver settings re-exported for callers of the runner)
 from equiv_bench.experiment.simulate import Trajectory, simulate
-from equiv_bench.experiment.sources import LABELS, FieldMismatch, ModelSide, load_side
+from equiv_bench.experiment.sources import LABELS, FieldMismatch, load_side
 from equiv_bench.experiment.verdict import Verdict, decide
 from equiv_bench.models import build_xml
 from equiv_bench.progress import progress_bar
 from equiv_bench.similitude.scaling import PiMismatch, ScaleFactors, differing_groups
-from equiv_bench.similitude.system import System
 from equiv_bench.similitude.units import TIME, parse_quantity
-
-
-@dataclass
-class SideSetup:
-    """One system of an experiment, ready to simulate.
-
-    A system-file side has ``nominal`` and ``plant`` systems; an MJCF side has ``model``
-    (:class:`~equiv_bench.experiment.sources.ModelSide`) and no systems.
-    """
-
-    label: str
-    nominal: System | None
-    plant: System | None
-    xml: str  #: MJCF of the as-built plant
-    design_xml: str  #: MJCF of the nominal system (the controller's design model)
-    gains: dict[str, np.ndarray]
-    duration: float  #: s
-    timestep: float  #: s
-    sample_steps: int
-    log_stride: int
-    integrator: str = "model"  #: as in ``simulation.integrator``
-    compensate: bool = False  #: wrap the controller in Eq. 25 (plant differs from nominal)
-    model: ModelSide | None = None  #: an MJCF system (instead of ``nominal``/``plant``)
-    solver_tolerance: float | None = None  #: ``simulation.solver_tolerance`` (``None``: the model's own)
-    solver_iterations: int | None = None  #: ``simulation.solver_iterations`` (``None``: the model's own)
-
-    @property
-    def name(self) -> str:
-        """The as-built system's name."""
-        return self.plant.name if self.plant is not None else self.model.name  # type: ignore[union-attr]
-
-    @property
-    def refs(self) -> References:
-        """The references that make this system's signals nondimensional."""
-        return References.of(self.nominal) if self.nominal is not None else self.model.refs  # type: ignore[union-attr]
-
-    @property
-    def Omega(self) -> float:
-        return self.refs.Omega
-
-    @property
-    def joints(self) -> JointMap:
-        return self.model.joints if self.model is not None else JointMap.first(self.nominal.n_joints)  # type: ignore[union-attr]
-
-    @property
-    def n_joints(self) -> int:
-        return self.joints.n
-
-    @property
-    def gravity(self) -> float:
-        """|g| of the as-built system, m/s^2."""
-        return self.plant.value("g") if self.plant is not None else self.model.gravity  # type: ignore[union-attr]
-
-    @property
-    def as_built_differs(self) -> bool:
-        return bool(self.model.errors) if self.model is not None else self.plant is not self.nominal
-
-
-@dataclass
-class Prepared:
-    experiment: Experiment
-    controller_cls: type[Controller]
-    scales: ScaleFactors  #: nominal system 1 -> nominal system 2
-    reference: JointReference
-    sides: dict[str, SideSetup]
-    mismatches: list[FieldMismatch] = field(default_factory=list)  #: MJCF systems: fields breaking the common scale
 
 
 @dataclass
@@ -331,51 +263,6 @@ def prepare(exp: Experiment) -> Prepared:
 
 
 # ------------------------------------------------------------------ simulate
-def make_controller(prepared: Prepared, side: SideSetup) -> Controller:
-    """The side's controller; wrapped in the compensation of Eq. 25 when the side asks for it."""
-    needs_design = prepared.controller_cls.NEEDS_MODEL or side.compensate
-    design_model = mujoco.MjModel.from_xml_string(side.design_xml) if needs_design else None
-    law = prepared.controller_cls(side.gains, side.n_joints, design_model, joints=side.joints)
-    if not side.compensate:
-        return law
-    return Compensated(law, desired_model=design_model, built_model=mujoco.MjModel.from_xml_string(side.xml))  # type: ignore[arg-type]
-
-
-_INTEGRATORS = {
-    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
-    "euler_explicit": mujoco.mjtIntegrator.mjINT_EULER,
-    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
-    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
-}
-
-
-def apply_integrator(model: mujoco.MjModel, integrator: str) -> None:
-    """Set the integrator; ``euler_explicit`` also integrates joint damping explicitly."""
-    if integrator == "model":
-        return
-    model.opt.integrator = _INTEGRATORS[integrator]
-    if integrator == "euler_explicit":
-        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
-
-
-def apply_solver(model: mujoco.MjModel, side: SideSetup) -> None:
-    """The experiment's solver tolerance and iterations (``simulation.solver_*``), where it sets them."""
-    if side.solver_tolerance is not None:
-        model.opt.tolerance = side.solver_tolerance
-    if side.solver_iterations is not None:
-        model.opt.iterations = side.solver_iterations
-
-
-def plant_model(side: SideSetup) -> mujoco.MjModel:
-    """The side's own MJCF compiled, with the experiment's step, integrator and solver settings."""
-    model = mujoco.MjModel.from_xml_string(side.xml)
-    model.opt.timestep = side.timestep
-    apply_integrator(model, side.integrator)
-    apply_solver(model, side)
-    return model
-
-
 def native_pd_reason(prepared: Prepared, side: SideSetup, model: mujoco.MjModel | None = None) -> str | None:
     """Why the side's law cannot run as MuJoCo actuators (:mod:`~equiv_bench.control.native_pd`), or ``None``.
 

@@ -18,16 +18,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from equiv_bench.experiment.compare import Comparison
+from equiv_bench.experiment.setup import Prepared, make_controller, plant_model
 from equiv_bench.experiment.sources import mismatch_causes
 from equiv_bench.similitude.scaling import PiMismatch
-
-if TYPE_CHECKING:
-    from equiv_bench.experiment.runner import Prepared
 
 #: The channels the verdict checks, when the runs log them, in the order reported.
 VERDICT_CHANNELS: tuple[str, ...] = ("q", "qd", "torque", "deflection")
@@ -218,7 +215,6 @@ def diagnose(prepared: Prepared) -> list[str]:
 def _solver(prepared: Prepared) -> str:
     """The solver settings both models ran with, when a constraint can arise (``simulation.solver_*`` set them)."""
     from equiv_bench.control.batch import constraint_free
-    from equiv_bench.experiment.runner import plant_model
 
     models = [plant_model(s) for s in prepared.sides.values()]
     if all(constraint_free(m) for m in models):
@@ -235,8 +231,6 @@ def probe_controller(prepared: Prepared, samples: int = 16, seed: int = 0) -> fl
     angles and ``qd / Omega`` (drawn around the reference, seeded), with each side's own sample
     period, so a stateful law (an integrator) sees equal nondimensional histories.
     """
-    from equiv_bench.experiment.runner import make_controller
-
     sides = [prepared.sides["system1"], prepared.sides["system2"]]
     controllers = [make_controller(prepared, s) for s in sides]
     ref = prepared.reference
