@@ -10,7 +10,7 @@ description: "The Moon box 20% heavier: still equivalent (a fall and its landing
 system1: {model: ../models/arm6_box.xml}
 system2:
   scale: {gravity: 1.62 m/s^2, length: 2, mass: 8}
-  errors: {body.box.mass: 0.20}   # the Moon box 20% heavier: a free fall and soft contacts do not depend on mass
+  errors: {geom.box_geom.mass: 0.20}   # the Moon box 20% heavier: a free fall and soft contacts do not depend on mass
 controller:
   kind: position_servo
   designed_on: system1

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from equiv_bench.experiment.objects import CONTACT, ORIENTATION, is_velocity_channel, object_channels, orientation_error
 from equiv_bench.experiment.simulate import Trajectory
 from equiv_bench.similitude.system import System
 
@@ -63,6 +64,12 @@ def nondimensionalize(traj: Trajectory, refs: References, *, command: bool = Fal
         out["tip"] = traj.tip / refs.length
     if traj.deflection is not None:
         out["deflection"] = traj.deflection / refs.length
+    if traj.scene is not None and traj.qvel is not None and traj.qpos is not None:
+        out |= object_channels(traj.scene, traj.qpos, traj.qvel, refs.length, refs.Omega)
+        if traj.contact is not None:
+            force = refs.torque / refs.length  # M L Omega^2
+            for k, name in enumerate((*traj.scene.objects, "arm")):
+                out[f"{CONTACT}{name}"] = traj.contact[:, k] / force
     return out
 
 
@@ -126,19 +133,49 @@ def relative_to(error: float, scale: float) -> float:
     return 0.0 if error == 0 else float("inf")
 
 
-def compare(nd1: dict[str, np.ndarray], nd2: dict[str, np.ndarray]) -> Comparison:
-    """Put system 2 on system 1's tau grid and measure every shared channel's error."""
+def channel_scales(nd: dict[str, np.ndarray]) -> dict[str, float]:
+    """Each channel's scale on a run (:func:`channel_scale`); an uncontrolled joint's orientation 1 rad,
+    its velocities at least the arm's joint-velocity scale, a contact force at least the arm's torque
+    scale over the length (an object at rest would otherwise be judged against its own rounding)."""
+    out = {}
+    arm_qd = channel_scale(nd["qd"]) if "qd" in nd else 0.0
+    arm_force = channel_scale(nd["torque"]) if "torque" in nd else 0.0
+    for name, v in nd.items():
+        if name == "tau":
+            continue
+        if name.endswith(ORIENTATION):
+            out[name] = 1.0
+        elif is_velocity_channel(name):
+            out[name] = max(channel_scale(v), arm_qd)
+        elif name.startswith(CONTACT):
+            out[name] = max(channel_scale(v), arm_force)
+        else:
+            out[name] = channel_scale(v)
+    return out
+
+
+def compare(nd1: dict[str, np.ndarray], nd2: dict[str, np.ndarray], scales: dict[str, float] | None = None) -> Comparison:
+    """Put system 2 on system 1's tau grid and measure every shared channel's error (an orientation's as
+    the angle between the two, :func:`~equiv_bench.experiment.objects.orientation_error`), each relative to
+    its scale on system 1 (``scales``: :func:`channel_scales` of ``nd1``, or given, e.g. of a whole run
+    when ``nd1`` is a part of it)."""
     tau1, tau2 = nd1["tau"], nd2["tau"]
     # Grids that agree to rounding are taken as the same grid (no interpolation error).
     same = tau1.shape == tau2.shape and np.allclose(tau1, tau2, rtol=1e-12, atol=1e-12)
     keep = np.ones_like(tau1, dtype=bool) if same else (tau1 >= tau2[0] - 1e-12) & (tau1 <= tau2[-1] + 1e-12)
     tau = tau1[keep]
+    if scales is None:
+        scales = channel_scales({name: v if name == "tau" else v[keep] for name, v in nd1.items()})
     on_grid, errors = {}, {}
     for name, v1 in nd1.items():
         if name == "tau" or name not in nd2:
             continue
         v2 = nd2[name] if same else resample(tau2, nd2[name], tau)
-        diff = v2 - v1[keep]
+        if name.endswith(ORIENTATION):
+            v2 = v2 / np.linalg.norm(v2, axis=1, keepdims=True)
+            diff = orientation_error(v1[keep], v2)[:, None]
+        else:
+            diff = v2 - v1[keep]
         on_grid[name] = v2
         flat = diff.reshape(len(tau), -1)
         if flat.size:
@@ -147,7 +184,7 @@ def compare(nd1: dict[str, np.ndarray], nd2: dict[str, np.ndarray]) -> Compariso
             max_abs, at = float(row_max[worst]), float(tau[worst])
         else:
             max_abs, at = 0.0, 0.0
-        scale = channel_scale(v1[keep])
+        scale = scales[name]
         errors[name] = ChannelError(
             max_abs=max_abs,
             rms=float(np.sqrt(np.mean(flat**2))) if flat.size else 0.0,

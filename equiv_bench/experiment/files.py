@@ -248,6 +248,29 @@ class Simulation(_Strict):
         raise ValueError("auto, true or false")
 
 
+class Ensemble(_Strict):
+    """Rounding floor and outcome ensembles of a scene with objects (docs/equivalence.md, "Contact")."""
+
+    enabled: Literal["auto", True, False] = "auto"
+    """``auto``: for MJCF systems with a joint the controller does not drive (an object); ``false``: never."""
+    directions: int = Field(default=4, ge=2, le=64)
+    """Perturbed runs of system 1 alone that measure the rounding floor (several random directions)."""
+    runs: int = Field(default=8, ge=4, le=256)
+    """When the motion is chaotic: perturbed runs of each system whose outcomes are compared (the first
+    ``directions`` of system 1's are the floor's)."""
+    perturbation: float = Field(default=1e-14, gt=0, le=1e-6)
+    """Relative size of each start perturbation (in each system's own nondimensional variables)."""
+    alpha: float = Field(default=0.01, gt=0, lt=1)
+    """The outcomes differ when the two-sample test's p-value is below this."""
+    seed: int = 0
+
+    @model_validator(mode="after")
+    def _floor_within_runs(self) -> Ensemble:
+        if self.directions > self.runs:
+            raise ValueError("directions at most runs (the floor's runs are the first of system 1's ensemble)")
+        return self
+
+
 class Output(_Strict):
     """What a run writes besides ``report.json`` and both systems' MJCF."""
 
@@ -262,7 +285,7 @@ class Output(_Strict):
 
 #: Default tolerance of each channel, relative to the channel's scale (docs/equivalence.md:
 #: equivalent runs reach 1e-15 (rigid arm) to 2e-10 (the flexible link's deflection)).
-DEFAULT_TOLERANCES: dict[str, float] = {"q": 1e-8, "qd": 1e-8, "torque": 1e-8, "deflection": 1e-8}
+DEFAULT_TOLERANCES: dict[str, float] = {"q": 1e-8, "qd": 1e-8, "torque": 1e-8, "deflection": 1e-8, "objects": 1e-8}
 
 
 class ChannelTolerances(_Strict):
@@ -276,6 +299,9 @@ class ChannelTolerances(_Strict):
     """Actuator torques (the generalised actuator force on each controlled joint)."""
     deflection: float = Field(default=DEFAULT_TOLERANCES["deflection"], gt=0, allow_inf_nan=False)
     """Tip deflection (flexible link)."""
+    objects: float = Field(default=DEFAULT_TOLERANCES["objects"], gt=0, allow_inf_nan=False)
+    """MJCF systems: every channel of a joint the controller does not drive (an object's position,
+    orientation and velocities; a passive joint's angle and rate), each relative to its scale."""
 
 
 class Experiment(_Strict):
@@ -299,6 +325,8 @@ class Experiment(_Strict):
     ``false``, or ``motion`` (the motion agrees while the actuator torques do not: a compensated or
     model-based controller making an errant arm move like the equivalent one); ``None``: no expectation."""
     output: Output = Output()
+    ensemble: Ensemble = Ensemble()
+    """Scenes with objects: the rounding floor, and the outcomes when the motion is chaotic."""
     tolerances: Tolerances | None = None
     """Manufacturing tolerances for ``equiv-bench sweep``."""
     paper_figures: dict[Literal["angles", "torques", "torques_dimensional", "error", "compensation", "tip_deflection", "tip_position"], str] = Field(

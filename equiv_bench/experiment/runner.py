@@ -28,13 +28,15 @@ from equiv_bench.control import Controller, load_controller_class, scale_gains
 from equiv_bench.control.native_pd import NativePDCommand, actuator_reason, make_native
 from equiv_bench.control.pd import PD
 from equiv_bench.errors import InputError
-from equiv_bench.experiment.compare import Comparison, compare, nondimensionalize
+from equiv_bench.experiment.compare import Comparison, channel_scales, compare, nondimensionalize
 from equiv_bench.experiment.files import Duration, Experiment
+from equiv_bench.experiment.objects import CONTACT, Scene, is_object_channel, scene_of
+from equiv_bench.experiment.outcomes import Chaos, compare_outcomes, floor_of, outcomes, perturbation
 from equiv_bench.experiment.reference import JointReference
 from equiv_bench.experiment.setup import Prepared, SideSetup, apply_integrator, apply_solver, make_controller, plant_model  # noqa: F401 (the integrator and solver settings re-exported for callers of the runner)
 from equiv_bench.experiment.simulate import Trajectory, simulate
 from equiv_bench.experiment.sources import LABELS, FieldMismatch, load_side
-from equiv_bench.experiment.verdict import Verdict, decide
+from equiv_bench.experiment.verdict import VERDICT_CHANNELS, Verdict, decide
 from equiv_bench.models import build_xml
 from equiv_bench.progress import progress_bar
 from equiv_bench.similitude.scaling import PiMismatch, ScaleFactors, differing_groups
@@ -50,6 +52,7 @@ class RunResult:
     verdict: Verdict
     differing: list[PiMismatch]
     wall_seconds: dict[str, float] = field(default_factory=dict)
+    chaos: Chaos | None = None  #: a scene with objects: the rounding floor and, when chaotic, the outcomes' test
 
     @property
     def equivalent(self) -> bool:
@@ -284,12 +287,27 @@ def native_pd_reason(prepared: Prepared, side: SideSetup, model: mujoco.MjModel 
     return actuator_reason(model if model is not None else plant_model(side), side.joints)
 
 
+def side_scene(side: SideSetup, model: mujoco.MjModel | None = None) -> Scene | None:
+    """An MJCF side's uncontrolled joints and objects (:mod:`~equiv_bench.experiment.objects`); ``None`` for a
+    system file's generated model, or a model whose every joint the controller drives."""
+    if side.model is None:
+        return None
+    scene = scene_of(model if model is not None else plant_model(side), side.joints.dof_index)
+    return None if scene.empty else scene
+
+
 def simulate_side(
-    prepared: Prepared, side: SideSetup, *, loop: str | None = None, progress: Callable[[int], object] | None = None
+    prepared: Prepared,
+    side: SideSetup,
+    *,
+    loop: str | None = None,
+    progress: Callable[[int], object] | None = None,
+    perturbation: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Trajectory:
     """Compile the side's own MJCF and run it closed loop.
 
     ``loop``: ``None`` decides by :func:`native_pd_reason`; ``"python"`` forces the law into Python.
+    ``perturbation``: ``(dqpos, dqvel)`` added to the starting state (a member of an ensemble).
     """
     if loop not in (None, "python"):
         raise ValueError(f"loop must be None or 'python', not {loop!r}")
@@ -319,18 +337,72 @@ def simulate_side(
         loop="native_pd" if native else "python",
         joints=side.joints,
         progress=progress,
+        scene=side_scene(side, model),
+        perturbation=perturbation,
     )
 
 
-def evaluate(prepared: Prepared, trajectories: dict[str, Trajectory], wall: dict[str, float] | None = None) -> RunResult:
-    """Nondimensionalise both runs, compare them, and decide on every channel."""
+def evaluate(prepared: Prepared, trajectories: dict[str, Trajectory], wall: dict[str, float] | None = None, chaos: Chaos | None = None) -> RunResult:
+    """Nondimensionalise both runs, compare them, and decide on every channel; with a chaotic ``chaos``
+    (:func:`measure_chaos`), the channels before its window's end and the outcomes."""
     command = any(s.compensate for s in prepared.sides.values())
     nd = {label: nondimensionalize(trajectories[label], prepared.sides[label].refs, command=command) for label in LABELS}
     comparison = compare(nd["system1"], nd["system2"])
+    judged = comparison
+    if chaos is not None and chaos.floor.chaotic:
+        end = chaos.floor.window_end
+        cut = [{k: v[tau <= end] for k, v in d.items()} for d in nd.values() for tau in [d["tau"]]]
+        judged = compare(cut[0], cut[1], scales=channel_scales(nd["system1"]))
     s1, s2 = prepared.sides["system1"], prepared.sides["system2"]
     differing = differing_groups(s1.plant, s2.plant, base=s1.nominal.base) if s1.plant is not None and s2.plant is not None else []
-    verdict = decide(prepared, comparison, differing)
-    return RunResult(prepared, trajectories, nd, comparison, verdict, differing, wall or {})
+    verdict = decide(prepared, judged, differing, chaos)
+    return RunResult(prepared, trajectories, nd, comparison, verdict, differing, wall or {}, chaos)
+
+
+def wants_ensemble(prepared: Prepared, trajectories: dict[str, Trajectory]) -> bool:
+    """Whether the run measures its rounding floor: ``ensemble.enabled`` true, or ``auto`` and a scene with objects."""
+    enabled = prepared.experiment.ensemble.enabled
+    if enabled is False:
+        return False
+    return trajectories["system1"].scene is not None
+
+
+def measure_chaos(prepared: Prepared, trajectories: dict[str, Trajectory], progress: Callable[[int], object] | None = None) -> Chaos:
+    """The rounding floor of system 1 (perturbed runs of it alone) and, when it passes a tolerance, the
+    outcomes of perturbed runs of both systems compared (:mod:`~equiv_bench.experiment.outcomes`).
+    ``progress`` is called with 1 after each run."""
+    exp = prepared.experiment
+    cfg = exp.ensemble
+    s1 = prepared.sides["system1"]
+    nd1 = nondimensionalize(trajectories["system1"], s1.refs)
+    scales = channel_scales(nd1)
+    tols = exp.channel_tolerances()
+    judged = {c: tols[c] for c in VERDICT_CHANNELS if c in nd1} | {c: tols["objects"] for c in nd1 if is_object_channel(c)}
+    models = {label: plant_model(s) for label, s in prepared.sides.items()}
+
+    def member(label: str, k: int) -> dict[str, np.ndarray]:
+        side = prepared.sides[label]
+        seed = cfg.seed + (1 if label == "system1" else 100_001) + k
+        delta = perturbation(models[label], None, side.refs.length, side.Omega, cfg.perturbation, seed)
+        nd = nondimensionalize(simulate_side(prepared, side, perturbation=delta), side.refs)
+        if progress is not None:
+            progress(1)
+        return nd
+
+    runs1 = [member("system1", k) for k in range(cfg.directions)]
+    floor = floor_of(nd1, runs1, judged, scales, cfg.perturbation, trajectories["system1"].touch)
+    if not floor.chaotic:
+        return Chaos(floor)
+    runs1 += [member("system1", k) for k in range(cfg.directions, cfg.runs)]
+    runs2 = [member("system2", k) for k in range(cfg.runs)]
+    scene = trajectories["system1"].scene
+    assert scene is not None
+    first, second = [outcomes(nd, scene) for nd in runs1], [outcomes(nd, scene) for nd in runs2]
+    impulse = scales.get(f"{CONTACT}arm", 1.0) * float(nd1["tau"][-1])
+    out_scales = {k: scales[f"{k.split(' final ')[0]}:position"] if " final " in k and "rotation" not in k else (impulse if k.startswith("impulse") else 1.0)
+                  for k in first[0]}  # fmt: skip
+    return Chaos(floor, compare_outcomes(first, second, tols["objects"], cfg.alpha, out_scales, seed=cfg.seed))
+
 
 
 #: A rough cost of one physics step with its control law (docs/benchmarks.md: 3-8 us on these models).
@@ -360,4 +432,11 @@ def run(exp: Experiment, *, progress: bool = False, prepared: Prepared | None = 
             start = time.perf_counter()
             trajectories[label] = simulate_side(prepared, prepared.sides[label], progress=bar.update)
             wall[label] = time.perf_counter() - start
-    return evaluate(prepared, trajectories, wall)
+    chaos = None
+    if wants_ensemble(prepared, trajectories):
+        cfg = exp.ensemble
+        start = time.perf_counter()
+        with progress_bar(cfg.directions + 2 * cfg.runs, f"{exp.name}: ensemble", progress, unit="run", mininterval=1.0) as bar:
+            chaos = measure_chaos(prepared, trajectories, progress=bar.update)
+        wall["ensemble"] = time.perf_counter() - start
+    return evaluate(prepared, trajectories, wall, chaos)

@@ -22,6 +22,7 @@ import numpy as np
 from equiv_bench.control.base import Controller, Target
 from equiv_bench.control.joints import JointMap
 from equiv_bench.errors import SimulationError
+from equiv_bench.experiment.objects import Scene, contact_forces
 from equiv_bench.models.timestep import check_healthy, disable_autoreset, stepped_with, warnings_mark
 
 #: Physics steps between divergence checks inside the loop, made at logged rows (a diverged run stops early).
@@ -40,6 +41,10 @@ class Trajectory:
     deflection: np.ndarray | None = None  #: (N, 3) m, tip minus a rigid link's tip, in the hub frame (axial, horizontal, vertical)
     qpos: np.ndarray | None = None  #: (N, nq) the whole configuration (for rendering)
     extra: dict[str, np.ndarray] = field(default_factory=dict)  #: the controller's logged signals
+    qvel: np.ndarray | None = None  #: (N, nv) every velocity (a scene with uncontrolled joints)
+    contact: np.ndarray | None = None  #: (N, objects + 1, 3) N, net contact force on each object and on the arm (world frame)
+    touch: np.ndarray | None = None  #: (N, objects) whether the arm touches each object
+    scene: Scene | None = None  #: the uncontrolled joints (what the channels of ``qvel`` and ``contact`` are)
     timestep: float = 0.0
     sample_steps: int = 1
     steps: int = 0
@@ -97,6 +102,8 @@ def simulate(
     loop: str = "python",
     joints: JointMap | None = None,
     progress: Callable[[int], object] | None = None,
+    scene: Scene | None = None,
+    perturbation: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Trajectory:
     """Run ``duration`` seconds from rest at ``q0``; ``reference(t)`` gives the target.
 
@@ -109,6 +116,9 @@ def simulate(
     ``joints``: the controlled joints and their actuators (default: the controller's). The
     logged torque is the generalised actuator force on each controlled joint
     (``qfrc_actuator``: the motor's force times its gear, summed over the joint's actuators).
+    ``scene``: the model's uncontrolled joints (:mod:`~equiv_bench.experiment.objects`); with one,
+    every velocity and the contact forces on each object and the arm are logged too.
+    ``perturbation``: ``(dqpos, dqvel)`` added to the starting state (an ensemble's member).
     """
     if sample_steps < 1 or log_stride < 1:
         raise ValueError(f"sample_steps and log_stride must be >= 1, got {sample_steps} and {log_stride}")
@@ -119,6 +129,9 @@ def simulate(
     jm = joints if joints is not None else controller.joints
     qi, di, ci = jm.qpos_index, jm.dof_index, jm.ctrl_index
     d.qpos[qi] = q0
+    if perturbation is not None:
+        d.qpos[:] += perturbation[0]
+        d.qvel[:] += perturbation[1]
     mujoco.mj_forward(model, d)
     h = model.opt.timestep
     n_steps = round(duration / h)
@@ -128,6 +141,11 @@ def simulate(
     qpos_log = np.empty((n_log, model.nq))
     extra_log = {name: np.zeros((n_log, n)) for name in controller.logged}
     tip_info = rigid_tip_local(model)
+    logged_scene = scene is not None and not scene.empty
+    qvel_log = np.empty((n_log, model.nv)) if logged_scene else None
+    n_obj = len(scene.objects) if scene is not None else 0
+    contact_log = np.zeros((n_log, n_obj + 1, 3)) if logged_scene else None
+    touch_log = np.zeros((n_log, n_obj), dtype=bool) if logged_scene else None
     tip_log = np.empty((n_log, 3)) if tip_info else None
     # The deflection needs the hub's pose at each logged state; it is computed after the loop.
     hub_R_log = np.empty((n_log, 9)) if tip_info and tip_info[1] >= 0 else None
@@ -170,6 +188,8 @@ def simulate(
             t_log[j] = d.time
             qd_log[j] = qd_view if views else d.qvel[di]
             qpos_log[j] = qpos_view
+            if qvel_log is not None:
+                qvel_before = d.qvel.copy()
             if extra_log:
                 last = controller.last
                 for name, arr in extra_log.items():
@@ -179,6 +199,9 @@ def simulate(
             else:
                 forward(model, d)
             u_log[j] = force_view if force_view is not None else d.qfrc_actuator[di]
+            if qvel_log is not None:
+                qvel_log[j] = d.qvel if k == n_steps else qvel_before  # the state of row j
+                contact_forces(model, d, scene, contact_log[j], touch_log[j])  # type: ignore[arg-type,index]
             if tip_log is not None:
                 tip_log[j] = site_view
                 if hub_R_log is not None:
@@ -222,4 +245,8 @@ def simulate(
         qpos=qpos_log[:j],
         extra={k: v[:j] for k, v in extra_log.items()},
         timestep=h, sample_steps=sample_steps, steps=n_steps, loop=loop, integrator=stepped_with(model),
+        qvel=None if qvel_log is None else qvel_log[:j],
+        contact=None if contact_log is None else contact_log[:j],
+        touch=None if touch_log is None else touch_log[:j],
+        scene=scene if logged_scene else None,
     )  # fmt: skip

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from equiv_bench.experiment.compare import Comparison
+from equiv_bench.experiment.objects import channel_label, is_object_channel
+from equiv_bench.experiment.outcomes import FLOOR_MARGIN, Chaos
 from equiv_bench.experiment.setup import Prepared, make_controller, plant_model
 from equiv_bench.experiment.sources import mismatch_causes
 from equiv_bench.similitude.scaling import PiMismatch
@@ -30,14 +32,21 @@ from equiv_bench.similitude.scaling import PiMismatch
 VERDICT_CHANNELS: tuple[str, ...] = ("q", "qd", "torque", "deflection")
 #: The channels of the motion (what ``expect_equivalent: motion`` expects to agree).
 MOTION_CHANNELS: tuple[str, ...] = ("q", "qd", "deflection")
-CHANNEL_LABELS: dict[str, str] = {
+class _Labels(dict[str, str]):
+    """The channels' names in words; an uncontrolled joint's or a contact force's from its key (``box position``)."""
+
+    def __missing__(self, key: str) -> str:
+        return channel_label(key)
+
+
+CHANNEL_LABELS: dict[str, str] = _Labels({
     "q": "joint angles",
     "qd": "joint velocities",
     "torque": "actuator torques",
     "deflection": "tip deflection",
     "tip": "tip position",
     "command": "controller command",
-}
+})
 #: Relative difference of two nondimensional quantities (steps, controller outputs) counted as rounding.
 SAME_RTOL = 1e-9
 
@@ -83,6 +92,7 @@ class Verdict:
     channels: dict[str, ChannelVerdict]
     explanation: str  #: one sentence: what agrees and what does not, with the figures
     causes: tuple[str, ...] = ()  #: what differs between the systems (pi groups, fields, settings)
+    chaos: Chaos | None = None  #: a scene with objects: its rounding floor; when chaotic, the outcomes' test
 
     @property
     def failing(self) -> list[str]:
@@ -117,6 +127,7 @@ class Verdict:
             "failing": self.failing,
             "motion_equivalent": self.motion_equivalent,
             "channels": {c: v.to_dict() for c, v in self.channels.items()},
+            "chaos": self.chaos.to_dict() if self.chaos is not None else None,
         }
 
 
@@ -141,7 +152,7 @@ def _explain(channels: dict[str, ChannelVerdict], model_based: bool, compensated
     failing = [(CHANNEL_LABELS[c], f"{percent_or_e(v.relative)} (tolerance {v.tolerance:g})") for c, v in channels.items() if not v.passed]
     passing = [f"{CHANNEL_LABELS[c]} {percent_or_e(v.relative)}" for c, v in channels.items() if v.passed]
     (label, figure), rest = failing[0], failing[1:]
-    text = f"the {label} differ by {figure}" + "".join(f", the {lab} by {fig}" for lab, fig in rest)
+    text = f"the {label} {'differ' if label.endswith('s') else 'differs'} by {figure}" + "".join(f", the {lab} by {fig}" for lab, fig in rest)
     return text + (f"; within tolerance: {', '.join(passing)}" if passing else "")
 
 
@@ -157,8 +168,27 @@ def pi_difference(m: PiMismatch) -> str:
     return f"Pi_{m.name} {signed(m.relative)}"
 
 
-def decide(prepared: Prepared, comparison: Comparison, differing: list[PiMismatch]) -> Verdict:
-    """Every verdict channel against its tolerance; the causes when they do not all agree."""
+def _chaotic(chaos: Chaos, channels: dict[str, ChannelVerdict]) -> str:
+    """``chaotic after first contact at tau = 2.09 (...); before it ...; outcomes agree, p = 0.24 (...)``."""
+    floor = chaos.floor
+    name, spread = floor.largest
+    touch = f"after first contact at tau = {floor.first_contact:.3g}" if floor.first_contact is not None else f"from tau = {floor.onset:.3g}"
+    head = (
+        f"chaotic {touch}: {floor.directions} runs of system 1 alone, its start perturbed by {floor.size:g} in random directions, "
+        f"spread past the tolerance from tau = {floor.onset:.3g} (the {CHANNEL_LABELS[name]} by {percent_or_e(spread)})"
+    )
+    failing = [f"the {CHANNEL_LABELS[c]} by {percent_or_e(v.relative)} (tolerance {v.tolerance:g})" for c, v in channels.items() if not v.passed]
+    worst = max(channels.values(), key=lambda v: v.relative / v.tolerance)
+    before = (f"before tau = {floor.window_end:.3g}, where rounding is still {FLOOR_MARGIN:g} times below the tolerance, "
+              + (f"the channels differ: {', '.join(failing)}" if failing else f"every channel agrees (largest: {CHANNEL_LABELS[worst.channel]} {percent_or_e(worst.relative)})"))  # fmt: skip
+    test = chaos.test.summary() if chaos.test is not None else "no outcome ensemble"
+    return f"{head}; {before}; {test}"
+
+
+def decide(prepared: Prepared, comparison: Comparison, differing: list[PiMismatch], chaos: Chaos | None = None) -> Verdict:
+    """Every verdict channel against its tolerance; the causes when they do not all agree. With a chaotic
+    scene (``chaos``, :mod:`~equiv_bench.experiment.outcomes`): ``comparison`` is of the window before the
+    rounding floor nears the tolerance, and the outcomes must agree too."""
     exp = prepared.experiment
     tolerances = exp.channel_tolerances()
     channels = {
@@ -166,16 +196,20 @@ def decide(prepared: Prepared, comparison: Comparison, differing: list[PiMismatc
         for c in VERDICT_CHANNELS
         if (e := comparison.errors.get(c)) is not None
     }
+    channels |= {c: ChannelVerdict(c, e.max_abs, e.relative, e.scale, tolerances["objects"]) for c, e in comparison.errors.items() if is_object_channel(c)}
     equivalent = all(v.passed for v in channels.values())
+    chaotic = chaos is not None and chaos.floor.chaotic
+    if chaotic:
+        equivalent = equivalent and chaos.test is not None and chaos.test.agree  # type: ignore[union-attr]
     model_based = prepared.controller_cls.NEEDS_MODEL or exp.controller.compensation
     compensated = any(s.compensate for s in prepared.sides.values())
     command = comparison.errors["command"].relative if "command" in comparison.errors else None
-    explanation = _explain(channels, model_based, compensated, command)
+    explanation = _chaotic(chaos, channels) if chaotic else _explain(channels, model_based, compensated, command)  # type: ignore[arg-type]
     causes: list[str] = [pi_difference(m) for m in differing]
     causes += mismatch_causes(prepared.mismatches)
     if not equivalent and not causes:
         causes = diagnose(prepared)
-    return Verdict(equivalent, channels, explanation, tuple(causes))
+    return Verdict(equivalent, channels, explanation, tuple(causes), chaos)
 
 
 # ------------------------------------------------------------------ diagnosis
