@@ -40,7 +40,7 @@ from equiv_bench.experiment.objects import CONTACT, ORIENTATION, Scene, orientat
 FLOOR_MARGIN = 100.0
 
 
-def perturbation(model: mujoco.MjModel, scene: Scene | None, length: float, Omega: float, size: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+def perturbation(model: mujoco.MjModel, length: float, Omega: float, size: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """``(dqpos, dqvel)``: a random start perturbation of nondimensional size ``size`` (standard normal
     per entry): hinge angles by ``size`` rad, slide and free positions by ``size L``, angular rates
     by ``size Omega``, linear velocities by ``size L Omega`` (quaternions are left alone)."""
@@ -181,12 +181,36 @@ def outcomes(nd: dict[str, np.ndarray], scene: Scene) -> dict[str, float]:
     return out
 
 
-def _energy(x: np.ndarray, y: np.ndarray, axis: int = -1) -> float:
-    """Energy distance of two samples of vectors (rows): ``2 E|X-Y| - E|X-X'| - E|Y-Y'|``."""
-    def mean_dist(a: np.ndarray, b: np.ndarray) -> float:
-        return float(np.mean(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1)))
+def energy_test(x: np.ndarray, y: np.ndarray, resamples: int = 20000, seed: int = 0) -> float:
+    """p-value of the two-sample permutation test of the energy distance between the rows of ``x`` and ``y``
+    (Szekely and Rizzo 2004): ``E = 2 mean|X-Y| - mean|X-X'| - mean|Y-Y'|`` over the pooled distance matrix,
+    against every split of the pooled rows into groups of the two sizes when there are at most
+    ``resamples`` of them (exact: ``p = #(E_split >= E) / #splits``), else ``resamples`` random splits
+    (``p = (1 + #) / (1 + resamples)``)."""
+    from itertools import combinations
 
-    return 2 * mean_dist(x, y) - mean_dist(x, x) - mean_dist(y, y)
+    pooled = np.vstack([x, y])
+    n, m = len(pooled), len(x)
+    dist = np.linalg.norm(pooled[:, None, :] - pooled[None, :, :], axis=-1)
+    exact = math.comb(n, m) <= resamples
+    if exact:
+        groups = np.zeros((math.comb(n, m), n))
+        for k, idx in enumerate(combinations(range(n), m)):
+            groups[k, list(idx)] = 1.0
+    else:
+        rng = np.random.default_rng(seed)
+        groups = np.zeros((resamples + 1, n))
+        groups[0, :m] = 1.0
+        for k in range(1, resamples + 1):
+            groups[k, rng.permutation(n)[:m]] = 1.0
+    other = 1.0 - groups
+    sxx = np.einsum("ki,ij,kj->k", groups, dist, groups) / m**2
+    syy = np.einsum("ki,ij,kj->k", other, dist, other) / (n - m) ** 2
+    sxy = np.einsum("ki,ij,kj->k", groups, dist, other) / (m * (n - m))
+    stat = 2 * sxy - sxx - syy
+    observed = 2 * float(dist[:m, m:].mean()) - float(dist[:m, :m].mean()) - float(dist[m:, m:].mean())
+    hits = int(np.sum(stat >= observed * (1 - 1e-12)))
+    return hits / len(stat)  # the observed split is among them (exact), or the first of the random ones
 
 
 @dataclass(frozen=True)
@@ -245,17 +269,14 @@ class OutcomeTest:
 
 def compare_outcomes(first: list[dict[str, float]], second: list[dict[str, float]], tol: float, alpha: float,
                      scales: dict[str, float] | None = None, resamples: int = 20000, seed: int = 0) -> OutcomeTest:  # fmt: skip
-    """Both ensembles' outcomes: those within ``tol`` of their scale in every run of both (``scales``: per
-    outcome, default 1) must agree within it; the rest go to the energy permutation test (exact when the
+    """Both ensembles' outcomes: those that do not spread (every run of each ensemble within ``tol`` of the
+    outcome's scale, ``scales``: per outcome, default 1) must agree within it; the rest go to the energy permutation test (exact when the
     number of splits is at most ``resamples``) and get their Cohen's d."""
-    from scipy.stats import permutation_test
-
     names = tuple(first[0])
     x = np.array([[r[k] for k in names] for r in first])
     y = np.array([[r[k] for k in names] for r in second])
     scale = np.array([max((scales or {}).get(k, 1.0), 1e-300) for k in names])
-    both = np.vstack([x, y])
-    spread = (both.max(axis=0) - both.min(axis=0)) / scale
+    spread = np.maximum(x.max(axis=0) - x.min(axis=0), y.max(axis=0) - y.min(axis=0)) / scale  # within each ensemble
     random = spread > tol
     fixed_differing = {
         k: float(abs(y[:, i].mean() - x[:, i].mean()) / scale[i])
@@ -269,9 +290,8 @@ def compare_outcomes(first: list[dict[str, float]], second: list[dict[str, float
     pooled = np.sqrt(((len(xs) - 1) * xs.var(axis=0, ddof=1) + (len(ys) - 1) * ys.var(axis=0, ddof=1)) / (len(xs) + len(ys) - 2))
     pooled = np.where(pooled > 0, pooled, 1.0)
     effect = {k: float((ys[:, i].mean() - xs[:, i].mean()) / pooled[i]) for i, k in enumerate(np.array(names)[random])}
-    res = permutation_test((xs / pooled, ys / pooled), _energy, permutation_type="independent", vectorized=False,
-                           n_resamples=resamples, alternative="greater", random_state=seed)  # fmt: skip
-    return OutcomeTest((len(x), len(y)), names, tuple(np.array(names)[random]), float(res.pvalue), effect, fixed_differing, alpha, means)
+    p = energy_test(xs / pooled, ys / pooled, resamples, seed)
+    return OutcomeTest((len(x), len(y)), names, tuple(np.array(names)[random]), p, effect, fixed_differing, alpha, means)
 
 
 @dataclass(frozen=True)

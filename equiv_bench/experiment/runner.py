@@ -383,7 +383,7 @@ def measure_chaos(prepared: Prepared, trajectories: dict[str, Trajectory], progr
     def member(label: str, k: int) -> dict[str, np.ndarray]:
         side = prepared.sides[label]
         seed = cfg.seed + (1 if label == "system1" else 100_001) + k
-        delta = perturbation(models[label], None, side.refs.length, side.Omega, cfg.perturbation, seed)
+        delta = perturbation(models[label], side.refs.length, side.Omega, cfg.perturbation, seed)
         nd = nondimensionalize(simulate_side(prepared, side, perturbation=delta), side.refs)
         if progress is not None:
             progress(1)
@@ -436,7 +436,8 @@ def run(exp: Experiment, *, progress: bool = False, prepared: Prepared | None = 
     if wants_ensemble(prepared, trajectories):
         cfg = exp.ensemble
         start = time.perf_counter()
-        with progress_bar(cfg.directions + 2 * cfg.runs, f"{exp.name}: ensemble", progress, unit="run", mininterval=1.0) as bar:
+        shown = progress and (cfg.directions + 2 * cfg.runs) * sum(steps.values()) / 2 > PROGRESS_STEPS
+        with progress_bar(cfg.directions + 2 * cfg.runs, f"{exp.name}: ensemble", shown, unit="run", mininterval=1.0) as bar:
             chaos = measure_chaos(prepared, trajectories, progress=bar.update)
         wall["ensemble"] = time.perf_counter() - start
     return evaluate(prepared, trajectories, wall, chaos)

@@ -205,6 +205,10 @@ def decide(prepared: Prepared, comparison: Comparison, differing: list[PiMismatc
     compensated = any(s.compensate for s in prepared.sides.values())
     command = comparison.errors["command"].relative if "command" in comparison.errors else None
     explanation = _chaotic(chaos, channels) if chaotic else _explain(channels, model_based, compensated, command)  # type: ignore[arg-type]
+    if chaos is not None and not chaotic:
+        name, spread = chaos.floor.largest
+        explanation += (f"; not chaotic: {chaos.floor.directions} runs of system 1 alone, its start perturbed by {chaos.floor.size:g}, "
+                        f"stay within {percent_or_e(spread)} ({CHANNEL_LABELS[name]})")  # fmt: skip
     causes: list[str] = [pi_difference(m) for m in differing]
     causes += mismatch_causes(prepared.mismatches)
     if not equivalent and not causes:
