@@ -190,6 +190,9 @@ class MinJerk(_Strict):
     goal: list[str | float]
     duration: Duration
     """Duration of the move (a minimum-jerk profile), then it holds the goal."""
+    via: list[list[str | float]] = Field(default_factory=list)
+    """Joint angles the move stops at on its way, in order: the move is then a chain of minimum-jerk
+    segments of equal duration, rest to rest (a pick-and-place: approach, grasp, lift, carry, release)."""
 
 
 class Reference(_Strict):

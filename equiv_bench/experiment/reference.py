@@ -1,5 +1,9 @@
 """Joint references in nondimensional time: a set-point, or a minimum-jerk move then hold.
 
+A move may pass through via points (``min_jerk: {via: [...]}``, a pick-and-place's approach, grasp,
+lift, carry, release): it is then a chain of minimum-jerk segments of equal duration, each from
+rest to rest.
+
 A reference gives ``q_hat(tau)`` (angles are already dimensionless) and its tau-derivatives;
 :meth:`JointReference.target` turns them into one system's units with ``qd = Omega dq/dtau``
 and ``qdd = Omega^2 d2q/dtau2``, so both systems follow the same nondimensional reference.
@@ -21,18 +25,24 @@ class JointReference:
     start: np.ndarray
     goal: np.ndarray
     move_tau: float = 0.0  #: duration of the minimum-jerk move, nondimensional
+    via: tuple[np.ndarray, ...] = ()  #: points the move stops at on its way, in order (segments of equal duration)
 
     def nondimensional(self, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(q, dq/dtau, d2q/dtau2)`` at ``tau``."""
         if self.move_tau <= 0 or tau >= self.move_tau:
             z = np.zeros_like(self.goal)
             return self.goal.copy(), z, z.copy()
-        s = max(tau, 0.0) / self.move_tau
-        delta = self.goal - self.start
+        points = (self.start, *self.via, self.goal)
+        segments = len(points) - 1
+        span = self.move_tau / segments
+        k = min(int(max(tau, 0.0) / span), segments - 1)
+        s = (max(tau, 0.0) - k * span) / span
+        start = points[k]
+        delta = points[k + 1] - start
         pos = 10 * s**3 - 15 * s**4 + 6 * s**5
-        vel = (30 * s**2 - 60 * s**3 + 30 * s**4) / self.move_tau
-        acc = (60 * s - 180 * s**2 + 120 * s**3) / self.move_tau**2
-        return self.start + delta * pos, delta * vel, delta * acc
+        vel = (30 * s**2 - 60 * s**3 + 30 * s**4) / span
+        acc = (60 * s - 180 * s**2 + 120 * s**3) / span**2
+        return start + delta * pos, delta * vel, delta * acc
 
     def __post_init__(self) -> None:
         zero = np.zeros_like(self.goal, dtype=float)

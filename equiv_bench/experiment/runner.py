@@ -211,7 +211,8 @@ def prepare(exp: Experiment) -> Prepared:
     start = _angles(ref_cfg.start, n, exp, "reference.start")  # type: ignore[union-attr]
     goal = _angles(ref_cfg.goal, n, exp, "reference.goal")  # type: ignore[union-attr]
     move_tau = to_tau(exp.reference.min_jerk.duration, exp, Omegas, "reference.min_jerk.duration") if exp.reference.min_jerk else 0.0
-    reference = JointReference(start, goal, move_tau)
+    via = tuple(_angles(v, n, exp, f"reference.min_jerk.via[{i}]") for i, v in enumerate(exp.reference.min_jerk.via)) if exp.reference.min_jerk else ()
+    reference = JointReference(start, goal, move_tau, via)
     tau_end = to_tau(exp.duration, exp, Omegas, "duration")
     period_tau = to_tau(exp.controller.period, exp, Omegas, "controller.period") if exp.controller.period else None
 
