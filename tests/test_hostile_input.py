@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 from equiv_bench.cli import main
 
 SYSTEM_FILES = sorted((EXPERIMENTS / "systems").glob("*.yaml"))
-EXPERIMENT_FILES = sorted(p for p in EXPERIMENTS.glob("*.yaml") if not p.name.startswith("arm"))  # the MJCF arms: tests/test_arm_mjcf.py, test_arm7.py
+EXPERIMENT_FILES = sorted(p for p in EXPERIMENTS.glob("*.yaml") if "model:" not in p.read_text())  # the MJCF systems: tests/test_arm_mjcf.py, test_arm7.py, test_contact.py
 
 VALUES = st.one_of(
     st.none(),
