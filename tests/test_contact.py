@@ -130,10 +130,10 @@ def test_the_energy_test_tells_shifted_samples_from_equal_ones() -> None:
 def test_outcomes_that_do_not_spread_are_judged_by_the_tolerance() -> None:
     """An outcome the same in every run of each ensemble is not handed to the test (whose p would be minimal for any
     offset): within the tolerance it agrees, beyond it it differs, named."""
-    rng = np.random.default_rng(0)
-    first = [{"x": 1.0, "y": float(v)} for v in rng.normal(size=8)]
-    same = [{"x": 1.0 + 1e-13, "y": float(v)} for v in rng.normal(size=8)]
-    off = [{"x": 1.0 + 1e-6, "y": float(v)} for v in rng.normal(size=8)]
+    ys = np.random.default_rng(0).normal(size=8)
+    first = [{"x": 1.0, "y": float(v)} for v in ys]
+    same = [{"x": 1.0 + 1e-13, "y": float(v)} for v in ys[::-1]]
+    off = [{"x": 1.0 + 1e-6, "y": float(v)} for v in ys[::-1]]
     ok = compare_outcomes(first, same, 1e-9, 0.01)
     assert ok.random == ("y",) and ok.agree
     bad = compare_outcomes(first, off, 1e-9, 0.01)

@@ -289,9 +289,10 @@ def compare_outcomes(first: list[dict[str, float]], second: list[dict[str, float
     xs, ys = x[:, random], y[:, random]
     pooled = np.sqrt(((len(xs) - 1) * xs.var(axis=0, ddof=1) + (len(ys) - 1) * ys.var(axis=0, ddof=1)) / (len(xs) + len(ys) - 2))
     pooled = np.where(pooled > 0, pooled, 1.0)
-    effect = {k: float((ys[:, i].mean() - xs[:, i].mean()) / pooled[i]) for i, k in enumerate(np.array(names)[random])}
+    spreading = tuple(k for k, r in zip(names, random, strict=True) if r)
+    effect = {k: float((ys[:, i].mean() - xs[:, i].mean()) / pooled[i]) for i, k in enumerate(spreading)}
     p = energy_test(xs / pooled, ys / pooled, resamples, seed)
-    return OutcomeTest((len(x), len(y)), names, tuple(np.array(names)[random]), p, effect, fixed_differing, alpha, means)
+    return OutcomeTest((len(x), len(y)), names, spreading, p, effect, fixed_differing, alpha, means)
 
 
 @dataclass(frozen=True)
