@@ -109,6 +109,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--hold", metavar="STEPS", help="steps each random control is held (default steps/20: equal nondimensional time on both)")
     p.add_argument("--tol", default="1e-8", help="largest nondimensional deviation counted as equivalent (default 1e-8)")
     p.add_argument(
+        "--ensemble",
+        default="6",
+        metavar="N",
+        help="copies of model 1 started 1e-14 of the state away in random directions: their spread is the rounding floor where "
+        "contact makes one direction's growth an underestimate (default 6; 0: none)",
+    )
+    p.add_argument(
         "--solver-tol",
         metavar="TOL",
         help="override both models' constraint-solver tolerance for the check (0 disables early termination; see docs/scaling_models.md)",
@@ -290,6 +297,7 @@ def cmd_check_scaled(args: argparse.Namespace) -> int:
     seed = int(_number(args.seed, "--seed", positive=False, integer=True))  # type: ignore[arg-type]
     tol = float(_number(args.tol, "--tol", positive=False))  # type: ignore[arg-type]
     solver_tol = _number(args.solver_tol, "--solver-tol", positive=False)
+    ensemble = int(_number(args.ensemble, "--ensemble", positive=False, integer=True))  # type: ignore[arg-type]
     if args.plot is not None:  # before the simulation: a plot that cannot be written fails now, not after it
         check_distinct_outputs({"--plot": args.plot}, {"model1": args.model1, "model2": args.model2})
         check_plot_path(args.plot, force=args.force)
@@ -310,7 +318,7 @@ def cmd_check_scaled(args: argparse.Namespace) -> int:
         m1.opt.tolerance = m2.opt.tolerance = solver_tol
     result = check_scaled(
         m1, m2, units, factors, steps=steps, key=_key_index(m1, args.key), perturb=perturb, seed=seed, controls=controls, tol=tol,
-        names=(f"model 1 ({args.model1})", f"model 2 ({args.model2})"),
+        names=(f"model 1 ({args.model1})", f"model 2 ({args.model2})"), ensemble=ensemble,
     )  # fmt: skip
     if args.plot is not None:
         plot_check(result, args.plot, f"{args.model1.name} vs {args.model2.name}")

@@ -103,6 +103,10 @@ EPS = float(np.finfo(float).eps)
 #: perturbation) a deviation may be and still be called "sensitive dynamics": a step rounds many
 #: operations, not one, in every entry.
 ROUNDING_MARGIN = 100.0
+#: Relative size of the start perturbations of model 1's ensemble (a few dozen roundings of the state).
+FLOOR_PROBE = 1e-14
+#: Members of that ensemble by default (random directions).
+ENSEMBLE = 6
 
 
 @dataclass(frozen=True, repr=False)
@@ -126,6 +130,8 @@ class CheckResult:
     probe: float = PROBE  #: size of the perturbation of model 1's twin: PROBE times its starting state's size
     min_excursion: float = MIN_EXCURSION
     exact_solver_deviation: float | None = None  #: the same check with the constraint solver run to convergence
+    floor: np.ndarray | None = None  #: (steps,) largest spread of model 1's ensemble (``FLOOR_PROBE`` perturbations) from model 1
+    ensemble: int = 0  #: members of that ensemble
 
     @property
     def exercised(self) -> bool:
@@ -139,7 +145,8 @@ class CheckResult:
 
     @property
     def rounding(self) -> np.ndarray | None:
-        """``(steps,)`` what rounding alone can grow to by each step ``k``: ``eps |x|_k A_k sum_{j<=k} 1/A_j``.
+        """``(steps,)`` what rounding alone can grow to by each step ``k``: the larger of
+        ``eps |x|_k A_k sum_{j<=k} 1/A_j`` and the spread of model 1's ensemble so far (:attr:`floor`).
 
         Every step rounds the nondimensional state to ``eps`` of its size, and what step ``j``
         rounds is amplified by ``A_k / A_j`` until step ``k``. ``|x|_k`` is the largest size
@@ -151,7 +158,12 @@ class CheckResult:
             return None
         amp = np.maximum(np.maximum.accumulate(np.nan_to_num(self.growth, nan=np.inf)) / self.probe, 1.0)
         with np.errstate(invalid="ignore"):
-            return EPS * np.maximum.accumulate(self.size) * amp * np.cumsum(1.0 / amp)
+            linear = EPS * np.maximum.accumulate(self.size) * amp * np.cumsum(1.0 / amp)
+        if self.floor is None:
+            return linear
+        # Where contact makes the dynamics nonlinear, one direction's linear growth underestimates what
+        # rounding can do; the ensemble's spread (perturbations of a few dozen roundings) measures it.
+        return np.maximum(linear, np.maximum.accumulate(np.nan_to_num(self.floor, nan=np.inf)))
 
     @property
     def rounding_ratio(self) -> float:
@@ -192,6 +204,8 @@ class CheckResult:
                 "excite them (--perturb, random controls) before calling them equivalent"
             )
         amp = f"model 1 alone amplifies a {PROBE:g} relative perturbation {self.amplification:.3g}-fold"
+        if self.floor is not None and len(self.floor):
+            amp += f", and {self.ensemble} perturbations of it by {FLOOR_PROBE:g} spread by up to {float(np.max(self.floor)):.2g}"
         if self.equivalent:
             return f"the deviation stays at rounding level ({amp})"
         if self.exact_solver_deviation is not None and self.exact_solver_deviation <= self.tol:
@@ -232,6 +246,8 @@ class CheckResult:
             "rounding_ratio": self.rounding_ratio,
             "sensitive_dynamics": self.sensitive,
             "exact_solver_deviation": self.exact_solver_deviation,
+            "ensemble": self.ensemble,
+            "ensemble_spread": float(np.max(self.floor)) if self.floor is not None and len(self.floor) else None,
             "max_contacts": self.max_contacts,
             "max_constraint_rows": self.max_constraints,
             "reference": {"mass": self.reference.mass, "length": self.reference.length, "time": self.reference.time},
@@ -278,6 +294,7 @@ def check_scaled(
     min_excursion: float = MIN_EXCURSION,
     exact_solver: bool = True,
     names: tuple[str, str] = ("system 1", "system 2"),
+    ensemble: int = ENSEMBLE,
 ) -> CheckResult:
     """Simulate both models from the same nondimensional state with scaled controls.
 
@@ -289,8 +306,10 @@ def check_scaled(
     nondimensional with :func:`reference_base` (model 2's reference is model 1's times the
     factors) and the largest absolute difference of any entry is recorded. A third run, model 1
     again from a state ``PROBE`` times its size away, measures how much the dynamics alone amplify
-    a small difference; a deviation within ``ROUNDING_MARGIN`` times the rounding of the state so
-    amplified, at every step, is sensitive dynamics (:attr:`CheckResult.rounding`,
+    a small difference, and ``ensemble`` more copies of model 1, each ``FLOOR_PROBE`` times its size
+    away in a random direction, how far rounding can spread where one direction's linear growth
+    underestimates it (contact); a deviation within ``ROUNDING_MARGIN`` times the larger of the two, at
+    every step, is sensitive dynamics (:attr:`CheckResult.rounding`,
     :attr:`CheckResult.sensitive`), one above it a bad scale. A run whose state changes by less than
     ``min_excursion`` is "not exercised". When the pair fails with constraints active and
     ``exact_solver``, the check is repeated with the constraint solver run to convergence
@@ -308,7 +327,9 @@ def check_scaled(
         )
     if key is not None and not 0 <= key < model1.nkey:
         raise InputError("<argument>", "--key", key, f"a keyframe index below {model1.nkey}")
-    run = _Pair(model1, model2, units, factors, steps, key, perturb, seed, controls, names=names)
+    if isinstance(ensemble, bool) or not isinstance(ensemble, int) or ensemble < 0:
+        raise InputError("<argument>", "ensemble", ensemble, "a whole number of perturbed copies >= 0")
+    run = _Pair(model1, model2, units, factors, steps, key, perturb, seed, controls, names=names, ensemble=ensemble)
     result = run.simulate()
     result = replace(result, tol=tol, min_excursion=min_excursion)
     if exact_solver and not result.equivalent and result.exercised and result.max_constraints > 0 and model1.opt.tolerance > 0:
@@ -332,6 +353,7 @@ class _Pair:
     controls: np.ndarray | Callable[[int], np.ndarray] | None
     solver_tol: float | None = None
     names: tuple[str, str] = ("system 1", "system 2")
+    ensemble: int = 0
 
     def simulate(self) -> CheckResult:
         from equiv_bench.models.timestep import check_healthy, disable_autoreset
@@ -376,14 +398,28 @@ class _Pair:
         dp.qpos[scalar] += direction[: int(scalar.sum())] * n1[0][scalar]
         dp.qvel[:] += direction[int(scalar.sum()) :] * n1[1]
 
+        twins = []
+        for _ in range(self.ensemble):  # model 1's ensemble: FLOOR_PROBE times the state's size away, random directions
+            mt = _copy_model(m1)
+            dt = mujoco.MjData(mt)
+            dt.time, dt.act[:], dt.qpos[:], dt.qvel[:] = d1.time, d1.act, d1.qpos, d1.qvel
+            dt.mocap_pos[:], dt.mocap_quat[:] = d1.mocap_pos, d1.mocap_quat
+            step = np.concatenate([rng.standard_normal(int(scalar.sum())), rng.standard_normal(m1.nv)])
+            step *= FLOOR_PROBE * _size(start) / max(float(np.max(np.abs(step))), 1e-300)
+            dt.qpos[scalar] += step[: int(scalar.sum())] * n1[0][scalar]
+            dt.qvel[:] += step[int(scalar.sum()) :] * n1[1]
+            twins.append((mt, dt))
         names = _entry_names(m1)
         deviation, growth, size = np.empty(steps), np.empty(steps), np.empty(steps)
+        floor = np.zeros(steps)
         worst, worst_step, max_dev, max_con, max_efc, excursion = "", 0, 0.0, 0, 0, 0.0
         for k in range(steps):
             if controls is not None:
                 u = controls(k) if callable(controls) else controls[k]
                 d1.ctrl[:] = dp.ctrl[:] = u
                 d2.ctrl[:] = np.asarray(u, dtype=float) * fc
+                for _, dt in twins:
+                    dt.ctrl[:] = u
             mujoco.mj_step(m1, d1)
             mujoco.mj_step(m2, d2)
             mujoco.mj_step(mp, dp)
@@ -396,6 +432,10 @@ class _Pair:
             i = int(np.argmax(diff))
             deviation[k] = diff[i]
             growth[k] = float(np.max(np.abs(x1[1:] - _nondim(dp, n1, ref1)[1:]))) if np.isfinite(dp.qpos).all() else np.inf
+            for mt, dt in twins:
+                mujoco.mj_step(mt, dt)
+                spread = float(np.max(np.abs(x1[1:] - _nondim(dt, n1, ref1)[1:]))) if np.isfinite(dt.qpos).all() else np.inf
+                floor[k] = max(floor[k], spread)
             size[k] = _size(x1)
             excursion = max(excursion, float(np.max(np.abs(x1[1:] - start[1:]), initial=0.0)))
             if diff[i] > max_dev:
@@ -403,6 +443,7 @@ class _Pair:
         return CheckResult(
             steps, max_dev, initial, worst, worst_step, 0.0, ref1, factors, max_con, max_efc,
             excursion=excursion, deviation=deviation, growth=growth, size=size, probe=probe,
+            floor=floor if twins else None, ensemble=len(twins),
         )  # fmt: skip
 
 
