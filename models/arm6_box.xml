@@ -29,7 +29,7 @@
 
   <worldbody>
     <light name="top" pos="0 -1 3" dir="0 0.3 -1" directional="true"/>
-    <camera name="side" pos="0.3 -2.6 0.6" xyaxes="1 0 0 0 0 1"/>
+    <camera name="side" pos="0.4 -2.2 1.5" xyaxes="1 0 0 0 0.56 0.83"/>
     <geom name="floor" type="plane" size="3 3 0.1" contype="1" conaffinity="1" rgba="0.6 0.65 0.7 1"/>
     <geom name="base" type="cylinder" size="0.09 0.05" pos="0 0 0.05" rgba="0.3 0.3 0.3 1"/>
     <body name="shoulder" pos="0 0 0.12">

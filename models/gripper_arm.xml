@@ -24,6 +24,7 @@
 
   <worldbody>
     <light name="top" pos="0 -1 3" dir="0 0.3 -1" directional="true"/>
+    <camera name="side" pos="0.2 -1.3 0.9" xyaxes="1 0 0 0 0.56 0.83"/>
     <geom name="floor" type="plane" size="2 2 0.1" contype="1" conaffinity="1" rgba="0.6 0.65 0.7 1"/>
     <geom name="pedestal" type="cylinder" size="0.05 0.14" pos="0 0 0.14" rgba="0.3 0.3 0.3 1"/>
     <body name="turret" pos="0 0 0.3">

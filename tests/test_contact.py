@@ -145,3 +145,70 @@ def test_a_scene_without_objects_measures_no_floor() -> None:
     r = run(load_experiment(EXPERIMENTS / "arm6_servo.yaml"))
     assert r.chaos is None and set(r.verdict.channels) == {"q", "qd", "torque"}
     assert mujoco.MjModel.from_xml_path(str(MODELS / "arm6_box.xml")).njnt == 7
+
+
+def test_a_model_whose_geoms_are_all_hidden_is_filmed(tmp_path) -> None:
+    """Every geom of models/arm6_box.xml moved to group 3 (MuJoCo's convention for collision geometry, hidden by
+    default): the video shows the arm and the box anyway (their geoms brought to group 0 on film), not "nothing to film"."""
+    from equiv_bench.output import framing, video
+
+    try:
+        video.select_backend()
+    except video.RenderUnavailableError as exc:
+        pytest.skip(f"render tests need an OpenGL context: {exc}")
+    text = (MODELS / "arm6_box.xml").read_text().replace("<geom ", '<geom group="3" ')
+    (tmp_path / "hidden.xml").write_text(text)
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "hidden.xml"))
+    assert np.all(model.geom_group == 3)
+    moving = model.geom_bodyid > 0
+    assert framing.film_every_body(model) == int(moving.sum())
+    assert np.all(model.geom_group[moving] == 0) and np.all(model.geom_group[~moving] == 3)
+    exp = (EXPERIMENTS / "arm6_box_settle.yaml").read_text().replace("../models/arm6_box.xml", "hidden.xml").replace("{system1: 2 s}", "{system1: 0.3 s}")
+    (tmp_path / "hidden.yaml").write_text(exp.replace("duration: {system1: 1 s}", "duration: {system1: 0.2 s}"))
+    result = run(load_experiment(tmp_path / "hidden.yaml"))
+    options = video.VideoOptions(fps=10, seconds=0.5, width=320, height=180, keyframes=2, progress=False)
+    (tmp_path / "out").mkdir()
+    res = video.render_result(result, tmp_path / "out", options)
+    frame = np.asarray(__import__("imageio").v2.imread(res.keyframes[0]))
+    assert frame.std() > 5, "the key frame must show something"
+
+
+def test_scale_warns_where_the_model_sets_what_cannot_scale_exactly(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`equiv-bench scale` of the contact scene: its solver tolerance (1e-8, a stopping test in its own units) is
+    warned, and a torsional friction that the length scale takes below MuJoCo's floor 1e-5; the file is still written.
+    With tolerance 0 and friction at 0 or well above the floor, nothing is warned."""
+    from equiv_bench.cli import main
+
+    text = (MODELS / "arm6_box.xml").read_text()
+    (tmp_path / "box.xml").write_text(text.replace('friction="0.6 0.005 0.0001" rgba="0.2 0.5', 'friction="0.6 0.005 0.00001" rgba="0.2 0.5'))
+    assert main(["scale", str(tmp_path / "box.xml"), "-o", str(tmp_path / "small.xml"), "--gravity", "1.62 m/s^2", "--length", "0.5", "--mass", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "option tolerance 1e-08" in err and "geom 'box_geom' friction 1e-05" in err and (tmp_path / "small.xml").is_file()
+    clean = text.replace('<option timestep="0.001"', '<option tolerance="0" timestep="0.001"')
+    (tmp_path / "clean.xml").write_text(clean)
+    assert main(["scale", str(tmp_path / "clean.xml"), "-o", str(tmp_path / "moon.xml"), "--gravity", "1.62 m/s^2", "--length", "2", "--mass", "8"]) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
+def test_check_scaled_takes_its_rounding_floor_from_an_ensemble() -> None:
+    """check-scaled on the push (keyframe 'push', the sweep as servo controls): six copies of the Earth scene started
+    1e-14 away spread far past the tolerance after contact; the correct Moon copy stays within that floor (sensitive
+    dynamics, not a bad scale), and the floor enters the rounding estimate."""
+    from equiv_bench.experiment.reference import JointReference
+    from equiv_bench.mjcf import check_scaled, load_spec, model_gravity, resolve_factors, scale_spec, spec_actuator_units
+
+    spec = load_spec(MODELS / "arm6_box.xml")
+    m1 = spec.copy().compile()
+    f = resolve_factors(length=2, mass=8, time=None, gravity=1.62, model_gravity=model_gravity(spec), source="test", key="scale")
+    s2 = spec.copy()
+    scale_spec(s2, f, source="test", compiled=m1)
+    m2 = s2.compile()
+    m1.opt.tolerance = m2.opt.tolerance = 0.0
+    start = np.array([-1.1, -0.259, 1.174, -0.915, 0, np.pi / 2])
+    ref = JointReference(start, start + np.array([2.3, 0, 0, 0, 0, 0]), 0.3)
+    u = np.array([ref.target(k * m1.opt.timestep, 1.0).q for k in range(2000)])
+    r = check_scaled(m1, m2, spec_actuator_units(spec), f, steps=2000, key=1, controls=u)
+    assert r.ensemble == 6 and r.floor is not None and float(np.max(r.floor)) > 1e-6 > r.tol
+    assert r.max_contacts > 0 and not r.equivalent and r.sensitive, r.explanation()
+    assert np.all(r.rounding >= np.maximum.accumulate(r.floor))  # type: ignore[operator]
+    assert "6 perturbations of it by 1e-14 spread by up to" in r.explanation()

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import warnings
 from pathlib import Path
 
@@ -36,6 +37,7 @@ from equiv_bench.mjcf import (
     spec_actuator_units,
 )
 from equiv_bench.mjcf.check import ROUNDING_MARGIN
+from equiv_bench.mjcf.contact import inexact_settings
 from equiv_bench.mjcf.transform import scaled_text
 from equiv_bench.output.tables import format_table, print_json
 from equiv_bench.similitude.scaling import NAMED_DIMENSIONS
@@ -172,12 +174,16 @@ def cmd_scale(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         xml, report = scaled_text(args.model, args.output, name=args.name, numeric_dimensions=numeric, **choices)  # type: ignore[arg-type]
-    data = factor_table(report) | {"input": str(args.model), "output": str(args.output)}
+    # What MuJoCo does not scale exactly (docs/scaling_models.md, "Contact"): warned, not refused.
+    inexact = inexact_settings(_load_model(args.model)[1], report.factors.length, str(args.model))
+    data = factor_table(report) | {"input": str(args.model), "output": str(args.output), "warnings": inexact}
     outputs = [args.output] + ([json_path] if json_path is not None else [])
     with staged_files(*outputs) as temps:  # the model and its JSON appear together, or neither
         temps[0].write_text(xml)
         if json_path is not None:
             temps[1].write_text(json_text(data))
+    for line in inexact:
+        print(f"equiv-bench: warning: {line}", file=sys.stderr)
     if args.json == "-":
         print_json(data)
         return 0

@@ -70,6 +70,29 @@ def nice_magnification(raw: float) -> float:
     return min(MAX_MAGNIFICATION, best)
 
 
+# ------------------------------------------------------------------ what is filmed
+#: Geom groups MuJoCo's viewer shows by default (0, 1, 2); 3-5 usually hold collision geometry.
+SHOWN_GROUPS = 3
+
+
+def film_every_body(model: mujoco.MjModel) -> int:
+    """Make every body that has geoms visible on film, in place (a copy made for rendering): a body whose
+    geoms are all hidden (groups 3-5, MuJoCo's convention for collision geometry, or fully transparent)
+    gets them moved to group 0 and made opaque, so an object with collision geoms only (or a model whose
+    geoms are all hidden) is filmed, not left out or refused. Returns the number of geoms changed."""
+    shown = (model.geom_group < SHOWN_GROUPS) & (model.geom_rgba[:, 3] > 0)
+    changed = 0
+    for b in range(1, model.nbody):  # the world's own geoms are scenery: left as the model has them
+        geoms = np.flatnonzero(model.geom_bodyid == b)
+        if len(geoms) and not shown[geoms].any():
+            for g in geoms:
+                model.geom_group[g] = 0
+                if model.geom_rgba[g, 3] <= 0:
+                    model.geom_rgba[g, 3] = 1.0
+                changed += 1
+    return changed
+
+
 # ------------------------------------------------------------------ the motion's extent
 def geometry_points(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """(8 G, 3) corners of the bounding boxes of the G moving, visible, non-plane geoms, world frame

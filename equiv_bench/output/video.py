@@ -113,6 +113,7 @@ def load_tracks(folder: Path) -> list[Track]:
             if any(k not in npz.files for k in keys):
                 raise _not_a_run(folder, f"trajectories.npz lacks {', '.join(k for k in keys if k not in npz.files)}")
             model = mujoco.MjModel.from_xml_path(str(folder / f"{label}.xml"))
+            fr.film_every_body(model)
             t, tau, qpos = (np.asarray(npz[k], dtype=float) for k in keys)
             if qpos.ndim != 2 or qpos.shape[1] != model.nq or len(qpos) != len(tau):
                 raise _not_a_run(folder, f"{label}/qpos has shape {qpos.shape}, the model has nq = {model.nq}")
@@ -141,6 +142,7 @@ def tracks_from_result(result: Any) -> list[Track]:
         if traj.qpos is None:
             raise InputError(result.prepared.experiment.source, label, None, "a run that logged qpos")
         model = mujoco.MjModel.from_xml_string(result.prepared.sides[label].xml)
+        fr.film_every_body(model)
         side = result.prepared.sides[label]
         tracks.append(Track(label, model, traj.t, result.nondimensional[label]["tau"], traj.qpos, side.refs.length, side.name))
     return tracks
