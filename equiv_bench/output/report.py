@@ -85,8 +85,10 @@ def report_dict(result: RunResult) -> dict[str, Any]:
         "expectation_met": result.verdict.meets(exp.expect_equivalent),
         "verdict": result.verdict.to_dict(),
         "tolerance": exp.channel_tolerances(),
-        "decided_on": "every channel (q, qd, torque; deflection for the flexible link): max |x_hat_2 - x_hat_1| over the common "
-        "tau grid, relative to the channel's scale on system 1 (the larger of its range and its peak magnitude), at most its tolerance",
+        "decided_on": "every channel (q, qd, torque; deflection for the flexible link; every uncontrolled joint of an MJCF scene): "
+        "max |x_hat_2 - x_hat_1| over the common tau grid, relative to the channel's scale on system 1 (the larger of its range and "
+        "its peak magnitude), at most its tolerance; a chaotic scene: the channels before the rounding floor nears the tolerance, "
+        "and the outcomes of perturbed ensembles by a two-sample test (verdict.chaos)",
         "errors": {name: err.to_dict() for name, err in result.comparison.errors.items()},
         "tau_grid": {
             "start": float(result.comparison.tau[0]),
@@ -201,6 +203,10 @@ def write_csv(result: RunResult, folder: Path) -> list[Path]:
             if name in nd:
                 for c in range(nd[name].shape[1]):
                     cols.append((f"{name}_hat_{c + 1}", nd[name][:, c]))
+        for name in (k for k in nd if ":" in k):  # uncontrolled joints and contact forces (equiv_bench.experiment.objects)
+            key = name.replace(":", "_").replace(" ", "_")
+            for c in range(nd[name].shape[1]):
+                cols.append((f"{key}_hat_{c + 1}", nd[name][:, c]))
         for c in range(traj.u.shape[1]):
             cols.append((f"torque_Nm_{c + 1}", traj.u[:, c]))
         with path.open("w", newline="") as f:
