@@ -24,6 +24,7 @@ import numpy as np
 
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.files import Experiment, experiment_from_dict, load_experiment
+from equiv_bench.experiment.outcomes import Chaos
 from equiv_bench.experiment.runner import LABELS, RunResult
 from equiv_bench.experiment.runner import run as run_experiment
 from equiv_bench.experiment.simulate import Trajectory
@@ -206,6 +207,12 @@ class Result:
     def verdict(self) -> Verdict:
         """The verdict: ``.equivalent``, ``.text`` (one sentence with the figures and what differs), ``.channels``."""
         return self.raw.verdict
+
+    @property
+    def chaos(self) -> Chaos | None:
+        """A scene with objects: its rounding floor (``.floor.chaotic``, ``.floor.onset``) and, when chaotic, the
+        outcomes' two-sample test (``.test.p_value``, ``.test.effect``); ``None`` otherwise (docs/equivalence.md, "Contact")."""
+        return self.raw.chaos
 
     @property
     def tolerance(self) -> dict[str, float]:
