@@ -125,14 +125,13 @@ class Floor:
 
 
 def first_touch(tau: np.ndarray, touch: np.ndarray | None, before: float | None = None) -> float | None:
-    """The ``tau`` of the arm's first touch of any object (the last one to begin at or before ``before``, if given)."""
+    """The ``tau`` at which the arm first touches any object (with ``before``: ``None`` unless that is at or before it)."""
     if touch is None or not touch.size:
         return None
     any_touch = touch.any(axis=1)
     starts = np.nonzero(any_touch & ~np.concatenate(([False], any_touch[:-1])))[0]
     if before is not None:
-        starts = starts[tau[starts] <= before] if np.any(tau[starts] <= before) else starts[:1]
-        return float(tau[starts[-1]]) if len(starts) else None
+        starts = starts[tau[starts] <= before]  # none before it: the chaos is not the arm's touch
     return float(tau[starts[0]]) if len(starts) else None
 
 

@@ -42,13 +42,14 @@ def can_collide(model: mujoco.MjModel) -> bool:
 
 
 def has_constraints(model: mujoco.MjModel) -> bool:
-    """Whether the constraint solver can act: contacts, joint or tendon limits, equalities, friction loss."""
+    """Whether the constraint solver acts whenever the model moves: contacts, equalities, friction loss (in
+    joints or tendons). Joint and tendon limits are constraints too, but only once reached, and most arms set
+    ranges they never reach: they are not counted here (docs/scaling_models.md, "Contact")."""
     return (
         can_collide(model)
-        or bool(np.any(model.jnt_limited))
-        or (model.ntendon > 0 and bool(np.any(model.tendon_limited)))
         or model.neq > 0
         or bool(np.any(model.dof_frictionloss > 0))
+        or (model.ntendon > 0 and bool(np.any(model.tendon_frictionloss > 0)))
     )
 
 
@@ -59,8 +60,8 @@ def inexact_settings(model: mujoco.MjModel, length: float, label: str = "the mod
     if has_constraints(model) and not disabled & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT:
         if model.opt.tolerance > 0:
             out.append(
-                f"{label}: option tolerance {model.opt.tolerance:g} is a stopping test in the model's own units, not scaled: with contacts "
-                "or limits acting the two models may stop at different iterates (agreement to about the tolerance, not to rounding); "
+                f"{label}: option tolerance {model.opt.tolerance:g} is a stopping test in the model's own units, not scaled: with contacts, "
+                "equalities or friction loss acting the two models may stop at different iterates (agreement to about the tolerance, not to rounding); "
                 "tolerance=\"0\" (an experiment's simulation.solver_tolerance: 0) runs every iteration on both"
             )
         if model.opt.noslip_iterations > 0 and model.opt.noslip_tolerance > 0:
