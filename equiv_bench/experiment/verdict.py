@@ -75,7 +75,7 @@ class ChannelVerdict:
     def to_dict(self) -> dict[str, object]:
         return {
             "channel": self.channel,
-            "quantity": CHANNEL_LABELS.get(self.channel, self.channel),
+            "quantity": CHANNEL_LABELS[self.channel],
             "max_abs": self.absolute,
             "relative": self.relative,
             "scale": self.scale,
