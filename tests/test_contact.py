@@ -120,11 +120,32 @@ def test_orientation_error_is_the_angle_between_the_rotations() -> None:
 def test_the_energy_test_tells_shifted_samples_from_equal_ones() -> None:
     """Exact over every split for 8 + 8: a shift of 3 sigma gets the smallest p, 2 / C(16, 8) (a split and its swap
     have one energy distance); equal distributions a
-    p-value near uniform (rejected at 0.05 in about 5% of 200 pairs)."""
+    p-value near uniform (6 + 6 runs: rejected at 0.05 in about 5% of 200 pairs)."""
     rng = np.random.default_rng(3)
     assert energy_test(rng.normal(size=(8, 2)), 3 + rng.normal(size=(8, 2))) == pytest.approx(2 / math.comb(16, 8))
-    ps = np.array([energy_test(rng.normal(size=(8, 2)), rng.normal(size=(8, 2)), resamples=500) for _ in range(200)])
+    ps = np.array([energy_test(rng.normal(size=(6, 2)), rng.normal(size=(6, 2))) for _ in range(200)])  # exact, 924 splits
     assert 0.01 < np.mean(ps < 0.05) < 0.11
+
+
+def test_the_energy_test_is_scipys_permutation_test() -> None:
+    """The exact p-value equals scipy.stats.permutation_test's over the rows' indices (6 + 5 runs, 462 splits)."""
+    from scipy.stats import permutation_test
+
+    rng = np.random.default_rng(7)
+    x, y = rng.normal(size=(6, 3)), 0.7 + rng.normal(size=(5, 3))
+    pooled = np.vstack([x, y])
+    dist = np.linalg.norm(pooled[:, None] - pooled[None], axis=-1)
+
+    def mean(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        return dist[p[..., :, None], q[..., None, :]].mean(axis=(-1, -2))
+
+    def energy(ix: np.ndarray, iy: np.ndarray, axis: int = -1) -> np.ndarray:
+        a, b = ix.astype(int), iy.astype(int)
+        return 2 * mean(a, b) - mean(a, a) - mean(b, b)
+
+    ref = permutation_test((np.arange(6.0), np.arange(6.0, 11.0)), energy, permutation_type="independent", vectorized=True,
+                           n_resamples=10_000, alternative="greater")  # fmt: skip
+    assert energy_test(x, y) == pytest.approx(ref.pvalue, rel=1e-12)
 
 
 def test_outcomes_that_do_not_spread_are_judged_by_the_tolerance() -> None:

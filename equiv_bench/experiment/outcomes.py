@@ -185,7 +185,9 @@ def energy_test(x: np.ndarray, y: np.ndarray, resamples: int = 20000, seed: int 
     (Szekely and Rizzo 2004): ``E = 2 mean|X-Y| - mean|X-X'| - mean|Y-Y'|`` over the pooled distance matrix,
     against every split of the pooled rows into groups of the two sizes when there are at most
     ``resamples`` of them (exact: ``p = #(E_split >= E) / #splits``), else ``resamples`` random splits
-    (``p = (1 + #) / (1 + resamples)``)."""
+    (``p = (1 + #) / (1 + resamples)``). The same p-value as :func:`scipy.stats.permutation_test` over the
+    rows' indices (``tests/test_contact.py`` compares them), about a hundred times faster here: every
+    split's sums at once, as matrix products with the pooled distance matrix."""
     from itertools import combinations
 
     pooled = np.vstack([x, y])
