@@ -1,7 +1,8 @@
 # A pushing task (issue 24): the six-joint arm of models/arm6_box.xml lowers its hand, turned
-# into a vertical plate, beside a free 1 kg box and sweeps its shoulder pan through it, pushing
-# the box along the floor in a fast sweep (0.3 s on Earth), and the box slides and spins on: Earth (system 1) and the Moon version by the MJCF similitude transform
-# (system 2). Contact makes the motion chaotic after the first touch: an ensemble of runs of
+# into a vertical plate, beside a free 1 kg box and sweeps its shoulder pan through it in a fast
+# sweep (0.3 s on Earth): struck, the box slides and tumbles some 8 m along the floor. Earth
+# (system 1) and the Moon version by the MJCF similitude transform (system 2). A slower push
+# (arm6_push_slow.yaml) stays at rounding. Contact makes the motion chaotic after the first touch: an ensemble of runs of
 # system 1 perturbed by 1e-14 alone spreads past the tolerance, so the verdict judges what is
 # reproducible, the distribution of the task's outcomes (the box's final pose, the contact
 # impulse) over perturbed runs of both systems (docs/equivalence.md, "Contact").

@@ -16,7 +16,7 @@ from equiv_bench.experiment.objects import orientation_error
 from equiv_bench.experiment.outcomes import compare_outcomes, energy_test
 from equiv_bench.experiment.runner import RunResult, run
 
-NAMES = ("box_settle", "box_larger", "box_heavier", "push", "push_friction")
+NAMES = ("box_settle", "box_larger", "box_heavier", "push", "push_friction", "push_slow", "push_slow_friction")
 
 
 @pytest.fixture(scope="module")
@@ -84,6 +84,18 @@ def test_the_push_turns_chaotic_at_contact_and_its_outcomes_agree(runs: dict[str
     assert f"chaotic after first contact at tau = {chaos.floor.first_contact:.3g}" in r.verdict.text
     assert f"outcomes agree, p = {chaos.test.p_value:.2g}" in r.verdict.text
     assert all(v.passed for v in r.verdict.channels.values())
+
+
+def test_a_slow_push_is_not_chaotic_and_agrees_to_rounding(runs: dict[str, RunResult]) -> None:
+    """The same push in 1 s instead of 0.3 s carries the box 0.8 m and amplifies no rounding past the tolerance: every
+    channel at rounding, no outcome test; with 20% more friction on the Moon box the box's channels name it."""
+    r = runs["push_slow"]
+    moved = r.trajectories["system1"].qpos[-1, 6:8] - r.trajectories["system1"].qpos[0, 6:8]
+    assert np.linalg.norm(moved) > 0.5 and r.chaos is not None and not r.chaos.floor.chaotic and r.chaos.test is None
+    assert r.chaos.floor.first_contact is not None  # the arm does touch the box
+    assert r.equivalent and max(v.relative for v in r.verdict.channels.values()) < 1e-11, r.verdict.text
+    neg = runs["push_slow_friction"]
+    assert not neg.equivalent and "box:position" in neg.verdict.failing and "friction[0] +20.00%" in neg.verdict.text
 
 
 def test_more_friction_fails_on_outcomes(runs: dict[str, RunResult]) -> None:
