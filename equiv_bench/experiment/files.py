@@ -16,8 +16,9 @@ write::
       setpoint: {start: [0, 0], goal: [pi/2, -pi/2]}
     duration: {system2: 5 s}                        # or {system1: ...} or {tau: ...}
     simulation: {timestep: model}                   # or {tau: 1e-3} or {seconds: 1e-4}; solver_tolerance, solver_iterations
-    tolerance: 1e-9                                 # every channel, relative to its scale (or {q: .., torque: ..})
+    tolerance: 1e-9                                 # every channel, relative to its scale (or {q: .., torque: .., objects: ..})
     output: {plots: true, trajectories: true, csv: false}
+    ensemble: {directions: 4, runs: 8}              # MJCF scenes with objects: rounding floor, outcomes when chaotic
 
 Paths are relative to the experiment file (an experiment built in memory with
 :func:`experiment_from_dict` has ``base_dir``, default the current folder). Durations and
