@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import warnings
 from pathlib import Path
 
@@ -36,6 +37,7 @@ from equiv_bench.mjcf import (
     spec_actuator_units,
 )
 from equiv_bench.mjcf.check import ROUNDING_MARGIN
+from equiv_bench.mjcf.contact import inexact_settings
 from equiv_bench.mjcf.transform import scaled_text
 from equiv_bench.output.tables import format_table, print_json
 from equiv_bench.similitude.scaling import NAMED_DIMENSIONS
@@ -109,6 +111,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--hold", metavar="STEPS", help="steps each random control is held (default steps/20: equal nondimensional time on both)")
     p.add_argument("--tol", default="1e-8", help="largest nondimensional deviation counted as equivalent (default 1e-8)")
     p.add_argument(
+        "--ensemble",
+        default="6",
+        metavar="N",
+        help="copies of model 1 started 1e-14 of the state away in random directions: their spread is the rounding floor where "
+        "contact makes one direction's growth an underestimate (default 6; 0: none)",
+    )
+    p.add_argument(
         "--solver-tol",
         metavar="TOL",
         help="override both models' constraint-solver tolerance for the check (0 disables early termination; see docs/scaling_models.md)",
@@ -165,12 +174,16 @@ def cmd_scale(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         xml, report = scaled_text(args.model, args.output, name=args.name, numeric_dimensions=numeric, **choices)  # type: ignore[arg-type]
-    data = factor_table(report) | {"input": str(args.model), "output": str(args.output)}
+    # What MuJoCo does not scale exactly (docs/scaling_models.md, "Contact"): warned, not refused.
+    inexact = inexact_settings(_load_model(args.model)[1], report.factors.length, str(args.model))
+    data = factor_table(report) | {"input": str(args.model), "output": str(args.output), "warnings": inexact}
     outputs = [args.output] + ([json_path] if json_path is not None else [])
     with staged_files(*outputs) as temps:  # the model and its JSON appear together, or neither
         temps[0].write_text(xml)
         if json_path is not None:
             temps[1].write_text(json_text(data))
+    for line in inexact:
+        print(f"equiv-bench: warning: {line}", file=sys.stderr)
     if args.json == "-":
         print_json(data)
         return 0
@@ -290,6 +303,7 @@ def cmd_check_scaled(args: argparse.Namespace) -> int:
     seed = int(_number(args.seed, "--seed", positive=False, integer=True))  # type: ignore[arg-type]
     tol = float(_number(args.tol, "--tol", positive=False))  # type: ignore[arg-type]
     solver_tol = _number(args.solver_tol, "--solver-tol", positive=False)
+    ensemble = int(_number(args.ensemble, "--ensemble", positive=False, integer=True))  # type: ignore[arg-type]
     if args.plot is not None:  # before the simulation: a plot that cannot be written fails now, not after it
         check_distinct_outputs({"--plot": args.plot}, {"model1": args.model1, "model2": args.model2})
         check_plot_path(args.plot, force=args.force)
@@ -310,7 +324,7 @@ def cmd_check_scaled(args: argparse.Namespace) -> int:
         m1.opt.tolerance = m2.opt.tolerance = solver_tol
     result = check_scaled(
         m1, m2, units, factors, steps=steps, key=_key_index(m1, args.key), perturb=perturb, seed=seed, controls=controls, tol=tol,
-        names=(f"model 1 ({args.model1})", f"model 2 ({args.model2})"),
+        names=(f"model 1 ({args.model1})", f"model 2 ({args.model2})"), ensemble=ensemble,
     )  # fmt: skip
     if args.plot is not None:
         plot_check(result, args.plot, f"{args.model1.name} vs {args.model2.name}")
