@@ -36,6 +36,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="also print the scale factor of a quantity with this unit, e.g. 'N*m*s'",
     )
     p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--experiment", type=Path, help="a design with choose/bounds/scales: the experiment whose deviation the design minimises")
+    p.add_argument("--results", type=Path, default=Path("results"), help="results root for a design space's search (default: ./results)")
     p.set_defaults(func=cmd_design)
 
     p = sub.add_parser("audit", help="check two systems' published controller gains against the scaling law (Eq. 27)")
@@ -106,6 +108,14 @@ def cmd_design(args: argparse.Namespace) -> int:
         if args.write:
             raise InputError("<argument>", "--output", str(args.output), "either --output PATH or --write PATH, not both")
         args.write = str(args.output)
+    from equiv_bench.similitude.design import is_space_file
+
+    if is_space_file(args.design):
+        from equiv_bench.commands.distortion import cmd_design_space
+
+        return cmd_design_space(args)
+    if args.experiment is not None:
+        raise InputError(args.design, "choose", None, "catalogues, bounds or scales in the design file (--experiment searches a design space)")
     design = load_design(args.design)
     data = design_dict(design, dict.fromkeys(args.factor))
     target = None

@@ -28,13 +28,14 @@ from fractions import Fraction
 from pathlib import Path
 
 from equiv_bench.errors import InputError, article
+from equiv_bench.similitude.catalogue import SPACE_KEYS, DesignSpace, is_space, parse_space
 from equiv_bench.similitude.pi_groups import matrix_rank, pi_groups, solve_exact, system_base
 from equiv_bench.similitude.scaling import ScaleFactors
 from equiv_bench.similitude.system import ControllerGains, System, check_keys, load_system, system_from_dict
 from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
 from equiv_bench.similitude.yamlfile import file_kind, read_yaml
 
-DESIGN_KEYS = ("system", "name", "fix", "add", "base", "output", "description")
+DESIGN_KEYS = ("system", "name", "fix", "add", "base", "output", "description", *SPACE_KEYS)
 
 
 @dataclass(frozen=True, repr=False)
@@ -135,8 +136,8 @@ def _scaled(q: Quantity, scales: ScaleFactors) -> Quantity:
     return Quantity(value, q.dimension, format_si(value, q.dimension))
 
 
-def load_design(path: str | Path) -> Design:
-    """Load a design file, load its system 1, and design system 2."""
+def _read_design(path: str | Path) -> tuple[Path, dict, System, dict[str, Quantity]]:
+    """A design file read: its path, mapping, system 1 (with ``add`` and ``base``) and fixed quantities."""
     p = Path(path)
     data = read_yaml(p)
     kind = file_kind(data)
@@ -167,6 +168,30 @@ def load_design(path: str | Path) -> Design:
         raise InputError(p, "base", base, "a list of parameter names, e.g. [m1, k1, Omega]")
     if base is not None:
         system1 = replace(system1, base=tuple(base))
+    return p, data, system1, fixed
+
+
+def is_space_file(path: str | Path) -> bool:
+    """A design file with catalogues, bounds or fixed scale factors (``equiv-bench design --experiment``)."""
+    data = read_yaml(Path(path))
+    return isinstance(data, dict) and is_space(data)
+
+
+def load_space(path: str | Path) -> DesignSpace:
+    """Load a design file with ``choose``, ``bounds`` or ``scales``: the design space it states."""
+    p, data, system1, fixed = _read_design(path)
+    output = p.parent / str(data["output"]) if data.get("output") else None
+    return parse_space(data, p, system1, fixed, str(data["name"]), str(data.get("description", "")), output)
+
+
+def load_design(path: str | Path) -> Design:
+    """Load a design file, load its system 1, and design system 2."""
+    p, data, system1, fixed = _read_design(path)
+    if is_space(data):
+        raise InputError(p, "choose" if "choose" in data else "bounds" if "bounds" in data else "scales", "...",
+                         "a design without catalogues here: search it with `equiv-bench design FILE --experiment EXP --write` "
+                         "and name the written system file")  # fmt: skip
+    base = data.get("base")
     design = design_equivalent(system1, fixed, str(data["name"]), base, source=str(p), description=str(data.get("description", "")))
     output = p.parent / str(data["output"]) if data.get("output") else None
     return replace(design, output=output)
