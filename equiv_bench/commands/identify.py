@@ -216,8 +216,12 @@ def cmd_predict(args: argparse.Namespace) -> int:
     folder = write_prediction(pred, root)
     d = pred.to_dict()
     if args.json:
-        print(json_line({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")}))
-        return 1 if args.check and not d["prediction"]["within_bound"] else 0
+        from equiv_bench.identify.corrected_output import report_corrected
+
+        corr: dict = {}
+        within = report_corrected(pred, root, samples=args.samples, seed=args.seed, out=corr)
+        print(json_line({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")} | corr))
+        return 1 if args.check and not (d["prediction"]["within_bound"] if within is None else within) else 0
     p = d["prediction"]
     print(f"{exp.name}: the flight arm {p['flight_arm']} predicted from {args.log} (time x {p['time_scale_flight_over_prototype']:.6g}, torque x {p['torque_scale_flight_over_prototype']:.6g})")
     print(f"  measured prototype vs the flight arm's simulation: {pred.result.verdict.text}")
@@ -228,4 +232,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
               f"(max ratio {ch['max_error_over_bound']:.2f})")  # fmt: skip
     print(f"  {pred.samples} Monte Carlo prototypes, {d['sensitivity_runs']} sensitivity runs, {pred.seconds:.1f} s")
     print(f"  written: {folder} (prediction.json, prediction.csv, prediction.png)")
-    return 1 if args.check and not p["within_bound"] else 0
+    from equiv_bench.identify.corrected_output import report_corrected  # a distorted pair: the corrected prediction beside
+
+    within = report_corrected(pred, root, samples=args.samples, seed=args.seed)
+    return 1 if args.check and not (p["within_bound"] if within is None else within) else 0

@@ -168,7 +168,7 @@ def design_distorted(space: DesignSpace, exp: Experiment | None, *, keep: int = 
     response = None
     if exp is not None:
         check_experiment_for_design(exp)
-        prepared = prepare(exp)
+        prepared = prepare(with_prototype(exp, space.system1))  # the experiment's own system 2 is what the search replaces
         s1 = prepared.sides["system1"].nominal
         if s1 is None or s1.values() != space.system1.values():
             raise InputError(exp.source, "system1", exp.system1.as_written(), f"the design's system 1 ({space.system1.source}): the flight arm the design is for")

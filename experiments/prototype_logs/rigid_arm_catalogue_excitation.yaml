@@ -1,0 +1,22 @@
+# The catalogue-built Earth prototype (../systems/rigid_arm_earth_catalogue.yaml) as built: its
+# link 2 1.5% light in mass, 2.5% heavy in J_yy and J_zz, joint friction the design lacks,
+# commands 2 ms late. A multi-sine excitation for `identify` (docs/distortion.md).
+system: ../systems/rigid_arm_earth_catalogue.yaml
+as_built:
+  errors: {m2: -0.015, J2yy: 0.025, J2zz: 0.025}
+  set: {cv1: 0.05 N*m*s, cv2: 0.03 N*m*s, fc1: 0.05 N*m, fc2: 0.03 N*m}
+motion:
+  excitation:
+    controller: {kind: pd, gains: {Kp: 400 N*m/rad, Kd: 40 N*m*s/rad}}
+    center: [0.6, -0.5]
+    amplitude: [1.0, 1.2]
+    band: [0.1 Hz, 1.5 Hz]
+    components: 5
+duration: 20 s
+controller_period: 1 ms
+delay: 2 ms
+sensors:
+  q: {rate: 500 Hz, noise: 5e-5 rad, resolution: 9.5874e-5 rad}
+  qd: {noise: 2e-3 rad/s}
+substeps: 4
+seed: 1
