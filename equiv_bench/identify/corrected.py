@@ -86,7 +86,7 @@ class Corrected:
             "log": self.log,
             "source": "two simulations",
             "source_why": ("the correction is the difference of the flight arm's and the prototype design's own simulations: exact for the "
-                           "design's distortion at any size; the first-order sensitivities (also shown) leave its second-order remainder"),  # fmt: skip
+                           "design's distortion at any size; the first-order sensitivities (also shown) leave its second-order remainder"),
             "corrected": "y_log + (y_flight_simulated - y_prototype_design_simulated)",
             "bound": "max(first order |sum S_j dp_j| + sum |S_j| h_j + 5 sigma_noise, Monte Carlo against the prototype's design) + the model's step error",
             "within_bound": all(v["within_bound"] for v in channels.values()),

@@ -1,10 +1,10 @@
 # The catalogue-built Earth prototype (../systems/rigid_arm_earth_catalogue.yaml) as built: its
-# link 2 1.5% light in mass, 2.5% heavy in J_yy and J_zz, joint friction the design lacks,
-# commands 2 ms late. A multi-sine excitation for `identify` (docs/distortion.md).
+# link 2's J_yy (and J_zz with it) 2.5% heavy, the elbow's rotor inertia 2% light, and joint
+# friction the design lacks; 20-bit encoders. A multi-sine excitation for `identify` (docs/distortion.md).
 system: ../systems/rigid_arm_earth_catalogue.yaml
 as_built:
-  errors: {m2: -0.015, J2yy: 0.025, J2zz: 0.025}
-  set: {cv1: 0.05 N*m*s, cv2: 0.03 N*m*s, fc1: 0.05 N*m, fc2: 0.03 N*m}
+  errors: {J2yy: 0.025, J2zz: 0.025, Ih2: -0.02}
+  set: {cv1: 0.02 N*m*s, cv2: 0.01 N*m*s, fc1: 0.02 N*m, fc2: 0.01 N*m}
 motion:
   excitation:
     controller: {kind: pd, gains: {Kp: 400 N*m/rad, Kd: 40 N*m*s/rad}}
@@ -14,9 +14,8 @@ motion:
     components: 5
 duration: 20 s
 controller_period: 1 ms
-delay: 2 ms
 sensors:
   q: {rate: 500 Hz, noise: 5e-5 rad, resolution: 9.5874e-5 rad}
-  qd: {noise: 2e-3 rad/s}
+  qd: {noise: 5e-4 rad/s}
 substeps: 4
 seed: 1
