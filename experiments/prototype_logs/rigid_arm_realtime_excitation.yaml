@@ -15,7 +15,7 @@ motion:
 duration: 20 s
 controller_period: 1 ms
 sensors:
-  q: {rate: 500 Hz, noise: 5e-5 rad, resolution: 9.5874e-5 rad}
+  q: {rate: 500 Hz, noise: 1e-5 rad, resolution: 5.9921e-6 rad}
   qd: {noise: 5e-4 rad/s}
 substeps: 4
 seed: 1
