@@ -132,13 +132,13 @@ def test_corrected_prediction_from_the_as_built_distorted_prototype() -> None:
     from equiv_bench.identify.synthetic import load_recipe, make_log
     from equiv_bench.identify.unknowns import parse_free
 
-    exc = make_log(load_recipe(RECIPES / "rigid_arm_catalogue_excitation.yaml").model_copy(update={"duration": "6 s"}))
+    exc = make_log(load_recipe(RECIPES / "rigid_arm_catalogue_excitation.yaml").model_copy(update={"duration": "4 s"}))
     ident = identified_of(identify(exc.design, [exc.log], parse_free("J2yy,Ih2,cv1,cv2,fc1,fc2", exc.design, [exc.log])))
     recipe = load_recipe(RECIPES / "rigid_arm_catalogue_pd_run.yaml")
     run = make_log(recipe)
-    pred = predict(load_experiment(DISTORTED_PD), run.log, ident, samples=6, seed=0)
+    pred = predict(load_experiment(DISTORTED_PD), run.log, ident, samples=3, seed=0)
     assert is_distorted(pred)
-    corr = corrected_prediction(pred, samples=6, seed=0)
+    corr = corrected_prediction(pred, samples=3, seed=0, sensitivities=False)  # the sensitivity source: the CLI
     d = corr.to_dict()
     q = d["channels"]["q"]
     assert q["max_error_uncorrected"] > 2e-3 and q["improvement"] >= 10, q

@@ -77,8 +77,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         except (RuntimeError, OSError, ValueError, mujoco.FatalError) as exc:  # GL, ffmpeg, disk: the run itself is complete and kept
             print("\n".join(summary(result, folder)))
             raise RenderUnavailableError(f"rendering failed ({type(exc).__name__}: {exc}); the run is kept in {folder}") from None
+    from equiv_bench.distortion.run_correction import correction_lines, run_correction  # a distorted pair: the first-order correction
+
+    correction = run_correction(result)
     if args.json:
         out = {
+            "distortion_correction": correction,
             "equivalent": result.equivalent,
             "verdict": result.verdict.text,
             "run_dir": str(folder),
@@ -88,6 +92,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(json_line(out | ({"video": str(video.video)} if video else {})))
     else:
         print("\n".join(summary(result, folder)))
+        if correction is not None:
+            print("\n".join(correction_lines(correction)))
         if video is not None:
             print("\n".join(describe(video)))
     if args.check and result.verdict.meets(exp.expect_equivalent) is False:
