@@ -52,8 +52,12 @@ def cmd_design_space(args: argparse.Namespace) -> int:
             continue
         cost = r["cost"]
         rows.append((r["group"], r["set_by"], r["value"], _pct(r["distortion"]), *(f"{cost[c]:.3g}" if c in cost else "" for c in ("q", "qd", "torque"))))
-    print(format_table(["distorted group", "set by", "prototype value", "distortion", "cost q", "cost qd", "cost torque"], rows))
-    print("(cost: the group's distortion alone, first order: max over the run of |X_j delta_j| / the channel's scale)")
+    if design.response is None:
+        print(format_table(["distorted group", "set by", "prototype value", "distortion"], [r[:4] for r in rows]))
+        print("(no --experiment: the largest distortion of any group is minimised, each group alike)")
+    else:
+        print(format_table(["distorted group", "set by", "prototype value", "distortion", "cost q", "cost qd", "cost torque"], rows))
+        print("(cost: the group's distortion alone, first order: max over the run of |X_j delta_j| / the channel's scale)")
     if design.response is not None:
         pred, sim = data["predicted"]["per_channel"], data["simulated"]
         print(format_table(["channel", "predicted deviation (first order)", "simulated", "predicted / simulated"],

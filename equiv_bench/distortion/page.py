@@ -37,7 +37,7 @@ def _angles_plot(path: Path, tau: np.ndarray, curves: dict[str, np.ndarray], tit
         ax2 = axes[1][0]
         for k, (label, y) in enumerate(error.items()):
             ax2.semilogy(tau, np.maximum(y.max(axis=1), 1e-12), styles[k % 4], label=label)
-        ax2.set(title="error in q (max over joints) against the flight arm's simulation", xlabel="tau", ylabel="|error| [rad]")
+        ax2.set(title="difference in q (max over joints) from the flight arm's simulation", xlabel="tau", ylabel="|error| [rad]")
         ax2.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -70,7 +70,8 @@ def write_design_page(design: Any, path: Path) -> Path:
         nd = design.result.nondimensional
         tau = nd["system1"]["tau"]
         q2 = np.stack([np.interp(tau, nd["system2"]["tau"], nd["system2"]["q"][:, j]) for j in range(nd["system2"]["q"].shape[1])], axis=1)
-        figures.append((_angles_plot(path.with_name("angles.png"), tau, {"flight arm": nd["system1"]["q"], "prototype (distorted)": q2}, "nondimensional joint angles"), "the flight arm and the chosen prototype"))
+        figures.append((_angles_plot(path.with_name("angles.png"), tau, {"flight arm": nd["system1"]["q"], "prototype (distorted)": q2}, "nondimensional joint angles",
+                                     {"|prototype - flight arm|": np.abs(q2 - nd["system1"]["q"])}), "the flight arm and the chosen prototype"))
         sections.append(section("Angles", figures=figures))
     sim = data["simulated"]
     lines = [f"predicted deviation {data['predicted']['max']:.4g}" + (f", simulated {max(sim.values()):.4g}" if sim else ""),
