@@ -28,6 +28,7 @@ from equiv_bench.experiment.files import load_experiment
 from equiv_bench.similitude.catalogue import candidate, distortions, linear_map
 from equiv_bench.similitude.design import load_design, load_space
 from equiv_bench.similitude.distortion_search import search
+from equiv_bench.similitude.system import load_system
 
 CATALOGUE = EXPERIMENTS / "designs" / "rigid_arm_earth_catalogue.yaml"
 EXACT = EXPERIMENTS / "designs" / "rigid_arm_earth.yaml"
@@ -120,6 +121,9 @@ def test_the_catalogue_design_of_the_earth_arm(catalogue_design: object, tmp_pat
     assert d["simulated"]["q"] > 1e-3  # distorted for real: the test of the prediction is not of rounding
     comp = d["compensation"]
     assert comp["motion_removed"]["q"] > 0.99 and comp["with"]["torque"] > comp["with"]["q"] * 10  # motion restored; torques pay for it
+    shipped = load_system(EXPERIMENTS / "systems" / "rigid_arm_earth_catalogue.yaml")  # what `design --write` wrote, and the experiment runs
+    for name, v in catalogue_design.system2.values().items():  # type: ignore[attr-defined]
+        assert shipped.value(name) == pytest.approx(v, rel=1e-9), name
     page = write_design_page(catalogue_design, tmp_path / "report.html").read_text()
     assert "Pi_l1" in page and "Compensation" in page
 
@@ -147,3 +151,33 @@ def test_corrected_prediction_from_the_as_built_distorted_prototype() -> None:
     other = recipe.model_copy(update={"as_built": recipe.as_built.model_copy(update={"errors": {"m2": 0.05, "J2yy": 0.025, "J2zz": 0.025, "Ih2": -0.02}})})
     res, _ = measured_against_flight(pred.prepared, pred.result.trajectories["system1"], make_log(other).log, pred.identified)
     assert np.any(np.abs(res.comparison.system2_on_grid["q"] - corr.design["q"]) > corr.bound["q"])
+
+
+def test_run_of_the_distorted_pair_corrects_to_first_order() -> None:
+    from equiv_bench.distortion.run_correction import run_correction
+    from equiv_bench.experiment.runner import run
+
+    info = run_correction(run(load_experiment(DISTORTED_PD)))
+    assert info is not None and "Pi_l1" in info["distorted_groups"]
+    q = info["channels"]["q"]
+    assert q["max_error_uncorrected"] > 2e-3 and q["max_error_corrected"] < q["max_error_uncorrected"] / 4
+    # Negative control: an equivalent pair has nothing to correct.
+    assert run_correction(run(load_experiment(EXPERIMENTS / "rigid_arm_prototype_pd.yaml"))) is None
+
+
+def test_the_real_time_design_through_the_command_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from equiv_bench.cli import main
+
+    """Without --experiment (the least distortion, in seconds): the time scale is held at 1 and, under Earth gravity with links of
+    at most 1.3 m instead of 29.9, Pi_g and the lengths share a distortion of ln(29.9 / 1.3) = 3.1 (the experiment's search is in the docs)."""
+    rc = main(["design", str(EXPERIMENTS / "designs" / "rigid_arm_earth_realtime.yaml"), "--results", str(tmp_path), "--json"])
+    assert rc == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["scales"]["time"] == pytest.approx(1.0, rel=1e-12)
+    distorted = {r["group"]: r["log_distortion"] for r in d["distorted_groups"]}
+    assert distorted["Pi_g"] - distorted["Pi_l1"] == pytest.approx(math.log(5.0 * 9.81 / 1.64 / 1.3), rel=1e-6)
+    assert distorted["Pi_g"] > 1 and distorted["Pi_l1"] < -1
+    folder = Path(d["run_dir"])
+    assert {p.name for p in folder.iterdir()} >= {"design.json", "prototype.yaml", "report.html"}
