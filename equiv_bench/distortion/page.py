@@ -74,7 +74,8 @@ def write_design_page(design: Any, path: Path) -> Path:
                                      {"|prototype - flight arm|": np.abs(q2 - nd["system1"]["q"])}), "the flight arm and the chosen prototype"))
         sections.append(section("Angles", figures=figures))
     sim = data["simulated"]
-    lines = [f"predicted deviation {data['predicted']['max']:.4g}" + (f", simulated {max(sim.values()):.4g}" if sim else ""),
+    head = "predicted deviation" if design.response is not None else "largest distortion |ln Pi(2) / Pi(1)|"
+    lines = [f"{head} {data['predicted']['max']:.4g}" + (f", simulated {max(sim.values()):.4g}" if sim else ""),
              f"{len(data['distorted_groups'])} distorted groups"]  # fmt: skip
     page = summary_page(f"Design {design.space.name}", data["design"], "DISTORTED PROTOTYPE", "differs", lines, sections)
     return write_text(path, page)
