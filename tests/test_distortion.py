@@ -95,6 +95,13 @@ def test_bad_design_space_is_one_clear_error(tmp_path: Path, sections: dict, key
     assert err.value.key == key and expected in err.value.expected
 
 
+def test_scale_factors_the_fixed_values_cannot_meet_are_one_clear_error(tmp_path: Path) -> None:
+    space = load_space(_space_file(tmp_path, scales={"mass": 1}))  # m1 is fixed at 1.27 kg: the mass scale is 1.27 / 60
+    with pytest.raises(InputError) as err:
+        search(space, linear_map(space), None)
+    assert err.value.key == "scales" and "infeasible" in err.value.expected
+
+
 def test_a_design_space_is_not_read_as_an_exact_design() -> None:
     with pytest.raises(InputError) as err:
         load_design(CATALOGUE)
@@ -181,3 +188,11 @@ def test_the_real_time_design_through_the_command_line(tmp_path: Path, capsys: p
     assert distorted["Pi_g"] > 1 and distorted["Pi_l1"] < -1
     folder = Path(d["run_dir"])
     assert {p.name for p in folder.iterdir()} >= {"design.json", "prototype.yaml", "report.html"}
+
+
+def test_an_experiment_stated_on_the_prototype_is_refused_for_a_search() -> None:
+    from equiv_bench.distortion.design import design_distorted
+
+    with pytest.raises(InputError) as err:  # its gains are in the exact prototype's units: a searched prototype has others
+        design_distorted(load_space(CATALOGUE), load_experiment(EXPERIMENTS / "rigid_arm_prototype_pd.yaml"))
+    assert err.value.key == "controller.designed_on" and "system1" in err.value.expected

@@ -35,7 +35,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -181,7 +181,7 @@ def candidate(space: DesignSpace, log_base: Sequence[float], values: Mapping[str
         scales = ScaleFactors.of_systems(s1, system2)
         gains = {g: tuple(Quantity(q.value * scales.factor(q.dimension), q.dimension, format_si(q.value * scales.factor(q.dimension), q.dimension)) for q in qs)
                  for g, qs in s1.controller.gains.items()}  # fmt: skip
-        system2 = System(**{**system2.__dict__, "controller": ControllerGains(s1.controller.kind, gains)})
+        system2 = replace(system2, controller=ControllerGains(s1.controller.kind, gains))
     return system2
 
 
