@@ -33,7 +33,12 @@ def cmd_design_space(args: argparse.Namespace) -> int:
         check_output_file(target, force=args.force, what="system file")
     if not args.json:
         print(f"searching {space.combinations} catalogue combinations of {args.design}" + (f" for {exp.name}" if exp else " (no --experiment: least distortion)"), flush=True)
-    design = design_distorted(space, exp)
+    from equiv_bench.progress import progress_bar
+    from equiv_bench.similitude.catalogue import groups_of
+
+    n = len(groups_of(space.system1)) if exp is not None else 0
+    with progress_bar(n, "sensitivities", exp is not None and not args.no_progress and not args.json) as bar:
+        design = design_distorted(space, exp, progress=bar.update)
     data = design.to_dict()
     with staged_run_dir(args.results, space.name, "design-") as (tmp, final):
         write_text(tmp / "design.json", json_text(data | {"run_dir": str(final)}))

@@ -38,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--experiment", type=Path, help="a design with choose/bounds/scales: the experiment whose deviation the design minimises")
     p.add_argument("--results", type=Path, default=Path("results"), help="results root for a design space's search (default: ./results)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=cmd_design)
 
     p = sub.add_parser("audit", help="check two systems' published controller gains against the scaling law (Eq. 27)")
