@@ -81,7 +81,7 @@ def search(space: DesignSpace, lm: LinearMap, W: dict[str, np.ndarray] | None, *
     if W is None:
         W = {"distortion": np.eye(len(lm.groups))}
     nv, ng = len(lm.variables), len(lm.groups)
-    sep = separable(lm, space, {} if identity else W)
+    sep = [] if identity else separable(lm, space, W)  # without an experiment every group counts: none is unseen
     rows = np.concatenate([w for w in W.values()])
     R = rows @ lm.A
     r0 = rows @ lm.c
