@@ -9,7 +9,7 @@ motion:
   experiment: ../rigid_arm_prototype_pd.yaml
 delay: 2 ms
 sensors:
-  q: {rate: 2 kHz, noise: 1e-5 rad, resolution: 5.9921e-6 rad}
+  q: {rate: 2 kHz, noise: 5e-5 rad, resolution: 9.5874e-5 rad}
   qd: {noise: 2e-3 rad/s}
 substeps: 4
 seed: 2
