@@ -154,7 +154,8 @@ def test_sensors_that_see_friction_validate_on_held_out_data(friction_seen: tupl
     assert v["relative"]["overall"]["identified"] < 0.5 * v["relative"]["overall"]["nominal"]
     by_name = {p["parameter"]: p for p in data["parameters"]}
     # what the sensor sees of the joints: damping and friction near the arm's, the rotor's inertia not at all
-    assert by_name["joint.joint3.armature"]["identified"] < 0.03  # the design says 0.12
+    armature = by_name["joint.joint3.armature"]
+    assert (armature["identified"] if armature["identified"] is not None else armature["estimate_near_prior"]) < 0.03  # the design says 0.12
     assert data["assessment"]["explained"], data["assessment"]
 
 

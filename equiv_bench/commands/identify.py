@@ -154,6 +154,9 @@ def cmd_identify(args: argparse.Namespace) -> int:
         say = (lambda line: bar.write(line, file=sys.stderr)) if not args.no_progress else None
         ident = identify(design, logs, unknowns, timestep=args.timestep, window=window / design.Omega, progress=bar.update,
                          max_seconds=args.max_seconds, say=say, torque=args.torque, validate=args.validate, candidates=table)  # fmt: skip
+    warn = getattr(ident.problem, "contact_warning", None)
+    if warn is not None and (line := warn()):
+        print(line, file=sys.stderr)
     flight = _flight(exp, ident, not args.no_progress) if exp is not None else None
     folder = write_identification(ident, root, flight)
     data = ident.to_dict()

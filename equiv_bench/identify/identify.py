@@ -488,7 +488,7 @@ def identify(
     The fit stops with an :class:`InputError` past ``max_seconds`` of wall time (default
     :data:`MAX_SECONDS`); ``say(line)`` gets the up-front estimate of what it costs."""
     from equiv_bench.identify.cleaning import check_rate, clean_all
-    from equiv_bench.identify.validation import assess, split
+    from equiv_bench.identify.validation import split
 
     design = design_of(design)
     if torque not in ("commanded", "measured"):
@@ -514,28 +514,31 @@ def identify(
         problem: Any = TorqueProblem(design, fit_logs, unknowns)
         check_log_of_design(problem)
         ident = identify_measured(problem, unknowns, start_time)
-        ident.reports = reports
-        ident.validation, ident.validation_skipped = _validated(ident, held_logs, validate)
-        ident.assessment = assess(ident, ident.validation, candidates or {})
-        ident.seconds = time.perf_counter() - start_time
-        return ident
-    else:
-        for lg in fit_logs:
-            check_rate(lg)
-        problem = _commanded_problem(design, fit_logs, unknowns, timestep, window, threads)
+        return _checked(ident, reports, held_logs, validate, candidates, start_time)
+    for lg in fit_logs:
+        check_rate(lg)
+    problem = _commanded_problem(design, fit_logs, unknowns, timestep, window, threads)
     try:
         check_log_of_design(problem)
         line = budget.estimate(problem, len(unknowns))
         if say is not None:
             say(line)
         ident = _identify(problem, design, start_time, progress, budget)
-        ident.reports = reports
-        ident.validation, ident.validation_skipped = _validated(ident, held_logs, validate)
-        ident.assessment = assess(ident, ident.validation, candidates or {})
-        ident.seconds = time.perf_counter() - start_time
-        return ident
+        return _checked(ident, reports, held_logs, validate, candidates, start_time)
     finally:
         problem.close()
+
+
+def _checked(ident: Identification, reports: list[Any], held: list[Log], validate: float, candidates: dict[str, Any] | None,
+             start_time: float) -> Identification:  # fmt: skip
+    """The identification with what cleaning did, its validation on the held-out logs and whether it explains the log."""
+    from equiv_bench.identify.validation import assess
+
+    ident.reports = reports
+    ident.validation, ident.validation_skipped = _validated(ident, held, validate)
+    ident.assessment = assess(ident, ident.validation, candidates or {})
+    ident.seconds = time.perf_counter() - start_time
+    return ident
 
 
 def _commanded_problem(design: Design, logs: Sequence[Log], unknowns: Sequence[Unknown], timestep: float | None, window: float | None,

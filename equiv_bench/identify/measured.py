@@ -163,6 +163,7 @@ class TorqueProblem:
         self.I_com = [com_inertia(base, b) for b in self.bodies]
         self.pi0 = np.concatenate([body_pi(base, b) for b in self.bodies])
         self.data = self.prepare(self.logs)
+        self.contacts = self._contacts()
         grid = [float(k.t[1] - k.t[0]) for k in self.data.kin if len(k.t) > 1]
         #: samples of the smoothing window: the residual's correlation length from the filter alone
         self.filter_stride = filter_width(smoothing, float(np.median(grid))) if grid else 1
@@ -178,6 +179,33 @@ class TorqueProblem:
         self.W = 0
 
     # ------------------------------------------------------------ data
+    def _contacts(self, samples: int = 200) -> dict[str, Any]:
+        """Whether the design's geoms touch along the logged motion (at up to ``samples`` instants): contact
+        forces are not in the measured-torque model, so a design whose links touch explains the log wrongly."""
+        m = _copy(self._base)
+        d = mujoco.MjData(m)
+        qi = np.arange(m.nq)[self.joints.qpos_index]
+        q = self.data.q
+        at = np.unique(np.linspace(0, len(q) - 1, min(samples, len(q))).astype(int))
+        touching, pairs = 0, set()
+        for k in at:
+            d.qpos[qi] = q[k]
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+            if d.ncon:
+                touching += 1
+                for c in d.contact[: d.ncon]:
+                    names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[g])) or str(int(m.geom_bodyid[g])) for g in (c.geom1, c.geom2)]
+                    pairs.add(" - ".join(sorted(names)))
+        return {"share": touching / max(len(at), 1), "pairs": sorted(pairs)[:6]}
+
+    def contact_warning(self) -> str | None:
+        """One line when the design's geoms touch along the log (:meth:`_contacts`), else None."""
+        if not self.contacts["share"]:
+            return None
+        return (f"WARNING: the design's geoms touch at {self.contacts['share']:.0%} of the logged instants ({', '.join(self.contacts['pairs'])}): "
+                "contact forces are not in the measured-torque model; check the design's collision geometry (contype/conaffinity, exclude)")  # fmt: skip
+
     def prepare(self, logs: Sequence[Log]) -> Data:
         kin = [kinematics(lg, self.smoothing, smooth_torque=True) for lg in logs]
         q, qd, qdd, tau = (np.concatenate([getattr(k, a) for k in kin]) for a in ("q", "qd", "qdd", "tau"))
@@ -232,10 +260,16 @@ class TorqueProblem:
             pis.append(pi_of(m, c, I_c))
         joint = {}
         for a in JOINT_TERMS:
-            design = np.zeros(self.n) if a == "torque_bias" else getattr(base, f"dof_{a}")[self.dof]
+            # a link-side sensor sees no rotor inertia and no bias by design: both 0 unless given
+            design = np.zeros(self.n) if a in ("torque_bias", "armature") else getattr(base, f"dof_{a}")[self.dof]
             joint[a] = np.array([values.get(f"joint.{j}.{a}", values.get(f"tau{k + 1}_bias", float(design[k])) if a == "torque_bias" else float(design[k]))
                                  for k, j in enumerate(self.design.joint_names)])  # fmt: skip
         return np.concatenate(pis), joint
+
+    def nominal_values(self, estimates: Sequence[Any]) -> dict[str, float]:
+        """The design as the sensors see it: every unknown at its design value but the armature (a link-side
+        sensor does not see the rotor's inertia: 0, as :meth:`parameters` takes it when not given)."""
+        return {e.unknown.name: e.unknown.design for e in estimates if not e.unknown.name.endswith(".armature")}
 
     def predicted(self, values: dict[str, float], data: Data | None = None) -> np.ndarray:
         """``(N, n)`` the model's joint torque for ``values`` (addresses, SI)."""
@@ -320,6 +354,7 @@ class TorqueProblem:
             "smoothing_s": self.smoothing,
             "grid_period_s": [float(k.t[1] - k.t[0]) for k in self.kin],
             "samples": int(self.q.size),
+            "contacts_along_log": self.contacts,
             "angle_noise_rad": {f"q{j + 1}": v for j, v in enumerate(self.angle_noise())},
         }
 
@@ -535,9 +570,12 @@ def _prior(problem: TorqueProblem, names: Sequence[str]) -> tuple[np.ndarray, np
         else:
             j = problem.design.joint_names.index(owner)
             design = 0.0 if what == "torque_bias" else float(getattr(base, f"dof_{what}")[problem.dof[j]])
+            model_value = design
+            if what == "armature":  # a link-side sensor sees none of the rotor's inertia: the prior's mean is 0
+                design = 0.0
             typical = {"armature": tau_s[j] / max(accel[j], 1e-9), "damping": tau_s[j] / max(speed[j], 1e-9),
                        "frictionloss": tau_s[j], "torque_bias": tau_s[j]}[what]  # fmt: skip
-            typical = max(abs(design), 0.1 * float(typical))
+            typical = max(abs(model_value), 0.1 * float(typical))
             mean.append(design)
         width.append(PRIOR_WIDTH * typical)
     return np.array(mean), np.array(width)
@@ -594,7 +632,8 @@ def fit_linear(problem: TorqueProblem, chosen: set[str]) -> LinearFit:
     # the posterior covariance of the physical quantities: the Gauss-Newton Hessian in them (Laplace)
     J = _quantity_jacobian(par, v, red, scale, sigma, width)
     H = J.T @ J
-    cov = np.linalg.pinv(H, rcond=1e-12, hermitian=True)
+    d = 1.0 / np.sqrt(np.maximum(np.diag(H), 1e-300))  # equilibrated: one stiff column must not set the cutoff for all
+    cov = d[:, None] * np.linalg.pinv(d[:, None] * H * d[None, :], rcond=1e-12, hermitian=True) * d[None, :]
     return LinearFit(names, q, cov, width, x, sigma, inflation, seconds_reduce)
 
 
@@ -655,7 +694,10 @@ def _quantity_jacobian(par: Parameterisation, v: np.ndarray, red: Reduced, scale
         moved[k] += h
         Jq[:, k] = (par.quantities(moved)[1] - q) / h
         Jx[:, k] = (par.x(moved) - x) / h
-    dx_dq = Jx @ np.linalg.pinv(Jq, rcond=1e-12)  # the quantities are a reparameterisation of v
+    rows = 1.0 / np.maximum(np.linalg.norm(Jq, axis=1), 1e-300)  # equilibrated, as the covariance's inverse
+    cols = 1.0 / np.maximum(np.linalg.norm(Jq, axis=0), 1e-300)
+    inverse = cols[:, None] * np.linalg.pinv(rows[:, None] * Jq * cols[None, :], rcond=1e-12) * rows[None, :]
+    dx_dq = Jx @ inverse  # the quantities are a reparameterisation of v
     data = -(red.R @ (dx_dq * scale[:, None])) / sigma
     return np.vstack([data, np.diag(1.0 / width)])
 
@@ -690,9 +732,20 @@ def measured_unknowns(design: Design, logs: Sequence[Log], text: str | None) -> 
     from equiv_bench.identify.unknowns import log_scales
 
     base = design.model({})
+    logged = {mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_JOINT, j) for j in design.joint_names}
+
+    def held_below(b: int) -> bool:
+        """Whether a joint the log does not record (a gripper's finger) moves body ``b``: held at qpos0 it is
+        rigid with its parent, which the log sees only in their sum (its own quantities stay at the design)."""
+        while b > 0:
+            if any(int(base.body_jntadr[b]) + k not in logged for k in range(int(base.body_jntnum[b]))):
+                return True
+            b = int(base.body_parentid[b])
+        return False
+
     names = []
     for b in range(1, base.nbody):
-        if base.body_weldid[b] != 0 and base.body_mass[b] > 0:
+        if base.body_weldid[b] != 0 and base.body_mass[b] > 0 and not held_below(b):
             body = mujoco.mj_id2name(base, mujoco.mjtObj.mjOBJ_BODY, b) or f"{b}"
             names += [f"body.{body}.{a}" for a in ("mass", "ipos[0]", "ipos[1]", "ipos[2]", *(f"fullinertia[{k}]" for k in range(6)))]
     tau_s = log_scales(logs)[0] if logs else np.ones(design.n_joints)
@@ -741,17 +794,22 @@ def identify_measured(problem: TorqueProblem, unknowns: Sequence[Unknown], start
         value = float(fit.values[k])
         half = z * math.sqrt(max(float(fit.covariance[k, k]), 0.0))
         prior = z * float(fit.prior_width[k])
-        if half < RESOLVED * prior:
-            at_bound = u.lower == 0.0 and value <= 1e-9 * max(u.scale, 1e-300)
+        at_bound = u.lower == 0.0 and value <= 1e-9 * max(u.scale, 1e-300)
+        # a magnitude (a mass, a principal moment, a joint term) whose interval is wider than itself is not a measurement
+        magnitude = name.endswith((".mass", "fullinertia[0]", "fullinertia[1]", "fullinertia[2]", ".armature", ".damping", ".frictionloss"))
+        if half < RESOLVED * prior and (at_bound or not magnitude or half < abs(value)):
             note = f"at its bound 0 (a value up to {half:.3g} is within the interval)" if at_bound else ""
+            if name.endswith(".armature"):
+                note = (note + "; " if note else "") + "what a link-side torque sensor sees of the rotor's inertia (0 expected); as_built keeps the design's"
             estimates.append(Estimate(u, value, half, 0.0, True, note=note))
             keep.append(k)
         else:
+            why = f"interval {half:.3g} against the prior's {prior:.3g}" if half >= RESOLVED * prior else f"interval {half:.3g} wider than the value"
             estimates.append(Estimate(u, value, half, 0.0, False, from_prior=True,
-                                      note=f"not resolved by the log (interval {half:.3g} against the prior's {prior:.3g}): "
-                                           "its estimate stays near the design value, where the prior holds it"))  # fmt: skip
+                                      note=f"not resolved by the log ({why}): its estimate {value:.4g} is the prior's and the data's "
+                                           "compromise, not a measurement"))  # fmt: skip
     values = {e.unknown.name: e.value for e in estimates}
-    design_values = {e.unknown.name: e.unknown.design for e in estimates}
+    design_values = problem.nominal_values(estimates)
     r = problem.residual_of(values).reshape(-1, problem.n)
     return Identification(
         design=problem.design,

@@ -37,7 +37,10 @@ def write_identification(ident: Identification, results_root: Path, flight: dict
         data["versions"] = package_versions() | {"mujoco.sysid": "with mujoco"}
         data["files"] = {"sysid_report": "sysid_report.html", "as_built": design.as_built_file, "design": design.design_file, "fit_plot": "fit.png"}
         design.write(tmp / design.design_file)
-        design.write_as_built(ident.values(), tmp / design.as_built_file)
+        built = ident.values()
+        if getattr(ident.problem, "kind", "") == "measured":  # the rotor's inertia is not what a link-side sensor sees: the design's kept
+            built = {k: v for k, v in built.items() if not k.endswith(".armature")}
+        design.write_as_built(built, tmp / design.as_built_file)
         (tmp / "identification.json").write_text(json_text(data))
         write_fit_plot(ident, tmp / "fit.png")
         write_sysid_report(ident, tmp, flight)
@@ -285,17 +288,8 @@ def write_prediction_plot(pred: Prediction, path: Path) -> Path:
     fig, axes = plt.subplots(3, n, figsize=(6 * n, 10), sharex=True, squeeze=False)
     tau = comp.tau
     for j in range(n):
-        ax = axes[0, j]
-        sim = nd1["q"][keep][:, j]
-        ax.fill_between(
-            tau, sim - pred.bound["q"][:, j], sim + pred.bound["q"][:, j], color="#c44e52", alpha=0.2, label="flight simulation +- bound"
-        )
-        ax.plot(tau, sim, color="#c44e52", lw=1, label="flight arm, simulated")
-        ax.plot(tau, comp.system2_on_grid["q"][:, j], color="k", lw=0.8, label="predicted from the prototype log")
-        ax.set_ylabel(rf"$\hat q_{j + 1}$ (rad)")
-        ax.set_title(f"joint {j + 1}")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        _band(axes[0, j], tau, nd1["q"][keep][:, j], pred.bound["q"][:, j], comp.system2_on_grid["q"][:, j], rf"$\hat q_{j + 1}$ (rad)")
+        axes[0, j].set_title(f"joint {j + 1}")
         e = axes[1, j]
         e.semilogy(tau, np.maximum(pred.error["q"][:, j], 1e-16), color="k", lw=0.8, label="|predicted - simulated|")
         e.semilogy(tau, pred.bound["q"][:, j], color="#c44e52", lw=1.2, label="bound")
@@ -304,20 +298,25 @@ def write_prediction_plot(pred: Prediction, path: Path) -> Path:
         e.set_ylabel("angle error (rad)")
         e.grid(alpha=0.3, which="both")
         e.legend(fontsize=8)
-        u = axes[2, j]  # the torque: the logged one mapped by the torque scale against the flight arm's own
-        sim_u = nd1["torque"][keep][:, j]
-        u.fill_between(tau, sim_u - pred.bound["torque"][:, j], sim_u + pred.bound["torque"][:, j], color="#c44e52", alpha=0.2, label="flight simulation +- bound")
-        u.plot(tau, sim_u, color="#c44e52", lw=1, label="flight arm, simulated")
-        u.plot(tau, comp.system2_on_grid["torque"][:, j], color="k", lw=0.8, label="predicted from the prototype log")
-        u.set_xlabel(r"nondimensional time $\tau = \Omega t$")
-        u.set_ylabel(rf"torque $\hat u_{j + 1}$ (nondimensional)")
-        u.grid(alpha=0.3)
-        u.legend(fontsize=8)
+        # the torque: the logged one mapped by the torque scale against the flight arm's own
+        _band(axes[2, j], tau, nd1["torque"][keep][:, j], pred.bound["torque"][:, j], comp.system2_on_grid["torque"][:, j],
+              rf"torque $\hat u_{j + 1}$ (nondimensional)")  # fmt: skip
+        axes[2, j].set_xlabel(r"nondimensional time $\tau = \Omega t$")
     fig.suptitle(f"{pred.prepared.experiment.name}: the flight arm predicted from {Path(pred.log.source).name}")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+def _band(ax: Any, tau: np.ndarray, simulated: np.ndarray, bound: np.ndarray, predicted: np.ndarray, label: str) -> None:
+    """One channel of one joint: the flight arm's simulation with its bound as a band, the prediction over it."""
+    ax.fill_between(tau, simulated - bound, simulated + bound, color="#c44e52", alpha=0.2, label="flight simulation +- bound")
+    ax.plot(tau, simulated, color="#c44e52", lw=1, label="flight arm, simulated")
+    ax.plot(tau, predicted, color="k", lw=0.8, label="predicted from the prototype log")
+    ax.set_ylabel(label)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
 
 
 # ------------------------------------------------------------------ pages (report.html, issue 16)

@@ -137,7 +137,8 @@ def _relative(residual: np.ndarray, reference: np.ndarray) -> tuple[list[float],
 def validate(ident: Any, held: Sequence[Log], fraction: float) -> Validation:
     """The held-out residuals of the design and the identified model (module docstring)."""
     problem = ident.problem
-    design_values = {e.unknown.name: e.unknown.design for e in ident.estimates}
+    nominal = getattr(problem, "nominal_values", None)
+    design_values = nominal(ident.estimates) if nominal else {e.unknown.name: e.unknown.design for e in ident.estimates}
     values = ident.values()
     rms: dict[str, list[float]] = {}
     rel: dict[str, list[float]] = {}
