@@ -195,6 +195,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         argv = list(sys.argv[1:] if argv is None else argv)
         _ARGV = argv
+        from equiv_bench.output import strip
+
+        strip.ARGV = argv
         return _main(argv)
     except KeyboardInterrupt:
         print("equiv-bench: interrupted (Ctrl-C): stopped, nothing half-written was kept", file=sys.stderr)

@@ -18,13 +18,18 @@ import math
 import re
 import sys
 from collections.abc import Iterable, Mapping
+from fractions import Fraction
 from functools import cache
 from pathlib import Path
 from typing import Any
 
 import jinja2
 
+from equiv_bench.experiment.verdict import percent_or_e
 from equiv_bench.files import json_text, write_text
+from equiv_bench.output import outcome, strip
+from equiv_bench.output.numbers import margin, percent, readable_quantity, si, sig
+from equiv_bench.output.reason import reasons
 
 #: The page of a run folder.
 PAGE = "report.html"
@@ -63,6 +68,7 @@ def human_size(n: int) -> str:
 
 
 def banner(equivalent: bool, motion: bool) -> dict[str, str]:
+    """The physics verdict alone (the page's banner leads with the outcome, :mod:`equiv_bench.output.outcome`)."""
     if equivalent:
         return {"head": "EQUIVALENT", "css": "ok"}
     if motion:
@@ -77,29 +83,46 @@ def _compact(value: Any) -> Any:
     return value
 
 
+def plain(value: Any) -> str:
+    """A setting as people read it, not JSON: ``setpoint: start 0, 0; goal pi/2, -pi/2``."""
+    if isinstance(value, dict):
+        return "; ".join(f"{k} {plain(v)}" if not isinstance(v, dict) else f"{k}: {plain(v)}" for k, v in value.items()) or "-"
+    if isinstance(value, (list, tuple)):
+        return ", ".join(plain(v) for v in value)
+    if isinstance(value, float):
+        return sig(value, 6)
+    return str(value)
+
+
 def _settings(report: Mapping[str, Any]) -> list[tuple[str, str]]:
     s = _compact(report["settings"])
     ctrl = report["controller"]
     rows = [
-        (
-            "controller",
-            f"{ctrl['kind']}, designed on {ctrl['designed_on']}" + (", with compensation (Eq. 25)" if ctrl["compensation"] else ""),
-        ),
-        ("reference", json.dumps(s["reference"])),
-        ("duration", json.dumps(s["duration"])),
-        ("tolerance", ", ".join(f"{k} {v:g}" for k, v in report["tolerance"].items())),
+        ("controller", controller_text(report)),
+        ("reference", plain(s["reference"])),
+        ("duration", plain(s["duration"])),
+        ("tolerance", ", ".join(f"{k} {percent_or_e(v)}" for k, v in report["tolerance"].items())),
     ]
+    del ctrl
     for label in ("system1", "system2"):
         side = report["systems"][label]
-        gains = ", ".join(f"{k} = {', '.join(f'{x:.6g}' for x in v)} {side['gain_units'][k]}" for k, v in side["gains"].items())
+        gains = ", ".join(
+            f"{k} = {', '.join(sig(x, 4) for x in v)} {readable_quantity('1 ' + side['gain_units'][k], always=True).partition(' ')[2]}".rstrip()
+            for k, v in side["gains"].items()
+        )
         rows.append((f"{label}: gains", gains or "none"))
         rows.append(
             (
                 f"{label}: step, hold, steps",
-                f"{side['timestep_s']:.6g} s, {side['sample_steps']} step(s), {side['steps']} steps ({side['loop']}, {side['integrator']})",
+                f"{si(side['timestep_s'], 's')}, {side['sample_steps']} step(s), {side['steps']} steps ({side['loop']}, {side['integrator']})",
             )
         )
     return rows
+
+
+def controller_text(report: Mapping[str, Any]) -> str:
+    ctrl = report["controller"]
+    return f"{ctrl['kind']}, designed on {ctrl['designed_on']}" + (", with compensation (Eq. 25)" if ctrl["compensation"] else "")
 
 
 #: A number written with more digits than a reader can use (a designed system's values are
@@ -111,16 +134,51 @@ def _readable(text: str) -> str:
     return _LONG_NUMBER.sub(lambda m: format(float(m.group(0)), ".10g"), text)
 
 
-def _parameters(report: Mapping[str, Any]) -> list[dict[str, str]]:
+def _expected_ratio(report: Mapping[str, Any], group: Mapping[str, Any]) -> float | None:
+    """The scale factor of a parameter's dimension, system 2 over system 1, from its pi group's exponents."""
+    base = report["scale_factors"].get("base_ratios") or {}
+    exps = group.get("exponents")
+    if not base or not exps or len(exps) != len(base):
+        return None
+    out = 1.0
+    for ratio, e in zip(base.values(), exps, strict=True):
+        out *= float(ratio) ** float(Fraction(e))
+    return out
+
+
+def _parameters(report: Mapping[str, Any], moved: set[str]) -> list[dict[str, Any]]:
     s1, s2 = report["systems"]["system1"], report["systems"]["system2"]
     if s1.get("parameters_as_written") is not None:
         p1, p2 = s1["parameters_as_written"], s2["parameters_as_written"]
-        return [{"name": n, "system1": _readable(p1.get(n, "-")), "system2": _readable(p2.get(n, "-"))} for n in dict.fromkeys([*p1, *p2])]
-    rows = [{"name": "controlled joints", "system1": ", ".join(s1["joints"]), "system2": ", ".join(s2["joints"])}]
-    rows.append({"name": "actuation", "system1": s1["actuation"], "system2": s2["actuation"]})
-    rows.append({"name": "as-built errors", "system1": json.dumps(s1["model_errors"]), "system2": json.dumps(s2["model_errors"])})
-    rows.append({"name": "gravity", "system1": f"{s1['gravity']:.6g} m/s^2", "system2": f"{s2['gravity']:.6g} m/s^2"})
+        groups = {g.get("parameter"): g for g in (report.get("pi_groups") or {}).get("system1", [])}
+        rows = []
+        for n in dict.fromkeys([*p1, *p2]):
+            a, b = p1.get(n), p2.get(n)
+            ratio = expected = ""
+            va, vb = _number(a), _number(b)
+            if va and vb is not None:
+                ratio = sig(vb / va, 4)
+                exp = _expected_ratio(report, groups[n]) if n in groups else None
+                expected = sig(exp, 4) if exp is not None else ""
+            rows.append({"name": n, "system1": readable_quantity(a) if a else "-", "system2": readable_quantity(b) if b else "-",
+                         "ratio": ratio, "expected": expected, "differs": n in moved})  # fmt: skip
+        return rows
+    blank = {"ratio": "", "expected": "", "differs": False}
+    rows = [{"name": "controlled joints", "system1": ", ".join(s1["joints"]), "system2": ", ".join(s2["joints"])} | blank]
+    rows.append({"name": "actuation", "system1": s1["actuation"], "system2": s2["actuation"]} | blank)
+    rows.append({"name": "as-built errors", "system1": plain(s1["model_errors"] or "none"), "system2": plain(s2["model_errors"] or "none"),
+                 **blank} | {"differs": bool(s1["model_errors"] or s2["model_errors"])})  # fmt: skip
+    g1, g2 = s1["gravity"], s2["gravity"]
+    rows.append({"name": "gravity", "system1": f"{sig(g1, 4)} m/s²", "system2": f"{sig(g2, 4)} m/s²", "ratio": sig(g2 / g1, 4) if g1 else "",
+                 "expected": "", "differs": False})  # fmt: skip
     return rows
+
+
+def _number(text: str | None) -> float | None:
+    try:
+        return float(str(text).split()[0]) if text else None
+    except ValueError:
+        return None
 
 
 def _pi_groups(report: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -136,35 +194,74 @@ def _pi_groups(report: Mapping[str, Any]) -> list[dict[str, Any]]:
             {
                 "name": g["name"],
                 "form": g["form"],
-                "value1": g["value"],
-                "value2": other["value"],
+                "value1": sig(g["value"], 6),
+                "value2": sig(other["value"], 6),
                 "differs": rel is not None,
-                "difference": f"{rel:+.3%}" if rel is not None else "",
+                "difference": percent(rel) if rel is not None else "",
             }
         )
     return rows
 
 
-def run_page(report: Mapping[str, Any], folder: Path) -> str:
-    """The HTML of a run folder's page, from its ``report.json`` data and the files beside it."""
+#: The run page's plots in the order they decide: the error against the tolerance, the difference per joint, then the overlays.
+PLOT_ORDER = ("error", "difference", "angles", "torques", "torques_dimensional", "compensation", "tip_deflection", "tip_position")
+
+
+def _plot_rank(p: Mapping[str, Any]) -> int:
+    stem = Path(p["file"]).stem
+    return PLOT_ORDER.index(stem) if stem in PLOT_ORDER else len(PLOT_ORDER)
+
+
+def run_strip(report: Mapping[str, Any], run_id: str, *, links: Iterable[tuple[str, str]] = ()) -> dict[str, Any]:
+    """The compared strip of a run's page (:func:`equiv_bench.output.strip.compared`)."""
+    systems = {label: {"name": report["systems"][label]["name"], "gravity": report["systems"][label]["gravity"]} for label in ("system1", "system2")}
+    role_of = strip.roles({k: v["gravity"] for k, v in systems.items()})
+    return strip.compared(
+        systems,
+        scales=strip.scale_pairs(report["scale_factors"], role_of),
+        controller=controller_text(report),
+        run_id=run_id,
+        command=report.get("command", ""),
+        versions=report.get("versions", {}),
+        links=links,
+    )
+
+
+def _files(folder: Path, sizes: Mapping[str, int]) -> list[tuple[str, str]]:
+    names = {p.name: p.stat().st_size for p in folder.iterdir() if p.is_file() and not p.name.startswith(".")} | dict(sizes)
+    return sorted((name, human_size(n)) for name, n in names.items())
+
+
+def run_page(report: Mapping[str, Any], folder: Path, sizes: Mapping[str, int] | None = None) -> str:
+    """The HTML of a run folder's page, from its ``report.json`` data and the files beside it
+    (``sizes``: the sizes of files about to be written, e.g. this page's own)."""
     verdict = report["verdict"]
-    judged = list(verdict["channels"].values())
-    labels = {"tip": "tip position", "command": "controller command"}
+    tolerances = {c: v["tolerance"] for c, v in verdict["channels"].items()}
+    judged = [
+        c | {"relative_text": percent_or_e(c["relative"]), "tolerance_text": percent_or_e(c["tolerance"]), "margin": margin(c["relative"], c["tolerance"]),
+             "max_abs_text": sig(c["max_abs"], 3), "scale_text": sig(c["scale"], 3)}
+        for c in verdict["channels"].values()
+    ]  # fmt: skip
+    del tolerances
+    labels = {"tip": "tip position (over the reference length)", "command": "controller command"}
     other = [
-        {"quantity": labels.get(c, c), "max_abs": e["max_abs"], "scale": e["scale"], "relative": e["relative"]}
+        {"quantity": labels.get(c, c), "max_abs": sig(e["max_abs"], 3), "scale": sig(e["scale"], 3), "relative": percent_or_e(e["relative"])}
         for c, e in report["errors"].items()
         if c not in verdict["channels"]
     ]
     plots = [
         {"src": data_uri(folder / p["file"]), "caption": p["caption"][0].upper() + p["caption"][1:], "paper_figure": p.get("paper_figure")}
-        for p in report.get("plots", [])
+        for p in sorted(report.get("plots", []), key=_plot_rank)
         if (folder / p["file"]).is_file()
     ]
     video = folder / "video.mp4"
     info = json.loads((folder / "video.json").read_text()) if (folder / "video.json").is_file() else {}
     sc = report["scale_factors"]
-    files = sorted((p.name, human_size(p.stat().st_size)) for p in folder.iterdir() if p.is_file() and not p.name.startswith("."))
     settings = report["settings"]
+    found = reasons(report)
+    out = outcome.of_report(dict(report))
+    run_id = report.get("run_id") or folder.name
+    worst = (info.get("worst_frame") or {}).get("keyframe")
     return (
         environment()
         .get_template("run.html")
@@ -172,30 +269,39 @@ def run_page(report: Mapping[str, Any], folder: Path) -> str:
             exp={"name": report["experiment"], "description": settings.get("description", "")},
             source=Path(report["source"]).name,
             verdict=verdict,
-            banner=banner(verdict["equivalent"], verdict["motion_equivalent"]),
-            expectation=report["expectation_met"],
-            expected=report["expect_equivalent"],
+            outcome=out,
+            reasons=[r["text"] for r in found] or list(verdict.get("causes", [])),
+            compared=run_strip(report, run_id, links=[("../../index.html", "all results (index)")]),
             channels=judged,
             other_channels=other,
             plots=plots,
             video=video.name if video.exists() else None,
             video_notes=_video_notes(info),
-            keyframes=[{"src": data_uri(k)} for k in sorted(folder.glob("keyframe_*.png"))],
+            keyframes=[{"href": k.name, "worst": k.name == worst, "caption": _keyframe_caption(info, k.name)} for k in sorted(folder.glob("keyframe_*.png"))],
             settings=_settings(report),
             names={label: report["systems"][label]["name"] for label in ("system1", "system2")},
-            parameters=_parameters(report),
+            parameters=_parameters(report, {r["parameter"] for r in found if r.get("parameter")}),
             pi_groups=_pi_groups(report),
             fields=[
-                {"label": f"{m['element']} {m['field'].split('_', 1)[1]}[{m['index']}]", "change": f"{100 * m['relative_difference']:+.2f}%", **m}
-                | {"relative": m["relative_difference"]}
+                {"label": f"{m['element']} {m['field'].split('_', 1)[1]}[{m['index']}]", "change": percent(m["relative_difference"]),
+                 "expected_text": sig(m["expected"], 6), "actual_text": sig(m["actual"], 6)}
                 for m in report.get("differing_model_fields", [])
             ],
-            scales=[(k, sc["system2_over_system1"][k], sc["system1_over_system2"][k]) for k in sc["system2_over_system1"]],
-            files=files,
+            scales=[(k, sig(sc["system2_over_system1"][k], 6), sig(sc["system1_over_system2"][k], 6)) for k in sc["system2_over_system1"]],
+            files=_files(folder, sizes or {}),
             version=report["versions"].get("equiv-bench", ""),
             created=report["created"],
         )
     )
+
+
+def _keyframe_caption(info: Mapping[str, Any], name: str) -> str:
+    for k in info.get("keyframe_info", []):
+        if k.get("file") == name:
+            return f"τ = {k['tau']:.3g}, {100 * k['arm_pixels_one_system_only']:.3g}% of the arms' pixels one system only" + (
+                " (the worst frame)" if k.get("worst") else ""
+            )
+    return name
 
 
 def _video_notes(info: Mapping[str, Any]) -> list[str]:
@@ -204,10 +310,13 @@ def _video_notes(info: Mapping[str, Any]) -> list[str]:
         return []
     notes = []
     if info.get("layout"):
-        notes.append(
-            f"Layout: {info['layout']}"
-            + (" (system 2 a blue ghost over system 1 in amber: grey where they coincide)" if info["layout"] == "overlay" else "")
+        colours = info.get("colours") or {}
+        words = (
+            f" (system 2 a {colours.get('system2', 'blue')} ghost over system 1 in {colours.get('system1', 'amber')}: grey where they coincide)"
+            if info["layout"] == "overlay"
+            else ""
         )
+        notes.append(f"Layout: {info['layout']}{words}")
     magnification = info.get("magnification") or {}
     if magnification.get("caption"):
         notes.append(str(magnification["caption"]))
@@ -220,10 +329,35 @@ def _video_notes(info: Mapping[str, Any]) -> list[str]:
     return notes
 
 
+def write_page_and_report(folder: Path, report: dict[str, Any]) -> Path:
+    """Write ``report.html`` and ``report.json`` with true sizes: the page's Files table and
+    ``report.json``'s ``written`` (every other file of the folder, video and key frames included)
+    give each file's size as written, the page's own and report.json's included (a fixed point:
+    the sizes are written until they no longer change)."""
+    sizes: dict[str, int] = {}
+    for _ in range(6):
+        page = run_page(report, folder, sizes)
+        page_bytes = len(page.encode())
+        report["written"] = {n: b for n, b in written_on_disk(folder).items() if n not in (PAGE, "report.json")} | {PAGE: page_bytes}
+        text = json_text(report)
+        new = {PAGE: page_bytes, "report.json": len(text.encode())}
+        if new == sizes:
+            break
+        sizes = new
+    write_text(folder / PAGE, page)
+    write_text(folder / "report.json", text)
+    return folder / PAGE
+
+
+def written_on_disk(folder: Path) -> dict[str, int]:
+    """``name -> bytes`` of every file in a folder (hidden ones aside)."""
+    return {p.name: p.stat().st_size for p in sorted(folder.iterdir()) if p.is_file() and not p.name.startswith(".")}
+
+
 def write_run_page(folder: Path) -> Path:
-    """(Re)write ``folder/report.html`` from the folder's ``report.json`` and files (after a render, too)."""
+    """(Re)write ``folder/report.html`` and ``report.json``'s ``written`` from the folder's files (after a render, too)."""
     report = json.loads((folder / "report.json").read_text())
-    return write_text(folder / PAGE, run_page(report, folder))
+    return write_page_and_report(folder, report)
 
 
 # ------------------------------------------------------------------ the index
@@ -273,13 +407,22 @@ def _index_row(folder: Path, root: Path) -> dict[str, Any] | None:
             if not isinstance(channels, dict) or not all(isinstance(v, dict) and isinstance(v.get("relative"), (int, float)) for v in channels.values()):
                 raise _ForeignFolderError(f"{name} has no verdict of channels")
             text = banner(bool(data.get("equivalent")), bool(verdict.get("motion_equivalent")))
-            figures = ", ".join(f"{c} {v['relative']:.1e}" for c, v in channels.items())
-            return row | {"kind": "run", "verdict": text["head"], "css": text["css"], "figures": figures}
+            tols = {c: v.get("tolerance") for c, v in channels.items()}
+            figures = ", ".join(
+                f"{c} {percent_or_e(v['relative'])}" + (f" ({margin(v['relative'], t)})" if isinstance(t, (int, float)) and t > 0 else "")
+                for (c, v), t in zip(channels.items(), tols.values(), strict=True)
+            )
+            out = outcome.outcome(bool(data.get("equivalent")), bool(verdict.get("motion_equivalent")), data.get("expect_equivalent"))
+            return row | {"kind": "run", "verdict": text["head"], "css": text["css"], "figures": figures,
+                          "outcome": out.outcome, "outcome_css": out.css}  # fmt: skip
+        css = _text(data, "css")
         return row | {
             "kind": _text(data, "kind", folder.name.split("-", 1)[0]),
             "verdict": _text(data, "headline"),
-            "css": _text(data, "css"),
+            "css": css,
             "figures": _text(data, "figures"),
+            "outcome": _text(data, "outcome", "-"),
+            "outcome_css": _text(data, "outcome_css", "neutral"),
         }
     return None
 
@@ -346,8 +489,20 @@ def section(title: str, *, note: str = "", pairs: Iterable[tuple[str, Any]] = ()
     }
 
 
-def summary_page(title: str, subtitle: str, head: str, css: str, lines: Iterable[str], sections: Iterable[dict[str, Any]]) -> str:
-    """A self-contained page of a sweep, a sensitivity study, an identification or a prediction."""
+def summary_page(
+    title: str,
+    subtitle: str,
+    head: str,
+    css: str,
+    lines: Iterable[str],
+    sections: Iterable[dict[str, Any]],
+    *,
+    badges: Iterable[outcome.Badge] = (),
+    compared: dict[str, Any] | None = None,
+) -> str:
+    """A self-contained page of a sweep, a sensitivity study, an identification or a prediction
+    (``badges``: separate findings shown side by side instead of one banner; ``compared``: the
+    strip of :func:`equiv_bench.output.strip.compared`)."""
     from equiv_bench import __version__
 
     return (
@@ -356,7 +511,8 @@ def summary_page(title: str, subtitle: str, head: str, css: str, lines: Iterable
         .render(
             title=title,
             subtitle=subtitle,
-            banner={"head": head, "css": css, "lines": list(lines)},
+            banner={"head": head, "css": css, "lines": list(lines), "badges": [b.to_dict() for b in badges]},
+            compared=compared,
             sections=list(sections),
             version=__version__,
             created=None,
@@ -364,11 +520,14 @@ def summary_page(title: str, subtitle: str, head: str, css: str, lines: Iterable
     )
 
 
-def write_summary(folder: Path, page: str, *, kind: str, experiment: str, headline: str, css: str = "", figures: str = "") -> Path:
-    """Write a summary folder's ``report.html`` and the ``page.json`` the index lists it by."""
+def write_summary(folder: Path, page: str, *, kind: str, experiment: str, headline: str, css: str = "", figures: str = "",
+                  outcome: str = "-", outcome_css: str = "neutral") -> Path:  # fmt: skip
+    """Write a summary folder's ``report.html`` and the ``page.json`` the index lists it by
+    (``outcome``: what the index's outcome column says, e.g. a prediction's bound held)."""
     import time
 
     write_text(folder / PAGE, page)
     descriptor = {"kind": kind, "experiment": experiment, "headline": headline, "css": css, "figures": figures,
+                  "outcome": outcome, "outcome_css": outcome_css,
                   "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "created_unix": time.time()}  # fmt: skip
     return write_text(folder / DESCRIPTOR, json_text(descriptor))

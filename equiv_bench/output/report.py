@@ -21,7 +21,9 @@ import numpy as np
 
 from equiv_bench import signals
 from equiv_bench.experiment.runner import LABELS, RunResult, native_pd_reason
-from equiv_bench.files import check_output_dir, json_text, staged_run_dir
+from equiv_bench.files import check_output_dir, staged_run_dir
+from equiv_bench.output.outcome import outcome
+from equiv_bench.output.strip import command_line
 from equiv_bench.similitude.pi_groups import pi_groups
 from equiv_bench.similitude.units import format_si
 
@@ -83,6 +85,8 @@ def report_dict(result: RunResult) -> dict[str, Any]:
         "equivalent": result.equivalent,
         "expect_equivalent": exp.expect_equivalent,
         "expectation_met": result.verdict.meets(exp.expect_equivalent),
+        "outcome": outcome(result.verdict.equivalent, result.verdict.motion_equivalent, exp.expect_equivalent).to_dict(),
+        "command": command_line(),
         "verdict": result.verdict.to_dict(),
         "tolerance": exp.channel_tolerances(),
         "decided_on": "every channel (q, qd, torque; deflection for the flexible link): max |x_hat_2 - x_hat_1| over the common "
@@ -237,11 +241,9 @@ def write_run(result: RunResult, results_root: Path, *, csv: bool | None = None)
             ]
         else:
             report_plots = []
-        from equiv_bench.output.html import PAGE, run_page, write_index
+        from equiv_bench.output.html import write_index, write_page_and_report
 
-        report = report_dict(result) | {"plots": report_plots, "written": written_files(tmp)}
-        (tmp / PAGE).write_text(run_page(report, tmp))
-        report["written"][PAGE] = (tmp / PAGE).stat().st_size
-        (tmp / "report.json").write_text(json_text(report))  # last: it lists every other file
+        report = report_dict(result) | {"plots": report_plots, "run_id": final.name}
+        write_page_and_report(tmp, report)  # report.json lists every other file of the folder with its true size
     write_index(results_root)
     return final
