@@ -24,8 +24,10 @@ SOLID_RGB = (255, 160, 40)  #: system 1's tint (amber)
 GHOST_RGB = (40, 150, 255)  #: system 2's tint (blue)
 SOLID_TINT = 0.6  #: how much of system 1's moving geometry's colour is its tint (the rest: its shading)
 GHOST_ALPHA = 0.55  #: the ghost's opacity over system 1
-_BAND_RGB = (24, 24, 28)
-_TEXT_RGB = (235, 235, 235)
+_BAND_RGB = (246, 247, 249)  #: the caption band: light, as the page around it
+_TEXT_RGB = (28, 28, 32)
+BACKGROUND_RGB = (226, 231, 237)  #: what the views show where no geometry is (light: the arm stands out dark and tinted)
+INSET_SCALE = 0.3  #: the difference inset's width over the view's
 
 
 @dataclass(frozen=True)
@@ -108,7 +110,7 @@ def caption_band(columns: list[list[Line]], layout: Layout) -> np.ndarray:
             draw.text((x, y), text, fill=_TEXT_RGB, font=font)
             y += round(1.22 * font.size)
         if i:
-            draw.line([(i * col_width, 0), (i * col_width, layout.caption)], fill=(110, 110, 120), width=2)
+            draw.line([(i * col_width, 0), (i * col_width, layout.caption)], fill=(150, 150, 160), width=2)
     return np.asarray(band)
 
 
@@ -126,17 +128,51 @@ def _edge(mask: np.ndarray, width: int) -> np.ndarray:
     return mask & ~inner
 
 
-def overlay(solid: np.ndarray, ghost: np.ndarray, solid_mask: np.ndarray, ghost_mask: np.ndarray) -> np.ndarray:
-    """System 1's view, its moving geometry tinted amber (shading kept), with system 2's moving
-    geometry laid over it tinted blue, :data:`GHOST_ALPHA` opaque and outlined in blue. Where
-    the two coincide the colours mix to grey; amber or blue alone is where they disagree."""
+def overlay(
+    solid: np.ndarray,
+    ghost: np.ndarray,
+    solid_mask: np.ndarray,
+    ghost_mask: np.ndarray,
+    solid_rgb: tuple[int, int, int] = SOLID_RGB,
+    ghost_rgb: tuple[int, int, int] = GHOST_RGB,
+) -> np.ndarray:
+    """The solid system's view, its moving geometry tinted ``solid_rgb`` (amber; shading kept),
+    with the ghost system's moving geometry laid over it tinted ``ghost_rgb`` (blue),
+    :data:`GHOST_ALPHA` opaque and outlined. Where the two coincide the colours mix to grey;
+    amber or blue alone is where they disagree."""
     out = solid.copy()
     solid_px = solid[solid_mask].astype(np.float32)
-    out[solid_mask] = ((1 - SOLID_TINT) * solid_px + SOLID_TINT * np.asarray(SOLID_RGB, dtype=np.float32) + 0.5).astype(np.uint8)
-    tint = np.asarray(GHOST_RGB, dtype=np.float32)
+    out[solid_mask] = ((1 - SOLID_TINT) * solid_px + SOLID_TINT * np.asarray(solid_rgb, dtype=np.float32) + 0.5).astype(np.uint8)
+    tint = np.asarray(ghost_rgb, dtype=np.float32)
     shaded = 0.35 * ghost[ghost_mask].astype(np.float32) + 0.65 * tint
     out[ghost_mask] = ((1 - GHOST_ALPHA) * out[ghost_mask].astype(np.float32) + GHOST_ALPHA * shaded + 0.5).astype(np.uint8)
-    out[_edge(ghost_mask, max(1, round(solid.shape[0] / 400)))] = GHOST_RGB
+    out[_edge(ghost_mask, max(1, round(solid.shape[0] / 400)))] = ghost_rgb
+    return out
+
+
+def difference_map(solid_mask: np.ndarray, ghost_mask: np.ndarray, solid_rgb: tuple[int, int, int] = SOLID_RGB,
+                   ghost_rgb: tuple[int, int, int] = GHOST_RGB) -> np.ndarray:  # fmt: skip
+    """Where the two systems' moving geometry lies: grey where both, the solid's colour where it
+    alone is, the ghost's where it alone is, white elsewhere (RGB, the views' size)."""
+    out = np.full((*solid_mask.shape, 3), 255, dtype=np.uint8)
+    out[solid_mask & ghost_mask] = (150, 150, 150)
+    out[solid_mask & ~ghost_mask] = solid_rgb
+    out[ghost_mask & ~solid_mask] = ghost_rgb
+    return out
+
+
+def with_inset(frame: np.ndarray, inset: np.ndarray, layout: Layout) -> np.ndarray:
+    """``frame`` with ``inset`` shrunk to :data:`INSET_SCALE` of the view's width in the view's lower right corner, framed in dark grey."""
+    from PIL import Image
+
+    vw = layout.view_size[0]
+    w = max(16, round(INSET_SCALE * vw))
+    h = max(8, round(w * inset.shape[0] / inset.shape[1]))
+    small = np.asarray(Image.fromarray(inset).resize((w, h), Image.Resampling.BOX))
+    out = frame.copy()
+    y0, x0 = layout.height - h - 6, layout.width - w - 6
+    out[y0 - 2 : y0 + h + 2, x0 - 2 : x0 + w + 2] = (60, 60, 66)
+    out[y0 : y0 + h, x0 : x0 + w] = small
     return out
 
 
@@ -158,6 +194,10 @@ class Difference:
         self.mean_abs.append(float(np.abs(view1.astype(np.int16) - view2.astype(np.int16)).mean()))
         self.exclusive.append(int((mask1 ^ mask2).sum()))
         self.union.append(int((mask1 | mask2).sum()))
+
+    def share(self, k: int) -> float:
+        """Frame ``k``'s share of the arms' pixels covered by only one system."""
+        return self.exclusive[k] / self.union[k] if self.union[k] else 0.0
 
     def summary(self) -> dict[str, float]:
         """Means over the clip and the worst frame: the pixel difference (0-255) and the share of

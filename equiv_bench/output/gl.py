@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import EquivBenchError
+from equiv_bench.output.frames import BACKGROUND_RGB
 
 #: What to install when a backend cannot create a context (Debian package names).
 INSTALL_HINTS = {
@@ -176,6 +177,12 @@ class View:
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
         model.vis.quality.shadowsize = min(model.vis.quality.shadowsize, shadow_size)
+        # Light pictures: a brighter headlight, light planes; the empty background is painted light in render().
+        model.vis.headlight.ambient[:] = np.maximum(model.vis.headlight.ambient, 0.35)
+        model.vis.headlight.diffuse[:] = np.maximum(model.vis.headlight.diffuse, 0.55)
+        planes = model.geom_type == int(mujoco.mjtGeom.mjGEOM_PLANE)
+        model.geom_rgba[planes, :3] = np.maximum(model.geom_rgba[planes, :3], 0.78)
+        model.geom_matid[planes] = -1
         self.moving_geoms, self.moving_sites = moving(model)
         try:
             with warnings.catch_warnings():  # GLFW warns once per failed call; the error below says it all
@@ -228,7 +235,9 @@ class View:
         seg = self.seg.astype(np.int32)
         ids = seg[..., 0] | (seg[..., 1] << 8) | (seg[..., 2] << 16)
         lut = self._segment_lut()
-        return np.flipud(self.rgb).copy(), np.flipud(lut[np.clip(ids, 0, len(lut) - 1)]).copy()
+        rgb = np.flipud(self.rgb).copy()
+        rgb[np.flipud(ids == 0)] = BACKGROUND_RGB  # nothing drawn there: the light background
+        return rgb, np.flipud(lut[np.clip(ids, 0, len(lut) - 1)]).copy()
 
     def close(self) -> None:
         if self.ctx is not None:

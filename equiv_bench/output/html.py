@@ -261,7 +261,6 @@ def run_page(report: Mapping[str, Any], folder: Path, sizes: Mapping[str, int] |
     found = reasons(report)
     out = outcome.of_report(dict(report))
     run_id = report.get("run_id") or folder.name
-    worst = (info.get("worst_frame") or {}).get("keyframe")
     return (
         environment()
         .get_template("run.html")
@@ -277,7 +276,7 @@ def run_page(report: Mapping[str, Any], folder: Path, sizes: Mapping[str, int] |
             plots=plots,
             video=video.name if video.exists() else None,
             video_notes=_video_notes(info),
-            keyframes=[{"href": k.name, "worst": k.name == worst, "caption": _keyframe_caption(info, k.name)} for k in sorted(folder.glob("keyframe_*.png"))],
+            keyframes=_keyframes(info, folder),
             settings=_settings(report),
             names={label: report["systems"][label]["name"] for label in ("system1", "system2")},
             parameters=_parameters(report, {r["parameter"] for r in found if r.get("parameter")}),
@@ -295,13 +294,17 @@ def run_page(report: Mapping[str, Any], folder: Path, sizes: Mapping[str, int] |
     )
 
 
-def _keyframe_caption(info: Mapping[str, Any], name: str) -> str:
-    for k in info.get("keyframe_info", []):
-        if k.get("file") == name:
-            return f"τ = {k['tau']:.3g}, {100 * k['arm_pixels_one_system_only']:.3g}% of the arms' pixels one system only" + (
-                " (the worst frame)" if k.get("worst") else ""
-            )
-    return name
+def _keyframes(info: Mapping[str, Any], folder: Path) -> list[dict[str, Any]]:
+    """The key-frame strip: the stills in order of tau, the worst frame (with its difference inset) among them."""
+    listed = [k for k in info.get("keyframe_info", []) if (folder / k.get("file", "")).is_file()]
+    if not listed:
+        return [{"href": p.name, "worst": False, "caption": p.name} for p in sorted(folder.glob("keyframe_*.png"))]
+    return [
+        {"href": k["file"], "worst": bool(k.get("worst")),
+         "caption": ("worst frame, with the difference inset: " if k.get("worst") else "")
+         + f"τ = {sig(k['tau'], 3)}, {sig(100 * k['arm_pixels_one_system_only'], 3)}% of the arms' pixels one system only"}
+        for k in listed
+    ]  # fmt: skip
 
 
 def _video_notes(info: Mapping[str, Any]) -> list[str]:

@@ -165,6 +165,25 @@ class _Panels:
 
         return Panel("error", (9, 4.2), draw, "each channel's running maximum of |system 2 - system 1| relative to its scale, with its tolerance (dotted)")
 
+    def difference(self) -> Panel:
+        """The joint angles' difference q_hat_2 - q_hat_1 per joint, linear, with the tolerance band (tolerance x scale)."""
+        comp, nd1 = self.r.comparison, self.r.nondimensional["system1"]
+        keep = np.isin(nd1["tau"], comp.tau) if len(nd1["tau"]) != len(comp.tau) else slice(None)
+        verdict = self.r.verdict.channels["q"]
+
+        def draw(fig: SubFigure) -> None:
+            ax = fig.subplots()
+            diff = comp.system2_on_grid["q"] - nd1["q"][keep]
+            for c in range(diff.shape[1]):
+                _line(ax, comp.tau, diff[:, c], lw=1.4, label=f"{self.joints[c]} (max |.| {np.abs(diff[:, c]).max():.3g} rad)")
+            band = verdict.tolerance * verdict.scale
+            if band >= 1e-3 * max(float(np.abs(diff).max()), 1e-300):
+                ax.axhspan(-band, band, color="0.85", zorder=0, label=f"tolerance ±{band:.3g} rad")
+            ax.axhline(0.0, color="0.4", lw=0.8)
+            _style(ax, f"{self.exp}: joint-angle difference, system 2 - system 1", TAU, "q_hat_2 - q_hat_1, rad")
+
+        return Panel("difference", (9, 3.6), draw, "the joint angles' difference of system 2 from system 1 per joint (linear), with the tolerance band where it is visible")
+
     def dimensional_torques(self) -> Panel:
         """Each system's torque against its own time, in its own units."""
 
@@ -199,15 +218,17 @@ class _Panels:
 
 
 def panels(result: RunResult) -> list[Panel]:
-    """The plots of a run, in order: what every run shows, then the compensation and tip signals it has."""
+    """The plots of a run, in the order they decide: the error against the tolerance, the
+    difference per joint, the overlays, then the compensation and tip signals it has."""
     p = _Panels(result)
     kind = result.prepared.sides["system1"].nominal.kind if result.prepared.sides["system1"].nominal is not None else "mjcf"
     torque_ref = {"rigid_arm": "m1 k1² Ω²", "flexible_link": "m l² Ω²"}.get(kind, "M L² Ω²")
     out = [
+        p.error(),
+        p.difference(),
         p.overlay("angles", "q", "joint angles", "joint angle q, rad", p.joints),
         p.overlay("torques", "torque", "actuator torques, nondimensional", f"torque H / ({torque_ref})", p.joints),
         p.dimensional_torques(),
-        p.error(),
     ]
     comp = p.compensation()
     if comp is not None:

@@ -27,7 +27,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -37,8 +37,9 @@ import numpy as np
 from equiv_bench.errors import InputError, OutputExistsError
 from equiv_bench.files import json_text, output_error
 from equiv_bench.output import framing as fr
-from equiv_bench.output.frames import GHOST_RGB, SOLID_RGB, Difference, Layout, Line, compose, overlay
+from equiv_bench.output.frames import Difference, Layout, Line, compose, difference_map, overlay, with_inset
 from equiv_bench.output.gl import INSTALL_HINTS, RenderUnavailableError, View, radius_scale, select_backend
+from equiv_bench.output.strip import ROLE_NAMES, ROLE_RGB, roles
 from equiv_bench.output.video_options import CAMERA, VideoOptions
 
 __all__ = ["CAMERA", "INSTALL_HINTS", "Layout", "RenderUnavailableError", "VideoOptions", "radius_scale", "select_backend"]
@@ -48,6 +49,22 @@ LABELS = ("system1", "system2")
 VIDEO_NAME = "video.mp4"
 INFO_NAME = "video.json"
 KEYFRAME_PATTERN = "keyframe_{:03d}.png"
+#: The frame where the two systems' pictures differ most, with the difference inset (beside the key frames).
+WORST_NAME = "worst_frame.png"
+#: Colour words of the role colours, for captions.
+COLOUR_WORDS = {"flight": "amber", "prototype": "blue"}
+
+
+def track_roles(tracks: Sequence[Track]) -> dict[str, str]:
+    """Each track's role (``flight`` or ``prototype``, :func:`equiv_bench.output.strip.roles`)."""
+    return roles({tr.label: tr.g for tr in tracks})
+
+
+def layers(tracks: Sequence[Track]) -> tuple[int, int]:
+    """``(solid, ghost)`` indices into ``tracks``: the flight arm is the solid, the prototype its ghost."""
+    rl = track_roles(tracks)
+    solid = 0 if rl[tracks[0].label] == "flight" else 1
+    return solid, 1 - solid
 
 
 # ------------------------------------------------------------------ what to render
@@ -235,11 +252,12 @@ def caption_lines(track: Track, t: float, tau: float) -> list[str]:
     return [f"system {number}: {track.name}", f"g = {track.g:.4g} m/s²   t = {t:.3f} s   τ = {tau:.3f}"]
 
 
-def overlay_line(track: Track, t: float) -> str:
-    """An overlay's line for one system: which it is, its name, gravity and own time."""
+def overlay_line(track: Track, t: float, role: str = "", solid: bool = True) -> str:
+    """An overlay's line for one system: which it is, its colour and layer, its name, role, gravity and own time."""
     number = track.label.removeprefix("system")
-    role = "amber, solid" if number == "1" else "blue ghost"
-    return f"system {number} ({role}): {track.name}   g = {track.g:.4g} m/s²   t = {t:.3f} s"
+    role = role or ("flight" if number == "1" else "prototype")
+    layer = f"{COLOUR_WORDS[role]}, solid" if solid else f"{COLOUR_WORDS[role]} ghost"
+    return f"system {number} ({layer}): {track.name}, {ROLE_NAMES[role]}   g = {track.g:.4g} m/s²   t = {t:.3f} s"
 
 
 def mode_line(layout: str, magnification: Magnification, tau: float | None = None) -> str:
@@ -252,8 +270,11 @@ def mode_line(layout: str, magnification: Magnification, tau: float | None = Non
 def frame_captions(tracks: list[Track], times: list[float], tau: float, layout: str, magnification: Magnification) -> list[list[Line]]:
     """The caption band's columns for one frame."""
     if layout == "overlay":
-        colours = (SOLID_RGB, GHOST_RGB)
-        lines: list[Line] = [(overlay_line(tr, t), c) for tr, t, c in zip(tracks, times, colours, strict=True)]
+        rl = track_roles(tracks)
+        solid, ghost = layers(tracks)
+        lines: list[Line] = [
+            (overlay_line(tracks[i], times[i], rl[tracks[i].label], i == solid), ROLE_RGB[rl[tracks[i].label]]) for i in (solid, ghost)
+        ]
         return [[*lines, (mode_line(layout, magnification, tau), None)]]
     return [[(s, None) for s in [*caption_lines(tr, t, tau), mode_line(layout, magnification)]] for tr, t in zip(tracks, times, strict=True)]
 
@@ -273,6 +294,9 @@ class RenderResult:
     difference: Difference
     render_seconds: float  #: posing and rendering both systems (picture and mask), all frames
     total_seconds: float  #: everything, encoding included
+    key_indices: list[int] = field(default_factory=list)  #: the frames of the key frames
+    worst_index: int | None = None  #: the frame where one system alone covers the largest share of the arms' pixels
+    roles: dict[str, str] = field(default_factory=dict)  #: each system's role (flight / prototype)
 
     @property
     def ms_per_frame(self) -> float:
@@ -297,12 +321,32 @@ class RenderResult:
             | {"of": "system 1's and system 2's views as rendered (lossless, captions excluded); pixel values 0-255"},
             "backend": self.backend,
             "ms_per_frame": self.ms_per_frame,
+            "roles": self.roles,
+            "arm_pixels_of_view": float(np.mean(self.difference.union)) / (self.layout.view_size[0] * self.layout.view_size[1])
+            if self.difference.union
+            else 0.0,
+            "colours": {label: COLOUR_WORDS[r] for label, r in self.roles.items()},
+            "worst_frame": None
+            if self.worst_index is None or not self.keyframes
+            else {"file": WORST_NAME, "keyframe": WORST_NAME, "frame": self.worst_index, "tau": float(self.tau[self.worst_index]),
+                  "arm_pixels_one_system_only": self.difference.share(self.worst_index),
+                  "inset": "lower right: where each system's arm is (grey: both; its role colour: that system alone)"},
+            "keyframe_info": self._keyframe_info(),
         }
+
+    def _keyframe_info(self) -> list[dict[str, Any]]:
+        """Each still's file, frame, tau and one-system share; the worst frame among them, in order of tau."""
+        out = [{"file": p.name, "frame": k, "tau": float(self.tau[k]), "arm_pixels_one_system_only": self.difference.share(k), "worst": False}
+               for p, k in zip(self.keyframes, self.key_indices, strict=True)]  # fmt: skip
+        if self.worst_index is not None and self.keyframes:
+            w = self.worst_index
+            out.append({"file": WORST_NAME, "frame": w, "tau": float(self.tau[w]), "arm_pixels_one_system_only": self.difference.share(w), "worst": True})
+        return sorted(out, key=lambda k: (k["frame"], k["worst"]))
 
 
 def _old_outputs(folder: Path, force: bool) -> list[Path]:
     """The video, its ``video.json`` and key frames already in ``folder`` (an error unless ``force``)."""
-    old = [p for p in (folder / VIDEO_NAME, folder / INFO_NAME) if p.exists()] + sorted(folder.glob("keyframe_*.png"))
+    old = [p for p in (folder / VIDEO_NAME, folder / INFO_NAME, folder / WORST_NAME) if p.exists()] + sorted(folder.glob("keyframe_*.png"))
     if old and not force:
         raise OutputExistsError(f"{old[0]} exists; pass --force to overwrite the video and key frames")
     return old
@@ -332,6 +376,10 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
     render_seconds = 0.0
     difference = Difference()
     views: list[View] = []
+    solid, ghost = layers(tracks)
+    rl = track_roles(tracks)
+    colours = (ROLE_RGB[rl[tracks[solid].label]], ROLE_RGB[rl[tracks[ghost].label]])
+    worst: tuple[float, int, np.ndarray, np.ndarray] | None = None  #: (share, frame index, frame, difference map)
     try:
         stage = Path(tempfile.mkdtemp(prefix=".render-", suffix=".partial", dir=folder))
     except OSError as exc:
@@ -346,28 +394,39 @@ def render_tracks(tracks: list[Track], folder: Path, options: VideoOptions = Vid
         ):
             for k, tau in enumerate(pl.taus):
                 t0 = time.perf_counter()
-                (rgb1, mask1), (rgb2, mask2) = (view.render(q[k]) for view, q in zip(views, pl.poses, strict=True))
+                rendered = [view.render(q[k]) for view, q in zip(views, pl.poses, strict=True)]
+                (rgb1, mask1), (rgb2, mask2) = rendered
                 render_seconds += time.perf_counter() - t0
                 difference.add(rgb1, rgb2, mask1, mask2)
-                pictures = [overlay(rgb1, rgb2, mask1, mask2)] if layout.kind == "overlay" else [rgb1, rgb2]
+                (rgb_s, mask_s), (rgb_g, mask_g) = rendered[solid], rendered[ghost]
+                pictures = [overlay(rgb_s, rgb_g, mask_s, mask_g, *colours)] if layout.kind == "overlay" else [rgb1, rgb2]
                 columns = frame_captions(tracks, [float(t[k]) for t in pl.times], float(tau), layout.kind, pl.magnification)
                 frame = compose(pictures, columns, layout)
                 writer.add_image(frame)
+                if worst is None or difference.share(k) > worst[0]:
+                    worst = (difference.share(k), k, frame, difference_map(mask_s, mask_g, *colours))
                 if k in key_idx:
                     path = stage / KEYFRAME_PATTERN.format(len(staged))
                     mediapy.write_image(path, frame)
                     staged.append(path)
                 bar.update()
+        if worst is not None and options.keyframes:
+            mediapy.write_image(stage / WORST_NAME, with_inset(worst[2], worst[3], layout))
         keyframes = [folder / p.name for p in staged]
         result = RenderResult(
             folder / VIDEO_NAME, folder / INFO_NAME, keyframes, n, options.fps, layout, backend, pl.taus, pl, difference, render_seconds, 0.0
         )
+        result.key_indices = key_idx
+        result.worst_index = worst[1] if worst is not None else None
+        result.roles = rl
         (stage / INFO_NAME).write_text(json_text(result.to_dict()))
         # Complete: replace the old outputs by the new ones.
         for p in old:
             p.unlink()
         for p, final in zip(staged, keyframes, strict=True):
             p.replace(final)
+        if (stage / WORST_NAME).exists():
+            (stage / WORST_NAME).replace(folder / WORST_NAME)
         (stage / INFO_NAME).replace(folder / INFO_NAME)
         (stage / VIDEO_NAME).replace(folder / VIDEO_NAME)
     except OSError as exc:
@@ -417,4 +476,7 @@ def describe(res: RenderResult) -> list[str]:
         lines.append(f"  {mag.text()}: the largest deflection in the drawn frames is {100 * mag.largest_deflection:.2g}% of the reference length")
     if res.keyframes:
         lines.append(f"key frames: {', '.join(str(p) for p in res.keyframes)}")
+    if res.worst_index is not None and res.keyframes:
+        lines.append(f"worst frame (tau {res.tau[res.worst_index]:.3g}, {100 * res.difference.share(res.worst_index):.3g}% of the arms' pixels one system only): "
+                     f"{res.video.parent / WORST_NAME}")  # fmt: skip
     return lines

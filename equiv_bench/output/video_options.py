@@ -35,7 +35,7 @@ class VideoOptions:
     """Draw the elastic joints' deflection this many times larger; ``None``: automatic."""
     camera: str = CAMERA
     """The model camera whose orientation and field of view the framing keeps."""
-    min_radius: float = 0.005
+    min_radius: float = 0.012
     """Draw links at least this thick (radius over the camera distance; 0: the model's own radii)."""
     shadow_size: int = 1024
     """Largest shadow map (MuJoCo's default 4096 costs about 3x the render time in software GL)."""
