@@ -213,7 +213,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
         raise InputError("<argument>", "--samples", args.samples, "at least 1 Monte Carlo sample")
     with progress_bar(2 * len(ident.intervals) + args.samples, "predict", not args.no_progress) as bar:
         pred = predict(exp, log, ident, samples=args.samples, seed=args.seed, progress=bar.update)
-    folder = write_prediction(pred, root)
+    folder = write_prediction(pred, root, args.identified)
     d = pred.to_dict()
     if args.json:
         print(json_line({"run_dir": str(folder)} | {k: d[k] for k in ("verdict", "prediction", "seconds")}))

@@ -211,11 +211,15 @@ def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, An
 
 
 # ------------------------------------------------------------------ predict
-def write_prediction(pred: Prediction, results_root: Path) -> Path:
-    """``results/<experiment>/predict-<run-id>/``: prediction.json, prediction.csv (flight-arm units), prediction.png."""
+def write_prediction(pred: Prediction, results_root: Path, identified: Path | None = None) -> Path:
+    """``results/<experiment>/predict-<run-id>/``: prediction.json, prediction.csv (flight-arm units), prediction.png
+    (``identified``: the identify folder the bound came from, named in prediction.json and linked from the page)."""
+    from equiv_bench.output.pages import prediction_context
+
     exp = pred.prepared.experiment
     with staged_run_dir(results_root, exp.name, prefix="predict-") as (tmp, final):
         data = pred.to_dict() | {"versions": package_versions(), "files": {"csv": "prediction.csv", "plot": "prediction.png"}}
+        data |= prediction_context(pred.prepared, data, final, identified)
         (tmp / "prediction.json").write_text(json_text(data))
         write_prediction_csv(pred, tmp / "prediction.csv")
         write_prediction_plot(pred, tmp / "prediction.png")
@@ -223,6 +227,7 @@ def write_prediction(pred: Prediction, results_root: Path) -> Path:
         ok = clean["prediction"]["within_bound"]
         write_summary(tmp, prediction_page(clean, tmp), kind="predict", experiment=exp.name,
                       headline="within its bound" if ok else "OUTSIDE its bound", css="ok" if ok else "bad",
+                      outcome=clean["outcome"]["bound"]["head"].lower(), outcome_css=clean["outcome"]["bound"]["css"],
                       figures=", ".join(f"{c} {v['max_error_over_bound']:.2f} of bound" for c, v in clean["prediction"]["channels"].items()))  # fmt: skip
     write_index(results_root)
     return final
@@ -429,7 +434,9 @@ def prediction_page(data: dict[str, Any], folder: Path) -> str:
             links=[("prediction.csv", "the prediction in the flight arm's units, with its bound and the simulation")],
         ),
     ]
+    from equiv_bench.output.pages import prediction_header
+
     head = "PREDICTION WITHIN ITS BOUND" if ok else "PREDICTION OUTSIDE ITS BOUND"
-    return html.summary_page(
-        f"Prediction: {data['experiment']}", f"from {Path(data['log']['source']).name}", head, "ok" if ok else "bad", lines, sections
-    )
+    badges, compared = prediction_header(data)
+    return html.summary_page(f"Prediction: {data['experiment']}", f"from {Path(data['log']['source']).name}", head, "ok" if ok else "bad",
+                             lines, sections, badges=badges, compared=compared)  # fmt: skip

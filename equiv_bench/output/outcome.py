@@ -99,7 +99,7 @@ def prediction_badges(within_bound: bool, worst_ratio: float, equivalent: bool, 
     from equiv_bench.output.numbers import sig
 
     if within_bound:
-        bound = Badge("BOUND HOLDS", f"largest error / bound {sig(worst_ratio, 2)} (margin {sig(worst_ratio, 2)} of the bound used)", "ok")
+        bound = Badge("BOUND HOLDS", f"margin {sig(worst_ratio, 2)}: the largest error is {sig(worst_ratio, 2)} of its bound (1 at the limit)", "ok")
     else:
         bound = Badge("BOUND EXCEEDED", f"largest error / bound {sig(worst_ratio, 3)}: the prediction is off by more than it claims", "bad")
     physics = physics_text(equivalent, motion_equivalent)

@@ -546,13 +546,16 @@ def write_sensitivity(result: SensitivityResult, results_root: Path, sobol: Any 
 def sensitivity_page(result: SensitivityResult, folder: Path, plots: list[Path], sobol: dict[str, Any] | None = None) -> str:
     """The self-contained page of a sensitivity study: the ranking with the tolerance each parameter may have, the plots, Sobol indices."""
     from equiv_bench.output import html
+    from equiv_bench.output.pages import file_widths, width_verdicts
 
     table = result.table()
+    widths, actions = width_verdicts(table, file_widths(result.experiment, result.label))
     rows = [
         [r["rank"] if r["kind"] == "pi_group" else f"b{r['rank']}", r["parameter"], r["group"], r["Pi"], r["S_rad_per_100pct"],
          f"{100 * r['allowed_relative']:.3g}%" if r["allowed_relative"] is not None and math.isfinite(r["allowed_relative"]) else "any",
-         f"{r['allowed_absolute']:.3g} {r['unit']}".strip() if r["allowed_absolute"] is not None and math.isfinite(r["allowed_absolute"]) else "-"]
-        for r in table
+         f"{r['allowed_absolute']:.3g} {r['unit']}".strip() if r["allowed_absolute"] is not None and math.isfinite(r["allowed_absolute"]) else "-",
+         w]
+        for r, w in zip(table, widths, strict=True)
     ]  # fmt: skip
     sections = [
         html.section(
@@ -560,9 +563,9 @@ def sensitivity_page(result: SensitivityResult, folder: Path, plots: list[Path],
             note="S = max over tau of |X_j Pi_j|, the change of the nondimensional joint angles per 100% change of the group; allowed = budget / S: "
             "the tolerance the parameter may have on its own (first order).",
             **html.table(
-                ["rank", "parameter", "group", "Pi", "S (rad per 100%)", "allowed", "allowed, absolute"],
+                ["rank", "parameter", "group", "Pi", "S (rad per 100%)", "allowed", "allowed, absolute", "the file's width"],
                 rows,
-                highlight=[i == 0 for i in range(len(rows))],
+                highlight=[w.endswith("too loose") for w in widths],
             ),
         ),
         html.section("Plots", figures=[(p, p.stem.replace("_", " ")) for p in plots]),
@@ -581,5 +584,10 @@ def sensitivity_page(result: SensitivityResult, folder: Path, plots: list[Path],
         )
     sections.append(html.section("Files", links=[("sensitivity.json", "the study as data"), ("sensitivity.csv", "the ranking"),
                                                  ("sensitivity.npz", "X_j(tau) of every group")]))  # fmt: skip
+    head = ("TIGHTEN " + actions[0].removeprefix("tighten ")) if actions else f"{len(table)} PARAMETERS RANKED"
+    lines = ([f"To do: {'; '.join(actions)} (each alone, first order)."] if actions else
+             ["Every width the file gives is within the width its parameter may have alone." if any(w != "-" for w in widths) else
+              "The file gives no tolerances to compare with the allowed widths."])
+    lines.append(f"Joint-angle budget {result.budget:g} rad; {len(table)} parameters ranked (Sec. IV.A).")
     return html.summary_page(f"Sensitivity: {result.experiment.name}", f"the pi groups of {result.label}, {result.runs} runs",
-                             f"{len(table)} PARAMETERS RANKED", "ok", [f"Joint-angle budget {result.budget:g} rad."], sections)  # fmt: skip
+                             head, "neutral", lines, sections)  # fmt: skip
