@@ -203,7 +203,9 @@ def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, An
                 opt.get_non_frozen_parameter_names(),
             )
         )
-    html = rb.build().replace(plotly_script_tag(), f'<script src="{PLOTLY_FILE}"></script>')
+    from equiv_bench.output.sysid_page import offline_report
+
+    html = offline_report(rb.build().replace(plotly_script_tag(), f'<script src="{PLOTLY_FILE}"></script>'))
     (folder / PLOTLY_FILE).write_text(offline.get_plotlyjs())
     path = folder / SYSID_REPORT
     path.write_text(html, encoding="utf-8")
@@ -309,6 +311,7 @@ def identification_page(data: dict[str, Any], folder: Path) -> str:
     intervals (unidentifiable ones flagged), what planar motion cannot see, the pi groups against
     the flight arm ranked by effect, the compensation check, the fit plot, links to sysid's report."""
     from equiv_bench.output import html
+    from equiv_bench.output.numbers import with_interval
 
     params = data["parameters"]
     flagged = [p for p in params if not p.get("identifiable", True)]
@@ -323,9 +326,8 @@ def identification_page(data: dict[str, Any], folder: Path) -> str:
     for p in params:
         ident = p.get("identified")
         rows.append([
-            p["parameter"], p.get("unit", ""), p.get("design"), ident if ident is not None else "unidentifiable",
-            p.get("interval") if ident is not None else None,
-            f"{100 * p['relative_change']:+.3f}%" if p.get("relative_change") is not None else ("new" if ident is not None else "-"),
+            p["parameter"], p.get("unit", ""), p.get("design"), with_interval(ident, p.get("interval")) if ident is not None else "unidentifiable",
+            f"{100 * p['relative_change']:+.3f}%" if p.get("relative_change") is not None and p.get("design") else ("new (designed at 0)" if ident is not None else "-"),
             p.get("note", ""),
         ])  # fmt: skip
         marks.append(
@@ -335,7 +337,7 @@ def identification_page(data: dict[str, Any], folder: Path) -> str:
         html.section(
             "Parameters: identified against the design",
             note="Highlighted: unidentifiable, or changed by more than its interval.",
-            **html.table(["parameter", "unit", "design", "identified", "± interval", "change", "note"], rows, highlight=marks),
+            **html.table(["parameter", "unit", "design", "identified ± interval", "change", "note"], rows, highlight=marks),
         ),
         html.section("Not seen by the motion", pairs=sorted(data.get("not_identifiable_from_planar_motion", {}).items())),
     ]
