@@ -38,7 +38,7 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, P
     ("name", "words"),
     [
         ("rigid_arm_sliding_mode", ["EQUIVALENT", "joint angles", "actuator torques", "Reproduces the paper's Fig. 3", "Pi_J1yy"]),
-        ("rigid_arm_negative_control", ["NOT EQUIVALENT", "Pi_M2 +10.00%", "differs"]),
+        ("rigid_arm_negative_control", ["NOT EQUIVALENT", "Pi_M2 0.100 -> 0.110 (+10%)", "differs"]),
         ("arm6_negative_control", ["NOT EQUIVALENT", "Model fields that break the common scale", "body 'forearm' mass"]),
         ("rigid_arm_friction_compensated", ["NOT EQUIVALENT (the motion agrees)", "compensation effort", "Reproduces the paper's Fig. 10"]),
     ],
@@ -53,7 +53,7 @@ def test_run_page_renders(browser: object, results: tuple[Path, dict[str, Path]]
 def test_differing_groups_are_highlighted(results: tuple[Path, dict[str, Path]]) -> None:
     html = (results[1]["rigid_arm_negative_control"] / "report.html").read_text()
     row = html[html.index('<tr class="differs"><td>Pi_M2') :].split("</tr>")[0]
-    assert "+10.000%" in row
+    assert "+10.0%" in row
     assert html.count('<tr class="differs"><td>Pi_') == 1  # only the group that differs
 
 
@@ -66,7 +66,8 @@ def test_a_copied_run_folder_still_works(browser: object, results: tuple[Path, d
     assert str(root) not in html and "/work/" not in html and "file://" not in html
     r = open_page(browser, copy / "report.html")
     assert_rendered(r, words=["EQUIVALENT"])
-    assert all((copy / link).is_file() for link in r.links), r.links
+    beside = [link for link in r.links if link != "../../index.html"]  # the index of the results root the folder came from
+    assert beside and all((copy / link).is_file() for link in beside), r.links
 
 
 def test_index_lists_every_run_newest_first(browser: object, results: tuple[Path, dict[str, Path]]) -> None:
@@ -108,7 +109,7 @@ def tolerance_pages(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]
 @pytest.mark.parametrize(
     ("kind", "words"),
     [("sweep", ["YIELD", "What to do", "yield explained", "width alone for the target", "Tolerances drawn"]),
-     ("sensitivity", ["PARAMETERS RANKED", "Ranking (Sec. IV.A)", "l1 / k1", "allowed"])],
+     ("sensitivity", ["parameters ranked", "Ranking (Sec. IV.A)", "l1 / k1", "allowed", "the file's width"])],
 )  # fmt: skip
 def test_tolerance_pages_render(browser: object, tolerance_pages: dict[str, Path], kind: str, words: list[str]) -> None:
     folder = tolerance_pages[kind]

@@ -404,8 +404,8 @@ def test_captions_give_each_system_its_own_time_at_the_same_tau(runs: dict[str, 
     columns = video.frame_captions(tracks, [t1[k], t2[k]], taus[k], "overlay", none)
     assert len(columns) == 1
     (line1, c1), (line2, c2), (line3, c3) = columns[0]
-    assert line1 == f"system 1 (amber, solid): moon_arm   g = 1.64 m/s²   t = {t1[k]:.3f} s" and c1 == SOLID_RGB
-    assert line2 == f"system 2 (blue ghost): earth_arm   g = 9.81 m/s²   t = {t2[k]:.3f} s" and c2 == GHOST_RGB
+    assert line1 == f"system 1 (amber, solid): moon_arm, flight arm   g = 1.64 m/s²   t = {t1[k]:.3f} s" and c1 == SOLID_RGB
+    assert line2 == f"system 2 (blue ghost): earth_arm, prototype   g = 9.81 m/s²   t = {t2[k]:.3f} s" and c2 == GHOST_RGB
     assert line3.startswith(f"τ = {taus[k]:.3f}   overlay at one nondimensional scale") and "bending" not in line3 and c3 is None
     bent = video.Magnification(10.0, False, 20, 0.017)
     sbs = video.frame_captions(tracks, [t1[k], t2[k]], taus[k], "side-by-side", bent)
@@ -499,3 +499,55 @@ def test_no_opengl_is_one_clear_line(monkeypatch: pytest.MonkeyPatch) -> None:
     assert "\n" not in msg
     assert "MUJOCO_GL=egl: simulated: no egl" in msg and "MUJOCO_GL=osmesa: simulated: no osmesa" in msg
     assert "libegl1" in msg and "libgl1-mesa-dri" in msg and "libosmesa6" in msg
+
+
+# ------------------------------------------------------------------ pictures people can see (issue 26)
+#: Floors of a visible clip: the mean brightness of the decoded frames (0-255; the dark clips before
+#: issue 26 measured 4-7) and the arms' share of the view's pixels (their segmentation masks,
+#: either system; 0.4-1.4% before). Measured on these 640x360 clips: see docs/video.md.
+MIN_MEAN_BRIGHTNESS = 150.0
+MIN_ARM_SHARE = 0.015
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("clip", ["rigid_negative", "arm6_negative", "flexible"])
+def test_clip_is_light_and_the_arm_is_large_enough_to_see(runs: dict[str, Path], clip: str) -> None:
+    folder = runs[clip]
+    _, frames = read_video(folder / "video.mp4")
+    brightness = float(np.mean([f.mean() for f in frames]))
+    assert brightness >= MIN_MEAN_BRIGHTNESS, brightness
+    share = info(folder)["arm_pixels_of_view"]
+    assert share >= MIN_ARM_SHARE, share
+    # The negative control of the floor: the arm's share is of the view, not of the whole frame, and
+    # the background is not white paper: a blank view would fail the share while passing the brightness.
+    assert share < 0.5 and brightness < 250
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("clip", ["rigid_negative", "arm6_negative", "rigid_equivalent"])
+def test_worst_frame_is_among_the_key_frames_with_its_inset(runs: dict[str, Path], clip: str) -> None:
+    folder = runs[clip]
+    meta = info(folder)
+    keys = meta["keyframe_info"]
+    worst = [k for k in keys if k["worst"]]
+    assert len(worst) == 1 and (folder / worst[0]["file"]).is_file()
+    assert worst[0]["arm_pixels_one_system_only"] == pytest.approx(meta["difference"]["worst_frame_arm_pixels_one_system_only"])
+    assert all(k["arm_pixels_one_system_only"] <= worst[0]["arm_pixels_one_system_only"] for k in keys)
+    assert [k["tau"] for k in keys] == sorted(k["tau"] for k in keys)  # the strip in order of tau
+    html = (folder / "report.html").read_text()
+    assert 'class="worst"' in html and worst[0]["file"] in html
+    still = np.asarray(Image.open(folder / worst[0]["file"]))
+    assert still.shape == (360, 640, 3)
+    if clip != "rigid_equivalent":
+        # the inset (lower right) shows the one-system-only pixels in the role colours
+        inset = still[-110:, -200:].astype(np.int16)
+        coloured = (np.abs(inset[..., 0] - inset[..., 2]) > 80).sum()
+        assert coloured >= 5, coloured
+
+
+@pytest.mark.render
+def test_the_flight_arm_is_amber_and_the_prototype_blue_in_every_clip(runs: dict[str, Path]) -> None:
+    """The rigid arm's system 1 is the Moon (flight) arm, arm6's system 1 the Earth model: the roles, not the labels, pick the colours."""
+    rigid, arm6 = info(runs["rigid_negative"]), info(runs["arm6_negative"])
+    assert rigid["roles"] == {"system1": "flight", "system2": "prototype"} and rigid["colours"] == {"system1": "amber", "system2": "blue"}
+    assert arm6["roles"] == {"system1": "prototype", "system2": "flight"} and arm6["colours"] == {"system1": "blue", "system2": "amber"}

@@ -153,11 +153,26 @@ def overlay(
 def difference_map(solid_mask: np.ndarray, ghost_mask: np.ndarray, solid_rgb: tuple[int, int, int] = SOLID_RGB,
                    ghost_rgb: tuple[int, int, int] = GHOST_RGB) -> np.ndarray:  # fmt: skip
     """Where the two systems' moving geometry lies: grey where both, the solid's colour where it
-    alone is, the ghost's where it alone is, white elsewhere (RGB, the views' size)."""
+    alone is, the ghost's where it alone is (grown by a few pixels, so the shrunk inset keeps
+    them), white elsewhere (RGB, the views' size)."""
     out = np.full((*solid_mask.shape, 3), 255, dtype=np.uint8)
     out[solid_mask & ghost_mask] = (150, 150, 150)
-    out[solid_mask & ~ghost_mask] = solid_rgb
-    out[ghost_mask & ~solid_mask] = ghost_rgb
+    grow = math.ceil(1 / INSET_SCALE)  # a one-pixel sliver must survive the inset's shrinking
+    out[_grown(solid_mask & ~ghost_mask, grow)] = solid_rgb
+    out[_grown(ghost_mask & ~solid_mask, grow)] = ghost_rgb
+    return out
+
+
+def _grown(mask: np.ndarray, width: int) -> np.ndarray:
+    """``mask`` dilated by ``width`` pixels (4-neighbour)."""
+    out = mask.copy()
+    for _ in range(width):
+        grown = out.copy()
+        grown[1:] |= out[:-1]
+        grown[:-1] |= out[1:]
+        grown[:, 1:] |= out[:, :-1]
+        grown[:, :-1] |= out[:, 1:]
+        out = grown
     return out
 
 

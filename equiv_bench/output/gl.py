@@ -125,11 +125,24 @@ def select_backend() -> tuple[str, type]:
 
 # ------------------------------------------------------------------ one view
 ROUND_GEOMS = [int(mujoco.mjtGeom.mjGEOM_SPHERE), int(mujoco.mjtGeom.mjGEOM_CYLINDER), int(mujoco.mjtGeom.mjGEOM_CAPSULE)]
+BOX = int(mujoco.mjtGeom.mjGEOM_BOX)
+
+
+def thicken_boxes(sizes: np.ndarray, factor: float) -> np.ndarray:
+    """Box half-sizes ``(n, 3)`` with the two smaller ones times ``factor``, the longest kept: a bar drawn thicker, not longer."""
+    out = np.array(sizes, dtype=float, copy=True)
+    longest = np.argmax(out, axis=1)
+    for i, j in enumerate(longest):
+        keep = out[i, j]
+        out[i] *= factor
+        out[i, j] = keep
+    return out
 
 
 def radius_scale(model: mujoco.MjModel, distance: float, min_radius: float) -> float:
-    """Factor (>= 1) on the radii of the round visual geoms so the thinnest cylinder or capsule is
-    at least ``min_radius`` times the camera's ``distance`` from what it looks at.
+    """Factor (>= 1) on the radii of the round visual geoms (and the cross-sections of the moving
+    boxes) so the thinnest cylinder, capsule or bar is at least ``min_radius`` times the camera's
+    ``distance`` from what it looks at.
 
     The camera distance (:class:`~equiv_bench.output.framing.Framing`, one nondimensional
     framing for both systems) and the radii both scale with the system's length, so two
@@ -138,9 +151,13 @@ def radius_scale(model: mujoco.MjModel, distance: float, min_radius: float) -> f
     with the model as written, whose visual geoms carry no mass.
     """
     cyl = np.isin(model.geom_type, ROUND_GEOMS[1:])
-    if min_radius <= 0 or not cyl.any():
+    box = (model.geom_type == BOX) & (model.body_weldid[model.geom_bodyid] != 0)
+    if min_radius <= 0 or not (cyl.any() or box.any()):
         return 1.0
-    return max(1.0, min_radius * distance / float(model.geom_size[cyl, 0].min()))
+    thin = [float(model.geom_size[cyl, 0].min())] if cyl.any() else []
+    if box.any():
+        thin.append(float(np.sort(model.geom_size[box], axis=1)[:, 1].min()))  # a bar's cross-section: its middle half-size
+    return max(1.0, min_radius * distance / min(thin))
 
 
 def moving(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
@@ -172,6 +189,8 @@ class View:
         self.model = model
         self.data = mujoco.MjData(model)
         model.geom_size[np.isin(model.geom_type, ROUND_GEOMS), 0] *= radius_factor
+        moving_boxes = (model.geom_type == BOX) & (model.body_weldid[model.geom_bodyid] != 0)
+        model.geom_size[moving_boxes] = thicken_boxes(model.geom_size[moving_boxes], radius_factor)
         model.vis.global_.fovy = fovy
         model.vis.global_.orthographic = 0
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
