@@ -220,7 +220,7 @@ def test_identify_and_predict_pages_render(browser: object, identified: tuple[Pa
     assert all((folder / link).is_file() for link in r.links), r.links
     pred_folder = write_prediction(prediction[0], tmp_path)
     r = open_page(browser, pred_folder / "report.html")
-    assert_rendered(r, words=["PREDICTION WITHIN ITS BOUND", "max error / bound", "NOT EQUIVALENT"])
+    assert_rendered(r, words=["BOUND HOLDS", "PROTOTYPE NOT EQUIVALENT", "max error / bound"])
     index = open_page(browser, tmp_path / "index.html")
     assert "predict" in index.text and index.errors == []
 
@@ -266,3 +266,35 @@ def test_predict_check_fails_a_log_outside_the_bound(identified: tuple[Path, dic
     argv = ["predict", str(PROTOTYPE_PD), str(log), "--identified", str(identified[0]), "--samples", "2", "--results", str(tmp_path / "r"), "--no-progress", "--json"]
     assert main([*argv, "--check"]) == 1
     assert json.loads(capsys.readouterr().out)["prediction"]["within_bound"] is False
+
+
+# ------------------------------------------------------------------ the prediction's page (issue 26)
+@pytest.mark.browser
+def test_prediction_page_shows_both_badges(browser: object, prediction: tuple[Prediction, Synthetic], identified: tuple[Path, dict], tmp_path: Path) -> None:
+    """Two findings apart: the bound holds (green, with its margin) and the prototype is not equivalent (neutral, Pi_m2 named);
+    the compared strip with both gravities and the versions; the identification used named and linked; sysid's report offline."""
+    import mujoco
+
+    from equiv_bench.identify.output import write_prediction
+
+    folder = write_prediction(prediction[0], tmp_path / "results", identified[0])
+    page = browser.new_page(viewport={"width": 1280, "height": 900})  # type: ignore[attr-defined]
+    page.goto((folder / "report.html").as_uri(), wait_until="load")
+    badges = page.eval_on_selector_all("#verdict .badge", "bs => bs.map(b => [b.innerText, getComputedStyle(b).backgroundColor])")
+    assert len(badges) == 2, badges
+    (bound, bound_colour), (proto, proto_colour) = badges
+    assert bound.startswith("BOUND HOLDS") and "margin 0.9" in bound and bound_colour == "rgb(27, 127, 59)", badges
+    assert proto.startswith("PROTOTYPE NOT EQUIVALENT") and "Pi_m2 +7" in proto and proto_colour not in ("rgb(27, 127, 59)", "rgb(179, 38, 30)"), badges
+    strip = page.inner_text("#compared")
+    assert "g = 1.640 m/s²" in strip and "g = 9.810 m/s²" in strip and f"MuJoCo {mujoco.__version__}" in strip
+    links = page.eval_on_selector_all("#compared a", "as => as.map(a => a.getAttribute('href'))")
+    assert any("identify-" in link for link in links), links
+    assert (folder / links[0]).resolve() == (identified[0] / "report.html").resolve()
+    page.close()
+    data = json.loads((folder / "prediction.json").read_text())
+    assert data["identification"]["run_id"] == identified[0].name and data["outcome"]["bound"]["head"] == "BOUND HOLDS"
+    assert 0.9 < data["outcome"]["largest_error_over_bound"] < 1.0
+    index = (tmp_path / "results" / "index.html").read_text()
+    assert "bound holds" in index
+    sysid = (identified[0] / "sysid_report.html").read_text()
+    assert "fonts.googleapis.com" not in sysid and "designed at 0" in sysid  # offline at once; no 1e9 % change of a friction designed at 0
