@@ -248,6 +248,9 @@ def write_histogram(result: SweepResult, path: Path) -> Path:
     ax.set_xscale("log")
     ax.set_xlabel(r"max nondimensional joint-angle deviation  max$_\tau$ $|\hat q - \hat q_{\mathrm{other}}|$ (rad)")
     ax.set_ylabel("samples")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # whole samples
     ax.set_title(f"{result.experiment.name}: {len(d)} as-built {result.label} arms, yield {result.yield_fraction:.1%}")
     ax.grid(alpha=0.3, which="both")
     ax.legend()
@@ -378,16 +381,17 @@ def write_scatter(result: SweepResult, path: Any) -> Any:
         for k, p in enumerate(params):
             ax = axes[k // cols, k % cols]
             x = result.values[:, k]
-            ax.scatter(x[ok], result.deviation[ok], s=6, color="#4c72b0", label="within budget")
-            ax.scatter(x[~ok], result.deviation[~ok], s=6, color="#c44e52", label="outside")
+            ax.scatter(x[ok], result.deviation[ok], s=14, color="#4c72b0", label="within budget")
+            ax.scatter(x[~ok], result.deviation[~ok], s=14, color="#c44e52", label="outside")
             ax.axhline(result.budget, color="0.3", ls=":", lw=1)
-            ax.set_title(f"{p.name} [{p.unit}]" if p.unit else p.name, fontsize=9)
-            ax.tick_params(labelsize=7)
+            ax.axvline(p.nominal, color="0.2", ls="--", lw=1, label="nominal")
+            ax.set_title(f"{p.name} [{p.unit}]" if p.unit else p.name, fontsize=10)
+            ax.tick_params(labelsize=8)
             ax.set_yscale("log")
             ax.grid(alpha=0.3)
         for k in range(len(params), rows * cols):
             axes[k // cols, k % cols].set_visible(False)
-        axes[0, 0].legend(fontsize=6)
+        axes[0, 0].legend(fontsize=7)
         fig.supylabel("max joint-angle deviation (rad)", fontsize=9)
         fig.suptitle(f"{result.experiment.name}: deviation of each sampled arm against each drawn parameter (budget dotted)", fontsize=10)
         fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.88, hspace=0.55, wspace=0.35)
