@@ -211,6 +211,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     finally:
         _ARGV = None
+        from equiv_bench.output import strip
+
+        strip.ARGV = None
         for s, h in previous.items():
             signal.signal(s, h)
 

@@ -108,7 +108,7 @@ def tolerance_pages(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]
 
 @pytest.mark.parametrize(
     ("kind", "words"),
-    [("sweep", ["YIELD", "What to do", "yield explained", "width alone for the target", "Tolerances drawn"]),
+    [("sweep", ["Yield", "What to do", "yield explained", "width alone for the target", "Tolerances drawn"]),
      ("sensitivity", ["parameters ranked", "Ranking (Sec. IV.A)", "l1 / k1", "allowed", "the file's width"])],
 )  # fmt: skip
 def test_tolerance_pages_render(browser: object, tolerance_pages: dict[str, Path], kind: str, words: list[str]) -> None:

@@ -12,7 +12,6 @@ equiv-bench and MuJoCo versions and links to the neighbouring pages.
 from __future__ import annotations
 
 import shlex
-import sys
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -29,10 +28,16 @@ ROLE_NAMES = {"flight": "flight arm", "prototype": "prototype"}
 ARGV: list[str] | None = None
 
 
+#: What the strip says for a result written from Python (the API, a test), with no command line.
+FROM_PYTHON = "(written from Python: no command line)"
+
+
 def command_line() -> str:
-    """The command as typed, ``equiv-bench run experiments/x.yaml`` (the running process's own arguments)."""
-    args = ARGV if ARGV is not None else sys.argv[1:]
-    return shlex.join(["equiv-bench", *args])
+    """The command as typed, ``equiv-bench run experiments/x.yaml`` (while :func:`equiv_bench.cli.main`
+    runs), else :data:`FROM_PYTHON`: the process's own arguments would name another program."""
+    if ARGV is None:
+        return FROM_PYTHON
+    return shlex.join(["equiv-bench", *ARGV])
 
 
 def roles(gravities: Mapping[str, float]) -> dict[str, str]:

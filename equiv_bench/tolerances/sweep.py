@@ -273,6 +273,20 @@ def _interval(bounds: tuple[float, float]) -> str:
     return f"{bounds[0]:.1%} to {bounds[1]:.1%}"
 
 
+def _action(result: SweepResult, guide: Any) -> str:
+    """What to do first when the target is not met: ``tighten m2 from ±0.5% to ±0.434% for 95% yield`` (the
+    parameter that costs the most yield, when it alone can reach the target), else ``""``."""
+    if guide is None or result.yield_fraction >= guide.target:
+        return ""
+    for g in sorted(guide.parameters, key=lambda g: -g.explained):
+        if g.needed is None:
+            continue
+        unit = next((p.unit for p in result.parameters if p.name == g.name), "")
+        now, needed = ((f"±{100 * w:.3g}%" if g.relative else f"±{w:.3g} {unit}".rstrip()) for w in (g.width, g.needed))
+        return f"tighten {g.name} from {now} to {needed} for {guide.target:.0%} yield"
+    return ""
+
+
 def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     """The self-contained page of a sweep: yield, histogram, scatter, and what to do (:mod:`~equiv_bench.tolerances.guidance`)."""
     from equiv_bench.output import html
@@ -283,7 +297,9 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     lines = [
         f"{s['samples']} as-built {result.label} arms (seed {s['seed']}): {s['within_tolerance']} within the joint-angle budget of {result.budget:g} rad; "
         f"the yield's {CONFIDENCE:.0%} interval is {_interval(result.yield_interval)}.",
-        f"Passing run's verdict ({', '.join(s['verdict_channels'])} each within the experiment's tolerance): {verdict_yield:.1%}."
+        f"Passing run's verdict ({', '.join(s['verdict_channels'])} each within the experiment's tolerance): {verdict_yield:.1%}. "
+        "The two yields differ because they ask different questions: the budget bounds the joint angles' largest nondimensional "
+        "deviation in rad, the verdict each channel's largest difference relative to its scale against its own tolerance."
         if verdict_yield is not None
         else "",
     ]
@@ -341,6 +357,10 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     sections.append(html.section("Runs", pairs=[("path", s["path"]), ("executor", s["executor"]), ("steps per run", s["steps_per_run"]),
                                                 ("wall seconds", f"{s['wall_seconds']:.2f}"), ("steps per second", f"{s['throughput_steps_per_s']:.4g}")]))  # fmt: skip
     head = f"YIELD {result.yield_fraction:.1%} ({_interval(result.yield_interval)})"
+    action = _action(result, guide)
+    if action:  # lead with the action, the yield after it
+        name, _, rest = action.partition(" from ")
+        head, lines = f"{name.upper()} from {rest}", [f"Yield {result.yield_fraction:.1%} ({_interval(result.yield_interval)}).", *lines]
     return html.summary_page(
         f"Sweep: {result.experiment.name}", f"{s['samples']} samples", head, "ok" if ok else "bad", [x for x in lines if x], sections
     )
