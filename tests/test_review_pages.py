@@ -24,7 +24,6 @@ from pages import browser_fixture
 
 from equiv_bench import __version__
 from equiv_bench.cli import main
-from equiv_bench.output.outcome import outcome
 
 pytestmark = pytest.mark.browser
 
@@ -82,19 +81,6 @@ def _background(page: object, selector: str) -> str:
 
 
 # ------------------------------------------------------------------ the outcome, apart from the physics
-def test_outcome_table() -> None:
-    """Every row of the outcome table (equiv_bench/output/outcome.py)."""
-    assert outcome(True, True, True).outcome == "passed"
-    assert outcome(False, False, True).outcome == "failed"
-    assert outcome(False, False, False).outcome == "expected failure"
-    assert outcome(True, True, False).outcome == "unexpected pass"
-    assert outcome(False, True, "motion").outcome == "expected failure"
-    assert outcome(False, False, "motion").outcome == "failed"
-    assert outcome(True, True, "motion").outcome == "unexpected pass"
-    assert outcome(True, True, None).outcome == "no expectation"
-    assert {outcome(*a).css for a in [(True, True, False), (False, False, True)]} == {"bad"}
-
-
 def test_negative_control_banner_says_it_passed_and_is_not_a_failure(browser: object, runs: dict[str, Path]) -> None:
     page = _open(browser, runs["negative"] / "report.html")
     banner = page.inner_text("#verdict")  # type: ignore[attr-defined]

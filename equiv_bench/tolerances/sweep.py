@@ -380,6 +380,8 @@ def write_sweep(result: SweepResult, results_root: Path, guide: Any = None) -> P
         write_scatter(result, tmp / "scatter.svg")
         write_summary(tmp, sweep_page(result, tmp, guide), kind="sweep", experiment=result.experiment.name,
                       headline=f"yield {result.yield_fraction:.1%}", css="ok" if guide is None or result.yield_fraction >= guide.target else "bad",
+                      outcome="-" if guide is None else "target met" if result.yield_fraction >= guide.target else "target not met",
+                      outcome_css="neutral" if guide is None else "ok" if result.yield_fraction >= guide.target else "bad",
                       figures=f"{len(result.deviation)} samples, budget {result.budget:g} rad")  # fmt: skip
     write_index(results_root)
     return final
