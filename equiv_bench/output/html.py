@@ -3,11 +3,17 @@
 A page opens from disk with no network: the CSS is inline and the plots are embedded (PNG as
 ``data:`` URIs); the video, when there is one, is linked beside the page by a relative path, so a
 copied run folder still works on another machine. Templates are jinja2 files in
-``equiv_bench/output/templates`` (autoescaped). The page holds the verdict banner, every channel
-against its tolerance, the plots (with the paper's figure numbers in their captions where the
-experiment declares them), the experiment's settings, both systems' parameters as written, the
-pi groups side by side with those that differ highlighted (or, for MJCF arms, the model fields
-that break the scale), the scale factors and the files of the run.
+``equiv_bench/output/templates`` (autoescaped; shared blocks in ``macros.html``). The page
+holds the outcome banner (the result against the experiment's expectation,
+:mod:`equiv_bench.output.outcome`, with the physics verdict and the reason beside it,
+:mod:`equiv_bench.output.reason`), the compared strip (:mod:`equiv_bench.output.strip`), every
+channel against its tolerance with its margin, the plots in the order they decide (with the
+paper's figure numbers in their captions where the experiment declares them), the video's
+key-frame strip, the experiment's settings, both systems' parameters (SI prefixes, the ratio
+against the scale factor, the parameter that broke the equivalence highlighted), the pi groups
+side by side with those that differ highlighted (or, for MJCF arms, the model fields that break
+the scale), the scale factors and the files of the run with their true sizes. Numbers are
+written by :mod:`equiv_bench.output.numbers`.
 """
 
 from __future__ import annotations
@@ -96,14 +102,12 @@ def plain(value: Any) -> str:
 
 def _settings(report: Mapping[str, Any]) -> list[tuple[str, str]]:
     s = _compact(report["settings"])
-    ctrl = report["controller"]
     rows = [
         ("controller", controller_text(report)),
         ("reference", plain(s["reference"])),
         ("duration", plain(s["duration"])),
         ("tolerance", ", ".join(f"{k} {percent_or_e(v)}" for k, v in report["tolerance"].items())),
     ]
-    del ctrl
     for label in ("system1", "system2"):
         side = report["systems"][label]
         gains = ", ".join(
@@ -236,13 +240,11 @@ def run_page(report: Mapping[str, Any], folder: Path, sizes: Mapping[str, int] |
     """The HTML of a run folder's page, from its ``report.json`` data and the files beside it
     (``sizes``: the sizes of files about to be written, e.g. this page's own)."""
     verdict = report["verdict"]
-    tolerances = {c: v["tolerance"] for c, v in verdict["channels"].items()}
     judged = [
         c | {"relative_text": percent_or_e(c["relative"]), "tolerance_text": percent_or_e(c["tolerance"]), "margin": margin(c["relative"], c["tolerance"]),
              "max_abs_text": sig(c["max_abs"], 3), "scale_text": sig(c["scale"], 3)}
         for c in verdict["channels"].values()
     ]  # fmt: skip
-    del tolerances
     labels = {"tip": "tip position (over the reference length)", "command": "controller command"}
     other = [
         {"quantity": labels.get(c, c), "max_abs": sig(e["max_abs"], 3), "scale": sig(e["scale"], 3), "relative": percent_or_e(e["relative"])}
