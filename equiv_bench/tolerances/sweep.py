@@ -359,8 +359,8 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     head = f"YIELD {result.yield_fraction:.1%} ({_interval(result.yield_interval)})"
     action = _action(result, guide)
     if action:  # lead with the action, the yield after it
-        name, _, rest = action.partition(" from ")
-        head, lines = f"{name.upper()} from {rest}", [f"Yield {result.yield_fraction:.1%} ({_interval(result.yield_interval)}).", *lines]
+        head = "TIGHTEN " + action.removeprefix("tighten ")  # the parameter's name as written (m2 is not M2)
+        lines = [f"Yield {result.yield_fraction:.1%} ({_interval(result.yield_interval)}).", *lines]
     return html.summary_page(
         f"Sweep: {result.experiment.name}", f"{s['samples']} samples", head, "ok" if ok else "bad", [x for x in lines if x], sections
     )
