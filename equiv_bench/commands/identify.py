@@ -278,7 +278,7 @@ def cmd_predict(args: argparse.Namespace) -> int:
     with progress_bar(2 * len(ident.intervals) + args.samples, "predict", not args.no_progress) as bar:
         pred = predict(exp, log, ident, samples=args.samples, seed=args.seed, progress=bar.update)
     stability = _stability(pred.prepared, ident)  # a warning line when the identified delay makes the loop unstable
-    folder = write_prediction(pred, root)
+    folder = write_prediction(pred, root, args.identified)
     d = pred.to_dict()
     if args.json:
         from equiv_bench.identify.corrected_output import report_corrected

@@ -224,7 +224,9 @@ def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, An
                 opt.get_non_frozen_parameter_names(),
             )
         )
-    html = rb.build().replace(plotly_script_tag(), f'<script src="{PLOTLY_FILE}"></script>')
+    from equiv_bench.output.sysid_page import offline_report
+
+    html = offline_report(rb.build().replace(plotly_script_tag(), f'<script src="{PLOTLY_FILE}"></script>'))
     (folder / PLOTLY_FILE).write_text(offline.get_plotlyjs())
     path = folder / SYSID_REPORT
     path.write_text(html, encoding="utf-8")
@@ -232,11 +234,15 @@ def write_sysid_report(ident: Identification, folder: Path, flight: dict[str, An
 
 
 # ------------------------------------------------------------------ predict
-def write_prediction(pred: Prediction, results_root: Path) -> Path:
-    """``results/<experiment>/predict-<run-id>/``: prediction.json, prediction.csv (flight-arm units), prediction.png."""
+def write_prediction(pred: Prediction, results_root: Path, identified: Path | None = None) -> Path:
+    """``results/<experiment>/predict-<run-id>/``: prediction.json, prediction.csv (flight-arm units), prediction.png
+    (``identified``: the identify folder the bound came from, named in prediction.json and linked from the page)."""
+    from equiv_bench.output.pages import prediction_context
+
     exp = pred.prepared.experiment
     with staged_run_dir(results_root, exp.name, prefix="predict-") as (tmp, final):
         data = pred.to_dict() | {"versions": package_versions(), "files": {"csv": "prediction.csv", "plot": "prediction.png"}}
+        data |= prediction_context(pred.prepared, data, final, identified)
         (tmp / "prediction.json").write_text(json_text(data))
         write_prediction_csv(pred, tmp / "prediction.csv")
         write_prediction_plot(pred, tmp / "prediction.png")
@@ -244,6 +250,7 @@ def write_prediction(pred: Prediction, results_root: Path) -> Path:
         ok = clean["prediction"]["within_bound"]
         write_summary(tmp, prediction_page(clean, tmp), kind="predict", experiment=exp.name,
                       headline="within its bound" if ok else "OUTSIDE its bound", css="ok" if ok else "bad",
+                      outcome=clean["outcome"]["bound"]["head"].lower(), outcome_css=clean["outcome"]["bound"]["css"],
                       figures=", ".join(f"{c} {v['max_error_over_bound']:.2f} of bound" for c, v in clean["prediction"]["channels"].items()))  # fmt: skip
     write_index(results_root)
     return final
@@ -329,6 +336,7 @@ def identification_page(data: dict[str, Any], folder: Path) -> str:
     intervals (unidentifiable ones flagged), what planar motion cannot see, the pi groups against
     the flight arm ranked by effect, the compensation check, the fit plot, links to sysid's report."""
     from equiv_bench.output import html
+    from equiv_bench.output.numbers import with_interval
 
     params = data["parameters"]
     flagged = [p for p in params if not p.get("identifiable", True)]
@@ -346,9 +354,8 @@ def identification_page(data: dict[str, Any], folder: Path) -> str:
     for p in params:
         ident = p.get("identified")
         rows.append([
-            p["parameter"], p.get("unit", ""), p.get("design"), ident if ident is not None else "unidentifiable",
-            p.get("interval") if ident is not None else None,
-            f"{100 * p['relative_change']:+.3f}%" if p.get("relative_change") is not None else ("new" if ident is not None else "-"),
+            p["parameter"], p.get("unit", ""), p.get("design"), with_interval(ident, p.get("interval")) if ident is not None else "unidentifiable",
+            f"{100 * p['relative_change']:+.3f}%" if p.get("relative_change") is not None and p.get("design") else ("new (designed at 0)" if ident is not None else "-"),
             p.get("note", ""),
         ])  # fmt: skip
         marks.append(
@@ -358,7 +365,7 @@ def identification_page(data: dict[str, Any], folder: Path) -> str:
         html.section(
             "Parameters: identified against the design",
             note="Highlighted: unidentifiable, or changed by more than its interval.",
-            **html.table(["parameter", "unit", "design", "identified", "± interval", "change", "note"], rows, highlight=marks),
+            **html.table(["parameter", "unit", "design", "identified ± interval", "change", "note"], rows, highlight=marks),
         ),
         html.section("Not seen by the motion", pairs=sorted(data.get("not_identifiable_from_planar_motion", {}).items())),
     ]
@@ -457,7 +464,9 @@ def prediction_page(data: dict[str, Any], folder: Path) -> str:
             links=[("prediction.csv", "the prediction in the flight arm's units, with its bound and the simulation")],
         ),
     ]
+    from equiv_bench.output.pages import prediction_header
+
     head = "PREDICTION WITHIN ITS BOUND" if ok else "PREDICTION OUTSIDE ITS BOUND"
-    return html.summary_page(
-        f"Prediction: {data['experiment']}", f"from {Path(data['log']['source']).name}", head, "ok" if ok else "bad", lines, sections
-    )
+    badges, compared = prediction_header(data)
+    return html.summary_page(f"Prediction: {data['experiment']}", f"from {Path(data['log']['source']).name}", head, "ok" if ok else "bad",
+                             lines, sections, badges=badges, compared=compared)  # fmt: skip

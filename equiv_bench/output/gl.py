@@ -27,6 +27,7 @@ import mujoco
 import numpy as np
 
 from equiv_bench.errors import EquivBenchError
+from equiv_bench.output.frames import BACKGROUND_RGB
 
 #: What to install when a backend cannot create a context (Debian package names).
 INSTALL_HINTS = {
@@ -124,11 +125,24 @@ def select_backend() -> tuple[str, type]:
 
 # ------------------------------------------------------------------ one view
 ROUND_GEOMS = [int(mujoco.mjtGeom.mjGEOM_SPHERE), int(mujoco.mjtGeom.mjGEOM_CYLINDER), int(mujoco.mjtGeom.mjGEOM_CAPSULE)]
+BOX = int(mujoco.mjtGeom.mjGEOM_BOX)
+
+
+def thicken_boxes(sizes: np.ndarray, factor: float) -> np.ndarray:
+    """Box half-sizes ``(n, 3)`` with the two smaller ones times ``factor``, the longest kept: a bar drawn thicker, not longer."""
+    out = np.array(sizes, dtype=float, copy=True)
+    longest = np.argmax(out, axis=1)
+    for i, j in enumerate(longest):
+        keep = out[i, j]
+        out[i] *= factor
+        out[i, j] = keep
+    return out
 
 
 def radius_scale(model: mujoco.MjModel, distance: float, min_radius: float) -> float:
-    """Factor (>= 1) on the radii of the round visual geoms so the thinnest cylinder or capsule is
-    at least ``min_radius`` times the camera's ``distance`` from what it looks at.
+    """Factor (>= 1) on the radii of the round visual geoms (and the cross-sections of the moving
+    boxes) so the thinnest cylinder, capsule or bar is at least ``min_radius`` times the camera's
+    ``distance`` from what it looks at.
 
     The camera distance (:class:`~equiv_bench.output.framing.Framing`, one nondimensional
     framing for both systems) and the radii both scale with the system's length, so two
@@ -137,9 +151,13 @@ def radius_scale(model: mujoco.MjModel, distance: float, min_radius: float) -> f
     with the model as written, whose visual geoms carry no mass.
     """
     cyl = np.isin(model.geom_type, ROUND_GEOMS[1:])
-    if min_radius <= 0 or not cyl.any():
+    box = (model.geom_type == BOX) & (model.body_weldid[model.geom_bodyid] != 0)
+    if min_radius <= 0 or not (cyl.any() or box.any()):
         return 1.0
-    return max(1.0, min_radius * distance / float(model.geom_size[cyl, 0].min()))
+    thin = [float(model.geom_size[cyl, 0].min())] if cyl.any() else []
+    if box.any():
+        thin.append(float(np.sort(model.geom_size[box], axis=1)[:, 1].min()))  # a bar's cross-section: its middle half-size
+    return max(1.0, min_radius * distance / min(thin))
 
 
 def moving(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
@@ -171,11 +189,19 @@ class View:
         self.model = model
         self.data = mujoco.MjData(model)
         model.geom_size[np.isin(model.geom_type, ROUND_GEOMS), 0] *= radius_factor
+        moving_boxes = (model.geom_type == BOX) & (model.body_weldid[model.geom_bodyid] != 0)
+        model.geom_size[moving_boxes] = thicken_boxes(model.geom_size[moving_boxes], radius_factor)
         model.vis.global_.fovy = fovy
         model.vis.global_.orthographic = 0
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
         model.vis.quality.shadowsize = min(model.vis.quality.shadowsize, shadow_size)
+        # Light pictures: a brighter headlight, light planes; the empty background is painted light in render().
+        model.vis.headlight.ambient[:] = np.maximum(model.vis.headlight.ambient, 0.35)
+        model.vis.headlight.diffuse[:] = np.maximum(model.vis.headlight.diffuse, 0.55)
+        planes = model.geom_type == int(mujoco.mjtGeom.mjGEOM_PLANE)
+        model.geom_rgba[planes, :3] = np.maximum(model.geom_rgba[planes, :3], 0.78)
+        model.geom_matid[planes] = -1
         self.moving_geoms, self.moving_sites = moving(model)
         try:
             with warnings.catch_warnings():  # GLFW warns once per failed call; the error below says it all
@@ -228,7 +254,9 @@ class View:
         seg = self.seg.astype(np.int32)
         ids = seg[..., 0] | (seg[..., 1] << 8) | (seg[..., 2] << 16)
         lut = self._segment_lut()
-        return np.flipud(self.rgb).copy(), np.flipud(lut[np.clip(ids, 0, len(lut) - 1)]).copy()
+        rgb = np.flipud(self.rgb).copy()
+        rgb[np.flipud(ids == 0)] = BACKGROUND_RGB  # nothing drawn there: the light background
+        return rgb, np.flipud(lut[np.clip(ids, 0, len(lut) - 1)]).copy()
 
     def close(self) -> None:
         if self.ctx is not None:

@@ -248,6 +248,9 @@ def write_histogram(result: SweepResult, path: Path) -> Path:
     ax.set_xscale("log")
     ax.set_xlabel(r"max nondimensional joint-angle deviation  max$_\tau$ $|\hat q - \hat q_{\mathrm{other}}|$ (rad)")
     ax.set_ylabel("samples")
+    from matplotlib.ticker import MaxNLocator
+
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # whole samples
     ax.set_title(f"{result.experiment.name}: {len(d)} as-built {result.label} arms, yield {result.yield_fraction:.1%}")
     ax.grid(alpha=0.3, which="both")
     ax.legend()
@@ -270,6 +273,20 @@ def _interval(bounds: tuple[float, float]) -> str:
     return f"{bounds[0]:.1%} to {bounds[1]:.1%}"
 
 
+def _action(result: SweepResult, guide: Any) -> str:
+    """What to do first when the target is not met: ``tighten m2 from ±0.5% to ±0.434% for 95% yield`` (the
+    parameter that costs the most yield, when it alone can reach the target), else ``""``."""
+    if guide is None or result.yield_fraction >= guide.target:
+        return ""
+    for g in sorted(guide.parameters, key=lambda g: -g.explained):
+        if g.needed is None:
+            continue
+        unit = next((p.unit for p in result.parameters if p.name == g.name), "")
+        now, needed = ((f"±{100 * w:.3g}%" if g.relative else f"±{w:.3g} {unit}".rstrip()) for w in (g.width, g.needed))
+        return f"tighten {g.name} from {now} to {needed} for {guide.target:.0%} yield"
+    return ""
+
+
 def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     """The self-contained page of a sweep: yield, histogram, scatter, and what to do (:mod:`~equiv_bench.tolerances.guidance`)."""
     from equiv_bench.output import html
@@ -280,7 +297,9 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     lines = [
         f"{s['samples']} as-built {result.label} arms (seed {s['seed']}): {s['within_tolerance']} within the joint-angle budget of {result.budget:g} rad; "
         f"the yield's {CONFIDENCE:.0%} interval is {_interval(result.yield_interval)}.",
-        f"Passing run's verdict ({', '.join(s['verdict_channels'])} each within the experiment's tolerance): {verdict_yield:.1%}."
+        f"Passing run's verdict ({', '.join(s['verdict_channels'])} each within the experiment's tolerance): {verdict_yield:.1%}. "
+        "The two yields differ because they ask different questions: the budget bounds the joint angles' largest nondimensional "
+        "deviation in rad, the verdict each channel's largest difference relative to its scale against its own tolerance."
         if verdict_yield is not None
         else "",
     ]
@@ -338,6 +357,10 @@ def sweep_page(result: SweepResult, folder: Path, guide: Any = None) -> str:
     sections.append(html.section("Runs", pairs=[("path", s["path"]), ("executor", s["executor"]), ("steps per run", s["steps_per_run"]),
                                                 ("wall seconds", f"{s['wall_seconds']:.2f}"), ("steps per second", f"{s['throughput_steps_per_s']:.4g}")]))  # fmt: skip
     head = f"YIELD {result.yield_fraction:.1%} ({_interval(result.yield_interval)})"
+    action = _action(result, guide)
+    if action:  # lead with the action, the yield after it
+        head = "TIGHTEN " + action.removeprefix("tighten ")  # the parameter's name as written (m2 is not M2)
+        lines = [f"Yield {result.yield_fraction:.1%} ({_interval(result.yield_interval)}).", *lines]
     return html.summary_page(
         f"Sweep: {result.experiment.name}", f"{s['samples']} samples", head, "ok" if ok else "bad", [x for x in lines if x], sections
     )
@@ -357,6 +380,8 @@ def write_sweep(result: SweepResult, results_root: Path, guide: Any = None) -> P
         write_scatter(result, tmp / "scatter.svg")
         write_summary(tmp, sweep_page(result, tmp, guide), kind="sweep", experiment=result.experiment.name,
                       headline=f"yield {result.yield_fraction:.1%}", css="ok" if guide is None or result.yield_fraction >= guide.target else "bad",
+                      outcome="-" if guide is None else "target met" if result.yield_fraction >= guide.target else "target not met",
+                      outcome_css="neutral" if guide is None else "ok" if result.yield_fraction >= guide.target else "bad",
                       figures=f"{len(result.deviation)} samples, budget {result.budget:g} rad")  # fmt: skip
     write_index(results_root)
     return final
@@ -378,16 +403,17 @@ def write_scatter(result: SweepResult, path: Any) -> Any:
         for k, p in enumerate(params):
             ax = axes[k // cols, k % cols]
             x = result.values[:, k]
-            ax.scatter(x[ok], result.deviation[ok], s=6, color="#4c72b0", label="within budget")
-            ax.scatter(x[~ok], result.deviation[~ok], s=6, color="#c44e52", label="outside")
+            ax.scatter(x[ok], result.deviation[ok], s=14, color="#4c72b0", label="within budget")
+            ax.scatter(x[~ok], result.deviation[~ok], s=14, color="#c44e52", label="outside")
             ax.axhline(result.budget, color="0.3", ls=":", lw=1)
-            ax.set_title(f"{p.name} [{p.unit}]" if p.unit else p.name, fontsize=9)
-            ax.tick_params(labelsize=7)
+            ax.axvline(p.nominal, color="0.2", ls="--", lw=1, label="nominal")
+            ax.set_title(f"{p.name} [{p.unit}]" if p.unit else p.name, fontsize=10)
+            ax.tick_params(labelsize=8)
             ax.set_yscale("log")
             ax.grid(alpha=0.3)
         for k in range(len(params), rows * cols):
             axes[k // cols, k % cols].set_visible(False)
-        axes[0, 0].legend(fontsize=6)
+        axes[0, 0].legend(fontsize=7)
         fig.supylabel("max joint-angle deviation (rad)", fontsize=9)
         fig.suptitle(f"{result.experiment.name}: deviation of each sampled arm against each drawn parameter (budget dotted)", fontsize=10)
         fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.88, hspace=0.55, wspace=0.35)
