@@ -21,6 +21,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
+import scipy.ndimage
 import scipy.signal
 
 from equiv_bench.identify.logs import Log
@@ -40,6 +41,14 @@ class Kinematics:
     qdd: np.ndarray
     tau: np.ndarray  #: the logged torque at ``t`` (held; or, measured, interpolated and smoothed as ``q`` is)
     tau_raw: np.ndarray  #: the same before smoothing
+    #: measured: ``knee -> g * tanh(qd / knee)`` on ``t``, the smooth sign of a lightly smoothed velocity filtered by
+    #: the torque's own smoother afterwards (a sign is not linear: filtering it and taking it of a filtered
+    #: velocity differ at every reversal)
+    sign: Any = None
+    #: measured: the lightly smoothed ``(q, qd, qdd)`` on the whole grid, and ``values -> g * values`` on ``t``: the
+    #: model's torque is evaluated there and filtered afterwards as the measured torque was (parallel filtering)
+    light: Any = None
+    filtered: Any = None
 
 
 def kinematics(log: Log, smoothing: float = SMOOTHING_SECONDS, *, smooth_torque: bool = False) -> Kinematics:
@@ -58,18 +67,54 @@ def kinematics(log: Log, smoothing: float = SMOOTHING_SECONDS, *, smooth_torque:
         width = len(t) if len(t) % 2 else len(t) - 1
     if width <= POLYORDER:
         raise ValueError("a log too short to differentiate")
-    qs = scipy.signal.savgol_filter(q, width, POLYORDER, axis=0)
-    qd = scipy.signal.savgol_filter(q, width, POLYORDER, deriv=1, delta=h, axis=0)
-    qdd = scipy.signal.savgol_filter(q, width, POLYORDER, deriv=2, delta=h, axis=0)
     if smooth_torque:
+        # one smoother for every signal: the torque, the angles and both derivatives seen through the same kernel
+        # (module docstring), so that tau = M(q) qdd + ... holds after filtering as before it
+        smooth, slope, curve = consistent_kernels(width, h)
+        qs, qd, qdd = (scipy.ndimage.correlate1d(q, c, axis=0, mode="nearest") for c in (smooth, slope, curve))
         tau_raw = np.stack([np.interp(t, log.tau.t, log.tau.values[:, j]) for j in range(log.n_joints)], axis=1)
-        tau = scipy.signal.savgol_filter(tau_raw, width, POLYORDER, axis=0)
+        tau = scipy.ndimage.correlate1d(tau_raw, smooth, axis=0, mode="nearest")
+        short = max(POLYORDER + 2, (width // 9) | 1)
+        light = tuple(scipy.signal.savgol_filter(q, short, POLYORDER, deriv=d, delta=h, axis=0) for d in (0, 1, 2))
+        width += 2  # the slope kernel's reach
     else:
+        qs = scipy.signal.savgol_filter(q, width, POLYORDER, axis=0)
+        qd = scipy.signal.savgol_filter(q, width, POLYORDER, deriv=1, delta=h, axis=0)
+        qdd = scipy.signal.savgol_filter(q, width, POLYORDER, deriv=2, delta=h, axis=0)
         k = np.clip(np.searchsorted(log.tau.t, t + 1e-9 * h, side="right") - 1, 0, len(log.tau.t) - 1)
         tau = tau_raw = log.tau.values[k]
     edge = width // 2  # the filter's ends are extrapolations: left out
     keep = slice(edge, len(t) - edge) if len(t) > 2 * edge + 2 else slice(None)
-    return Kinematics(t[keep], qs[keep], qd[keep], qdd[keep], tau[keep], tau_raw[keep])
+    if not smooth_torque:
+        return Kinematics(t[keep], qs[keep], qd[keep], qdd[keep], tau[keep], tau_raw[keep])
+
+    def filtered(values: np.ndarray) -> np.ndarray:
+        return scipy.ndimage.correlate1d(values, smooth, axis=0, mode="nearest")[keep]
+
+    def sign(knee: np.ndarray) -> np.ndarray:
+        return filtered(np.tanh(light[1] / knee[None, :]))
+
+    return Kinematics(t[keep], qs[keep], qd[keep], qdd[keep], tau[keep], tau_raw[keep], sign, light, filtered)
+
+
+def consistent_kernels(width: int, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(smooth, slope, curve)``: correlation kernels of one smoother ``g`` and of its first and second
+    derivatives, for measured torques.
+
+    ``curve`` is the Savitzky-Golay second-derivative filter (cubic, ``width`` samples); ``g`` is the
+    smoother it is the second difference of (``g[k-1] - 2 g[k] + g[k+1] = curve[k] h^2``, zero outside the
+    window: a bell of unit sum), ``slope`` its central first difference. Filtering the measured torque
+    by ``g`` and taking the angles, velocities and accelerations through ``g`` as well keeps the
+    inverse dynamics consistent (``g * (M qdd) = M (g * qdd)`` for slowly varying ``M``); the
+    Savitzky-Golay smoother of the torque beside its second-derivative filter of the angles is not
+    (their responses differ in the band, which showed as a rotor inertia of 0.008 kg m^2 that was not there)."""
+    curve = scipy.signal.savgol_coeffs(width, POLYORDER, deriv=2, delta=h, use="dot")
+    A = np.diag(np.full(width, -2.0)) + np.diag(np.ones(width - 1), 1) + np.diag(np.ones(width - 1), -1)
+    g = np.linalg.solve(A, curve * h * h)
+    padded = np.concatenate([[0.0], g, [0.0]])
+    slope = (padded[:-2] - padded[2:]) / (2 * h)  # correlation: sum_k slope[k] q[i + k - m] = g * (central difference of q)
+    smooth = np.concatenate([[0.0], g, [0.0]])
+    return smooth, np.concatenate([[0.0], slope, [0.0]]), np.concatenate([[0.0], curve, [0.0]])
 
 
 def filter_width(smoothing: float, h: float) -> int:

@@ -6,9 +6,10 @@ log poses a linear least-squares problem, without any simulation (``--torque mea
 
     tau_measured(t) = tau_0 + Y(q, qd, qdd) d_pi  +  I_a qdd  +  c_v qd  +  f_c tanh(qd / v_0)  +  b
 
-- ``q``, ``qd``, ``qdd`` are the log's angles smoothed and differentiated by a Savitzky-Golay
-  filter on a uniform grid (:mod:`~equiv_bench.identify.inverse`; the measured torque is filtered
-  the same way, so both have the filter's phase);
+- ``q``, ``qd``, ``qdd`` are the log's angles lightly smoothed and differentiated on a uniform grid
+  (:mod:`~equiv_bench.identify.inverse`); every term of the model is evaluated there and then
+  filtered by the smoother the measured torque is filtered by (parallel filtering: both sides of
+  the equation see the same filter, the nonlinear ones (the sign of the velocity) included);
 - ``d_pi`` is every moving body's change of its ten inertial parameters (mass, first moments
   ``m c``, inertia about its origin) from the design's, ``tau_0`` the design's rigid-body inverse
   dynamics and ``Y`` the rigid-body regressor: the inverse dynamics is linear in them, so ``Y``'s
@@ -142,6 +143,7 @@ class Data:
     tau: np.ndarray
     tau0: np.ndarray  #: the design's rigid-body torque
     Y: np.ndarray  #: (N, n, 10 B)
+    friction: np.ndarray | None = None  #: the Coulomb friction's column: the smooth sign, filtered (Kinematics.sign)
 
 
 class TorqueProblem:
@@ -174,6 +176,7 @@ class TorqueProblem:
         # torque set the noise floor).
         self.weights = np.full(self.n, 1.0 / max(overall, 1e-300))
         self.knee = np.maximum(SIGN_KNEE * np.percentile(np.abs(self.qd), 99, axis=0), 1e-9)
+        self.data.friction = self._friction(self.data)
         self.unknowns_ = list(unknowns)
         self.P = len(self.unknowns_)
         self.W = 0
@@ -207,26 +210,42 @@ class TorqueProblem:
                 "contact forces are not in the measured-torque model; check the design's collision geometry (contype/conaffinity, exclude)")  # fmt: skip
 
     def prepare(self, logs: Sequence[Log]) -> Data:
+        """The logs' kinematics, and the model's rigid-body torque and regressor on them: evaluated at the lightly
+        smoothed states and filtered as the measured torque was (parallel filtering, :mod:`inverse`), so that
+        the smoothing does not bias what is proportional to the acceleration or the velocity."""
         kin = [kinematics(lg, self.smoothing, smooth_torque=True) for lg in logs]
-        q, qd, qdd, tau = (np.concatenate([getattr(k, a) for k in kin]) for a in ("q", "qd", "qdd", "tau"))
+        q, tau = (np.concatenate([getattr(k, a) for k in kin]) for a in ("q", "tau"))
         m = _copy(self._base)
         m.dof_armature[:] = 0.0
         m.dof_damping[:] = 0.0
         m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT  # friction loss, contacts, limits: not the link's dynamics
         d = mujoco.MjData(m)
-        tau0 = self._link_torque(m, d, q, qd, qdd)
-        cols = []
-        for i, b in enumerate(self.bodies):
-            pi = self.pi0[10 * i : 10 * i + 10]
-            for c in range(10):
-                step = REGRESSOR_STEP * max(abs(pi[c]), abs(pi[0]) * (1e-2 if c < 4 else 1e-4), 1e-9)
-                moved = pi.copy()
-                moved[c] += step
-                set_body_pi(m, b, moved)
-                cols.append((self._link_torque(m, d, q, qd, qdd) - tau0) / step)
-            set_body_pi(m, b, pi)
-        Y = np.stack(cols, axis=-1) if cols else np.zeros((*tau0.shape, 0))
-        return Data(kin, q, qd, qdd, tau, tau0, Y)
+        tau0s, Ys, qds, qdds = [], [], [], []
+        for k in kin:
+            lq, lqd, lqdd = k.light
+            t0 = self._link_torque(m, d, lq, lqd, lqdd)
+            cols = []
+            for i, b in enumerate(self.bodies):
+                pi = self.pi0[10 * i : 10 * i + 10]
+                for c in range(10):
+                    step = REGRESSOR_STEP * max(abs(pi[c]), abs(pi[0]) * (1e-2 if c < 4 else 1e-4), 1e-9)
+                    moved = pi.copy()
+                    moved[c] += step
+                    set_body_pi(m, b, moved)
+                    cols.append(k.filtered((self._link_torque(m, d, lq, lqd, lqdd) - t0) / step))
+                set_body_pi(m, b, pi)
+            tau0s.append(k.filtered(t0))
+            Ys.append(np.stack(cols, axis=-1) if cols else np.zeros((len(k.t), self.n, 0)))
+            qds.append(k.filtered(lqd))
+            qdds.append(k.filtered(lqdd))
+        tau0, Y = np.concatenate(tau0s), np.concatenate(Ys)
+        data = Data(kin, q, np.concatenate(qds), np.concatenate(qdds), tau, tau0, Y)
+        if hasattr(self, "knee"):
+            data.friction = self._friction(data)
+        return data
+
+    def _friction(self, data: Data) -> np.ndarray:
+        return np.concatenate([k.sign(self.knee) if k.sign is not None else np.tanh(k.qd / self.knee) for k in data.kin])
 
     def _link_torque(self, model: mujoco.MjModel, d: mujoco.MjData, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         qi = np.arange(model.nq)[self.joints.qpos_index]
@@ -276,7 +295,7 @@ class TorqueProblem:
         data = self.data if data is None else data
         pi, joint = self.parameters(values)
         tau = data.tau0 + data.Y @ (pi - self.pi0)
-        return tau + joint["armature"] * data.qdd + joint["damping"] * data.qd + joint["frictionloss"] * np.tanh(data.qd / self.knee) + joint["torque_bias"]
+        return tau + joint["armature"] * data.qdd + joint["damping"] * data.qd + joint["frictionloss"] * data.friction + joint["torque_bias"]
 
     def held_out_torque(self, logs: Sequence[Log], values: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
         """``(measured, model)`` torques ``(N, n)`` on other logs (held-out data) for ``values``."""
@@ -294,7 +313,7 @@ class TorqueProblem:
         cols = [data.Y.reshape(N * n, -1)]
         names = [f"pi:{b}:{k}" for b in self.body_names for k in range(10)]
         for a in JOINT_TERMS:
-            signal = {"armature": data.qdd, "damping": data.qd, "frictionloss": np.tanh(data.qd / self.knee), "torque_bias": np.ones_like(data.qd)}[a]
+            signal = {"armature": data.qdd, "damping": data.qd, "frictionloss": data.friction, "torque_bias": np.ones_like(data.qd)}[a]
             block = np.zeros((N, n, n))
             for j in range(n):
                 block[:, j, j] = signal[:, j]
