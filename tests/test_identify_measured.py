@@ -233,3 +233,15 @@ def test_the_same_log_as_a_ros2_bag_gives_the_same_figures(friction_seen: tuple[
     assert csv_values.keys() == bag_values.keys()
     for k, (v, interval) in csv_values.items():  # the same estimate: within a twentieth of its interval (weak directions
         assert abs(bag_values[k] - v) <= 0.05 * interval, (k, bag_values[k], v, interval)  # move with the grid's sub-ns shift)
+
+
+def test_a_recipe_that_gives_a_body_both_inertia_forms_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``inertia[k]`` (log-Cholesky: mass, centre of mass and inertia together) beside the same body's ``mass``: one
+    would silently drop the other from the truth (it did: link4's mass error never reached the simulation)."""
+    recipe = tmp_path / "both.yaml"
+    text = RECIPE.format(model=ARM7, seen="false", seed=1).replace("    body.link4.mass: 0.06\n", "    body.link4.mass: 0.06\n    body.link4.inertia[3]: 0.05\n")
+    recipe.write_text(text)
+    code = main(["make-log", str(recipe), "-o", str(tmp_path / "log.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and "body.link4" in err and "not both" in err and "Traceback" not in err, err
+    assert not (tmp_path / "log.csv").exists()

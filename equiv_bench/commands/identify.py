@@ -175,7 +175,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
         u = e.unknown
         if e.identifiable:
             change = f"{(e.value - u.design) / u.design:+.2%}" if u.design else "(new)"
-            print(f"  {u.name:<{width}} {_fmt(u.design):>12} {_fmt(e.value):>13} {_fmt(e.interval, '.2g'):>10} {change:>9}  {u.unit}")
+            note = f"  ({e.note})" if e.note else ""
+            print(f"  {u.name:<{width}} {_fmt(u.design):>12} {_fmt(e.value):>13} {_fmt(e.interval, '.2g'):>10} {change:>9}  {u.unit}{note}")
         else:
             print(f"  {u.name:<{width}} {_fmt(u.design):>12} {'unidentifiable':>13} {'':>10} {'':>9}  {e.note}")
     print("  (+-: every identified parameter within its interval together with 95%, plus the model's step error)")

@@ -415,6 +415,12 @@ class ModelDesign:
                 full.setdefault(element, {})[int(index)] = float(v)
             else:
                 setattr(obj, attr, float(v))
+        for body in thetas:  # inertia[k] rebuilds the body's mass and centre of mass from the design's: both would drop one
+            mixed = sorted(n for n in values if n.startswith(f"body.{body}.") and not n.startswith(f"body.{body}.inertia["))
+            if mixed:
+                raise InputError(self.source, f"body.{body}", mixed,
+                                 f"either body.{body}.inertia[k] (the ten log-Cholesky parameters: mass, centre of mass and inertia "
+                                 "together) or its mass, ipos and fullinertia, not both")  # fmt: skip
         for body, parts in full.items():
             write_fullinertia(spec.body(body), parts)
         for body, parts in thetas.items():
