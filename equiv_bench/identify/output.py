@@ -298,12 +298,14 @@ def write_prediction_plot(pred: Prediction, path: Path) -> Path:
         _band(axes[0, j], tau, nd1["q"][keep][:, j], pred.bound["q"][:, j], comp.system2_on_grid["q"][:, j], rf"$\hat q_{j + 1}$ (rad)")
         axes[0, j].set_title(f"joint {j + 1}")
         e = axes[1, j]
-        e.semilogy(tau, np.maximum(pred.error["q"][:, j], 1e-16), color="k", lw=0.8, label="|predicted - simulated|")
-        e.semilogy(tau, pred.bound["q"][:, j], color="#c44e52", lw=1.2, label="bound")
-        e.semilogy(tau, pred.first_order["q"][:, j], color="#4c72b0", lw=0.8, ls="--", label="first order (sensitivity x deviation)")
-        e.semilogy(tau, pred.monte_carlo["q"][:, j], color="#55a868", lw=0.8, ls=":", label=f"Monte Carlo ({pred.samples} prototypes)")
+        # linear: the margin between the error and its bound is what this row is read for (a log axis hid it)
+        e.plot(tau, pred.error["q"][:, j], color="k", lw=0.8, label="|predicted - simulated|")
+        e.plot(tau, pred.bound["q"][:, j], color="#c44e52", lw=1.2, label="bound")
+        e.plot(tau, pred.first_order["q"][:, j], color="#4c72b0", lw=0.8, ls="--", label="first order (sensitivity x deviation)")
+        e.plot(tau, pred.monte_carlo["q"][:, j], color="#55a868", lw=0.8, ls=":", label=f"Monte Carlo ({pred.samples} prototypes)")
+        e.set_ylim(bottom=0)
         e.set_ylabel("angle error (rad)")
-        e.grid(alpha=0.3, which="both")
+        e.grid(alpha=0.3)
         e.legend(fontsize=8)
         # the torque: the logged one mapped by the torque scale against the flight arm's own
         _band(axes[2, j], tau, nd1["torque"][keep][:, j], pred.bound["torque"][:, j], comp.system2_on_grid["torque"][:, j],
