@@ -342,6 +342,7 @@ def identification_page(data: dict[str, Any], folder: Path) -> str:
 
     params = data["parameters"]
     flagged = [p for p in params if not p.get("identifiable", True)]
+    files = data.get("files") or {}
     fit = data["fit"]
     residual = (", ".join(f"{k} {v:.3g} rad" for k, v in fit["residual_rms_rad"].items()) if "residual_rms_rad" in fit
                 else ", ".join(f"{k} {v:.2%} of the torque" for k, v in fit["residual_rms_relative"].items()))  # fmt: skip
@@ -371,6 +372,26 @@ def identification_page(data: dict[str, Any], folder: Path) -> str:
         ),
         html.section("Not seen by the motion", pairs=sorted(data.get("not_identifiable_from_planar_motion", {}).items())),
     ]
+    val = data.get("validation")
+    if val:  # the held-out part: what decides whether the model is any better than the design
+        rel = val["relative"]
+        what = ("torque residual over the measured torque's RMS" if val.get("residual", "").startswith("joint torque")
+                else "joint-angle error of forward runs over the angles' spread")  # fmt: skip
+        rows_v = [[j, f"{n:.2%}", f"{i:.2%}", "yes" if i < n else "NO"] for j, n, i in zip(val["joints"], rel["nominal"], rel["identified"], strict=True)]
+        rows_v.append(["overall", f"{rel['overall']['nominal']:.2%}", f"{rel['overall']['identified']:.2%}",
+                       "yes" if rel["overall"]["identified"] < rel["overall"]["nominal"] else "NO"])  # fmt: skip
+        sections.insert(0, html.section(
+            f"Validation on the last {val['fraction']:.0%} of the log (never fitted)",
+            note=f"Per joint, the {what} of the design (nominal) and of the identified model.",
+            **html.table(["joint", "nominal", "identified", "identified better"], rows_v, highlight=[r[3] == "NO" for r in rows_v]),
+        ))  # fmt: skip
+    elif data.get("validation_skipped"):
+        lines.append(f"Validation skipped: {data['validation_skipped']}")
+    read = data.get("logs_as_read") or []
+    if read:
+        sections.append(html.section("The logs as read", pairs=[(Path(r["source"]).name, f"{r['rows']} rows, {r['stale_rows_dropped']} stale rows dropped, "
+                                                              f"{len(r['gaps_s'])} gap(s), angles every {1e3 * r['angle_period_s']['median']:.3g} ms"
+                                                              f"{' (jittered)' if r['jittered'] else ''}") for r in read if "rows" in r]))  # fmt: skip
     flight = data.get("flight")
     if flight:
         groups = flight["pi_groups"]
@@ -411,14 +432,17 @@ def identification_page(data: dict[str, Any], folder: Path) -> str:
             figures=[(folder / "fit.png", "measured angles, the design and the identified model, and the residual")],
             links=[
                 (SYSID_REPORT, "mujoco.sysid's report of the fit (interactive; beside this page)"),
-                ("as_built.yaml", "the as-built system file"),
-                ("design.yaml", "the design it started from"),
+                (files.get("as_built", "as_built.yaml"), "the as-built model"),
+                (files.get("design", "design.yaml"), "the design it started from"),
+                ("../../index.html", "all results (index)"),
             ],
         )
     )
-    head = "IDENTIFIED" + (f", {len(flagged)} UNIDENTIFIABLE" if flagged else "")
+    explained = assessment.get("explained", True)
+    head = ("IDENTIFIED" if explained else "THE MODEL CANNOT EXPLAIN THE LOG") + (f", {len(flagged)} UNIDENTIFIABLE" if flagged else "")
+    css = "bad" if not explained else "warn" if flagged else "ok"
     return html.summary_page(f"Identification: {data['as_built_name']}", f"from {', '.join(Path(lg['source']).name for lg in data['logs'])}",
-                             head, "warn" if flagged else "ok", lines, sections)  # fmt: skip
+                             head, css, lines, sections)  # fmt: skip
 
 
 def prediction_page(data: dict[str, Any], folder: Path) -> str:
