@@ -91,7 +91,7 @@ def test_identify_gives_the_same_parameters_from_the_bag(logs: dict[str, Path], 
     rc, out = _cli([*base[:2], str(logs["sqlite3"]), *base[2:], "--topic", "/joint_states"])
     assert rc == 0
     bag = json.loads(out)
-    assert "joints not in the model ignored: panda_finger_joint1, panda_finger_joint2" in capsys.readouterr().err
+    assert "(not in the model, or held) ignored: panda_finger_joint1, panda_finger_joint2" in capsys.readouterr().err
     a = {p["parameter"]: p for p in csv["parameters"]}
     b = {p["parameter"]: p for p in bag["parameters"]}
     assert set(a) == set(UNKNOWNS.split(","))

@@ -223,7 +223,7 @@ def _log(p: Path, topic: str, messages: list[tuple[int, int, Any]], n_joints: in
         f"ROS 2 bag {p}, topic {topic}: {len(messages)} {JOINT_STATE} messages; time from {time_from}, counted from the first message's"
     ]
     if ignored:
-        comments.append(f"joints in the bag but not in the model, ignored: {', '.join(ignored)}")
+        comments.append(f"joints in the bag that are not the design's logged joints (not in the model, or held at qpos0), ignored: {', '.join(ignored)}")
     if skipped:
         comments.append(f"messages without any of the model's joints, skipped: {skipped}")
     if dropped:
@@ -297,7 +297,7 @@ def bag_note(log: Log) -> str | None:
         return None
     parts = []
     if bag.get("ignored_joints"):
-        parts.append(f"joints not in the model ignored: {', '.join(bag['ignored_joints'])}")
+        parts.append(f"joints that are not the design's logged joints (not in the model, or held) ignored: {', '.join(bag['ignored_joints'])}")
     if bag.get("messages_skipped"):
         parts.append(f"{bag['messages_skipped']} messages without the model's joints skipped")
     if bag.get("duplicates_dropped"):
