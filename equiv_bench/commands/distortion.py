@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from equiv_bench.files import check_output_file, staged_run_dir, write_text
+from equiv_bench.files import staged_run_dir, write_text
 from equiv_bench.output.tables import format_table, print_json
 
 
@@ -23,14 +22,9 @@ def cmd_design_space(args: argparse.Namespace) -> int:
 
     space = load_space(args.design)
     exp = load_experiment(args.experiment) if args.experiment else None
-    target = None
-    if args.write is not None:
-        target = Path(args.write) if args.write else space.output
-        if target is None:
-            from equiv_bench.errors import InputError
+    from equiv_bench.commands.arguments import write_target
 
-            raise InputError(args.design, "output", None, "an output path in the design file, or --write PATH")
-        check_output_file(target, force=args.force, what="system file")
+    target = write_target(args, space.output)
     if not args.json:
         print(f"searching {space.combinations} catalogue combinations of {args.design}" + (f" for {exp.name}" if exp else " (no --experiment: least distortion)"), flush=True)
     from equiv_bench.progress import progress_bar

@@ -6,8 +6,8 @@ import argparse
 import math
 from pathlib import Path
 
+from equiv_bench.commands.arguments import write_target
 from equiv_bench.errors import InputError
-from equiv_bench.files import check_output_file
 from equiv_bench.output.tables import format_table, print_json
 from equiv_bench.similitude.design import Design, load_design
 from equiv_bench.similitude.pi_groups import pi_groups, system_base
@@ -119,12 +119,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         raise InputError(args.design, "choose", None, "catalogues, bounds or scales in the design file (--experiment searches a design space)")
     design = load_design(args.design)
     data = design_dict(design, dict.fromkeys(args.factor))
-    target = None
-    if args.write is not None:
-        target = Path(args.write) if args.write else design.output
-        if target is None:
-            raise InputError(args.design, "output", None, "an output path in the design file, or --write PATH")
-        check_output_file(target, force=args.force, what="system file")
+    target = write_target(args, design.output)
     if args.json:
         print_json(data)
     else:

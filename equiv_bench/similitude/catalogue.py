@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from equiv_bench.errors import InputError
-from equiv_bench.similitude.pi_groups import pi_groups, system_base
+from equiv_bench.similitude.pi_groups import parameters_of, pi_groups, system_base
 from equiv_bench.similitude.scaling import NAMED_DIMENSIONS, ScaleFactors
 from equiv_bench.similitude.system import ControllerGains, System
 from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
@@ -164,16 +164,7 @@ def candidate(space: DesignSpace, log_base: Sequence[float], values: Mapping[str
     b1 = system_base(s1)
     groups = {g.name: g for g in pi_groups(s1)}
     b2 = [math.exp(x) for x in log_base]
-    params: dict[str, Quantity] = {}
-    for pname, q in s1.parameters.items():
-        if pname in values:
-            v = float(values[pname])
-        elif pname in b1.names:
-            v = b2[b1.names.index(pname)]
-        else:
-            g = groups[pname]
-            v = g.value * math.prod(b ** float(e) for b, e in zip(b2, g.exponents, strict=True))
-        params[pname] = Quantity(v, q.dimension, format_si(v, q.dimension))
+    params = parameters_of(s1, groups, b1.names, b2, values)
     system2 = System(kind=s1.kind, name=space.name, parameters=params, options=dict(s1.options), base=s1.base, controller=None,
                      description=space.description or f"distorted prototype of {s1.name}, designed by equiv-bench from catalogues and bounds",
                      source=f"{space.source} (designed)")  # fmt: skip

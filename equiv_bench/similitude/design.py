@@ -29,7 +29,7 @@ from pathlib import Path
 
 from equiv_bench.errors import InputError, article
 from equiv_bench.similitude.catalogue import SPACE_KEYS, DesignSpace, is_space, parse_space
-from equiv_bench.similitude.pi_groups import matrix_rank, pi_groups, solve_exact, system_base
+from equiv_bench.similitude.pi_groups import matrix_rank, parameters_of, pi_groups, solve_exact, system_base
 from equiv_bench.similitude.scaling import ScaleFactors
 from equiv_bench.similitude.system import ControllerGains, System, check_keys, load_system, system_from_dict
 from equiv_bench.similitude.units import Quantity, format_si, parse_quantity
@@ -100,16 +100,7 @@ def design_equivalent(
             log_b2[c] += float(col[c]) * rhs[f]  # type: ignore[index]
     b2 = [math.exp(x) for x in log_b2]
 
-    params2: dict[str, Quantity] = {}
-    for pname, q in system1.parameters.items():
-        if pname in fixed:
-            value = fixed[pname].value
-        elif pname in b1.names:
-            value = b2[b1.names.index(pname)]
-        else:
-            g = groups[pname]
-            value = g.value * math.prod(b ** float(e) for b, e in zip(b2, g.exponents, strict=True))
-        params2[pname] = Quantity(value, q.dimension, format_si(value, q.dimension))
+    params2 = parameters_of(system1, groups, b1.names, b2, {n: q.value for n, q in fixed.items()})
     ratios = tuple(v2 / v1 for v1, v2 in zip(b1.values, b2, strict=True))
     scales = ScaleFactors(b1.names, b1.dimensions, ratios)
     controller = None

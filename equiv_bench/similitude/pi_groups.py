@@ -10,13 +10,13 @@ dimension present; otherwise :class:`InputError` says which.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
 from equiv_bench.errors import InputError
 from equiv_bench.similitude.system import System
-from equiv_bench.similitude.units import Dimension
+from equiv_bench.similitude.units import Dimension, Quantity, format_si
 
 Exponents = tuple[Fraction, ...]
 
@@ -156,3 +156,20 @@ def pi_groups(system: System, base: Sequence[str] | None = None) -> list[PiGroup
         exps = b.exponents(dim, file=system.source, key="base", what=f"the dimension of {name}")
         groups.append(PiGroup(name, dim, exps, value / b.reference(exps), format_form(name, b.names, exps)))
     return groups
+
+
+def parameters_of(system1: System, groups: Mapping[str, PiGroup], base_names: Sequence[str], b2: Sequence[float],
+                  given: Mapping[str, float]) -> dict[str, Quantity]:  # fmt: skip
+    """System 2's parameters from its base values ``b2``: a given value as it is, a base parameter its own, any
+    other ``Pi_j(1) * prod b2^e`` (Eq. 1: each group's value kept, ``groups`` by parameter name)."""
+    out: dict[str, Quantity] = {}
+    for pname, q in system1.parameters.items():
+        if pname in given:
+            value = float(given[pname])
+        elif pname in base_names:
+            value = b2[list(base_names).index(pname)]
+        else:
+            g = groups[pname]
+            value = g.value * math.prod(b ** float(e) for b, e in zip(b2, g.exponents, strict=True))
+        out[pname] = Quantity(value, q.dimension, format_si(value, q.dimension))
+    return out
