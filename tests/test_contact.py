@@ -53,6 +53,8 @@ def test_a_larger_box_is_named_and_a_heavier_one_is_not_a_difference(runs: dict[
     assert "box:position" in larger.verdict.failing
     assert larger.verdict.channels["box:position"].relative > 1e-3
     assert "box position differs" in larger.verdict.text and "geom 'box_geom' size[0] +10.00%" in larger.verdict.text
+    # the box is part of the motion: "the motion agrees, the torques differ" is not what happened
+    assert not larger.verdict.motion_equivalent and larger.verdict.meets("motion") is False
     assert heavier.equivalent, heavier.verdict.text
     assert max(v.relative for v in heavier.verdict.channels.values()) < 1e-12
 

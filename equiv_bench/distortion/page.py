@@ -77,7 +77,7 @@ def write_design_page(design: Any, path: Path) -> Path:
     head = "predicted deviation" if design.response is not None else "largest distortion |ln Pi(2) / Pi(1)|"
     lines = [f"{head} {data['predicted']['max']:.4g}" + (f", simulated {max(sim.values()):.4g}" if sim else ""),
              f"{len(data['distorted_groups'])} distorted groups"]  # fmt: skip
-    page = summary_page(f"Design {design.space.name}", data["design"], "DISTORTED PROTOTYPE", "differs", lines, sections)
+    page = summary_page(f"Design {design.space.name}", data["design"], "DISTORTED PROTOTYPE", "neutral", lines, sections)
     return write_text(path, page)
 
 
@@ -96,5 +96,5 @@ def write_prediction_page(corrected: Any, path: Path) -> Path:
     ]
     ok = d["within_bound"]
     lines = [f"q: uncorrected {d['channels']['q']['max_error_uncorrected']:.3g}, corrected {d['channels']['q']['max_error_corrected']:.3g} ({d['channels']['q']['improvement']:.3g}x closer)"]
-    page = summary_page(f"Corrected prediction: {d['experiment']}", d["log"], "WITHIN BOUND" if ok else "OUTSIDE BOUND", "ok" if ok else "differs", lines, sections)
+    page = summary_page(f"Corrected prediction: {d['experiment']}", d["log"], "WITHIN BOUND" if ok else "OUTSIDE BOUND", "ok" if ok else "bad", lines, sections)
     return write_text(path, page)

@@ -100,15 +100,17 @@ class Verdict:
 
     @property
     def motion_equivalent(self) -> bool:
-        """The joint angles and velocities (and deflection) agree, whatever the torques do."""
-        return all(v.passed for c, v in self.channels.items() if c in MOTION_CHANNELS)
+        """Everything that moves agrees (joint angles and velocities, deflection, the objects' channels), whatever
+        the actuator torques do."""
+        return all(v.passed for c, v in self.channels.items() if c in MOTION_CHANNELS or is_object_channel(c))
 
     def meets(self, expected: bool | str | None) -> bool | None:
         """Whether the verdict is what ``expect_equivalent`` says (``None`` without an expectation)."""
         if expected is None:
             return None
-        if expected == "motion":
-            return self.motion_equivalent and not self.equivalent
+        if expected == "motion":  # the motion agrees and it is the torques (only they) that differ
+            torque = self.channels.get("torque")
+            return self.motion_equivalent and not self.equivalent and torque is not None and not torque.passed
         return self.equivalent == expected
 
     @property

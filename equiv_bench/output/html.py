@@ -271,7 +271,8 @@ def run_page(report: Mapping[str, Any], folder: Path, sizes: Mapping[str, int] |
             source=Path(report["source"]).name,
             verdict=verdict,
             outcome=out,
-            reasons=[r["text"] for r in found] or list(verdict.get("causes", [])),
+            # the reason beside a failing verdict only: an equivalent run's parameter differences did not break it
+            reasons=([r["text"] for r in found] or list(verdict.get("causes", []))) if not verdict.get("equivalent") else [],
             compared=run_strip(report, run_id, links=[("../../index.html", "all results (index)")]),
             channels=judged,
             other_channels=other,
