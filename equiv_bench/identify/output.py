@@ -46,8 +46,11 @@ def write_identification(ident: Identification, results_root: Path, flight: dict
         write_sysid_report(ident, tmp, flight)
         clean = jsonable(data)
         flagged = sum(1 for p in clean["parameters"] if not p.get("identifiable", True))
+        explained = (clean.get("assessment") or {}).get("explained", True)
+        head = "identified" if explained else "the model cannot explain the log"
         write_summary(tmp, identification_page(clean, tmp), kind="identify", experiment=ident.design.name,
-                      headline=f"identified{f', {flagged} unidentifiable' if flagged else ''}", css="warn" if flagged else "ok")  # fmt: skip
+                      headline=f"{head}{f', {flagged} unidentifiable' if flagged else ''}",
+                      css="bad" if not explained else "warn" if flagged else "ok")  # fmt: skip
     write_index(results_root)
     return final
 
