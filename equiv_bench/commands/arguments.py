@@ -6,9 +6,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from equiv_bench.errors import InputError
-from equiv_bench.files import check_output_file
-
 
 def seed(text: str) -> int:
     """A random seed: a whole number >= 0 (numpy's generators take no negative seed)."""
@@ -24,6 +21,9 @@ def seed(text: str) -> int:
 def write_target(args: argparse.Namespace, output: Path | None) -> Path | None:
     """Where ``design --write`` writes the system file (its path, else the design file's ``output:``), checked
     before any work; ``None`` without ``--write``."""
+    from equiv_bench.errors import InputError
+    from equiv_bench.files import check_output_file
+
     if args.write is None:
         return None
     target = Path(args.write) if args.write else output

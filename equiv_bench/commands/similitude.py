@@ -6,7 +6,6 @@ import argparse
 import math
 from pathlib import Path
 
-from equiv_bench.commands.arguments import write_target
 from equiv_bench.errors import InputError
 from equiv_bench.output.tables import format_table, print_json
 from equiv_bench.similitude.design import Design, load_design
@@ -119,6 +118,8 @@ def cmd_design(args: argparse.Namespace) -> int:
         raise InputError(args.design, "choose", None, "catalogues, bounds or scales in the design file (--experiment searches a design space)")
     design = load_design(args.design)
     data = design_dict(design, dict.fromkeys(args.factor))
+    from equiv_bench.commands.arguments import write_target
+
     target = write_target(args, design.output)
     if args.json:
         print_json(data)
