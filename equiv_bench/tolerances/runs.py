@@ -28,6 +28,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from equiv_bench import signals
 from equiv_bench.control.native_pd import NativePDCommand, make_native
 from equiv_bench.errors import InputError
 from equiv_bench.experiment.batched import RowBlock, simulate_batch
@@ -330,7 +331,11 @@ def run_plants(
         for chunk in chunks:
             out.extend(run_chunk(chunk, progress))
         return out
-    for chunk, result in zip(chunks, plan.executor.map(run_chunk, chunks), strict=True):
+    # every chunk submitted (and the pool's workers started from its server) whole: a signal in the middle of a
+    # worker's start cut the server's hand-over short, and the server printed its EOFError traceback
+    with signals.held():
+        results = plan.executor.map(run_chunk, chunks)
+    for chunk, result in zip(chunks, results, strict=True):
         out.extend(result)
         if progress is not None:
             progress(len(chunk.plants))
