@@ -33,7 +33,7 @@ import numpy as np
 
 from equiv_bench.errors import InputError
 from equiv_bench.files import note_input
-from equiv_bench.identify.logs import Channel, Log
+from equiv_bench.identify.logs import Channel, Log, match_names
 
 #: What ``identify`` and ``predict`` read when ``--topic`` is not given.
 DEFAULT_TOPIC = "/joint_states"
@@ -41,7 +41,6 @@ JOINT_STATE = "sensor_msgs/msg/JointState"
 #: A bag's storage files.
 BAG_SUFFIXES = (".mcap", ".db3")
 _EXPECTED = "a ROS 2 bag: a folder with metadata.yaml, or its .mcap (MCAP) or .db3 (sqlite3) storage file"
-_SEPARATORS = "_/:.-"
 _FIELDS = {"q": "position", "qd": "velocity", "tau": "effort"}
 
 
@@ -54,36 +53,14 @@ def is_bag(path: str | Path) -> bool:
     return p.is_dir() and ((p / "metadata.yaml").is_file() or any(f.suffix.lower() in BAG_SUFFIXES for f in p.iterdir()))
 
 
-def _prefixes(bag_names: Sequence[str], model_names: Sequence[str]) -> list[tuple[str, str]]:
-    """Every ``(bag prefix, model prefix)`` (one of them empty) that some bag name and model name differ by."""
-    out: dict[tuple[str, str], None] = {("", ""): None}
-    for b in bag_names:
-        for m in model_names:
-            if len(b) > len(m) and b.endswith(m) and b[-len(m) - 1] in _SEPARATORS:
-                out[(b[: -len(m)], "")] = None
-            elif len(m) > len(b) and m.endswith(b) and m[-len(b) - 1] in _SEPARATORS:
-                out[("", m[: -len(b)])] = None
-    return list(out)
-
-
 def match_joints(bag_names: Sequence[str], model_names: Sequence[str], file: str | Path, topic: str) -> tuple[list[int], list[str]]:
-    """``(index in bag_names of each model joint, the bag's names no model joint took)``.
-
-    A joint matches by the same name, or with one robot prefix the same for every joint, on the bag's
-    side (``panda_joint1`` for ``joint1``) or on the model's: the exact names first, then the prefix
-    that matches every model joint (so ``panda_finger_joint1`` does not take ``joint1`` from
-    ``panda_joint1``: no ``panda_finger_joint2`` matches ``joint2``)."""
-    where = {b: k for k, b in enumerate(bag_names)}
-    best: list[int | None] = [None] * len(model_names)
-    for bp, mp in _prefixes(bag_names, model_names):
-        found = [where.get(bp + m[len(mp) :]) if m.startswith(mp) else None for m in model_names]
-        if all(k is not None for k in found):
-            index = [int(k) for k in found if k is not None]
-            taken = set(index)
-            return index, [b for k, b in enumerate(bag_names) if k not in taken]
-        if sum(k is not None for k in found) > sum(k is not None for k in best):
-            best = found
-    missing = [m for m, k in zip(model_names, best, strict=True) if k is None]
+    """``(index in bag_names of each model joint, the bag's names no model joint took)``, matched as a CSV's
+    named columns are (:func:`~equiv_bench.identify.logs.match_names`); one error naming the missing ones."""
+    found = match_names(bag_names, model_names)
+    if all(k is not None for k in found):
+        taken = set(found)
+        return [int(k) for k in found if k is not None], [b for k, b in enumerate(bag_names) if k not in taken]
+    missing = [m for m, k in zip(model_names, found, strict=True) if k is None]
     raise InputError(
         file, f"topic {topic}: JointState.name", list(bag_names),
         f"every joint of the model ({', '.join(model_names)}) by name, or with one prefix such as robot_{model_names[0]} "

@@ -33,6 +33,7 @@ import csv
 import json
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -181,27 +182,48 @@ def _unit_factor(file: Path, name: str, unit: str, dimension: Dimension, expecte
     return q.value
 
 
-def _joint_column(name: str, joint_names: list[str] | None) -> str:
-    """``q_<joint>`` (``qd_``, ``tau_``) of a named joint as its numbered column (``q3``); any other name as it is."""
-    m = re.fullmatch(r"(q|qd|tau)_(.+)", name)
-    if m and joint_names:
-        j = match_joint(m.group(2), joint_names)
-        if j is not None:
-            return f"{m.group(1)}{j + 1}"
-    return name
+def _joint_columns(header: list[str], joint_names: list[str] | None) -> dict[str, str]:
+    """``q_<joint>`` (``qd_``, ``tau_``) columns of named joints -> their numbered names (``q3``), the joints
+    matched as a bag's are (:func:`match_names`); any other column is left as it is."""
+    named = [m for cell in header if (h := _HEADER.match(cell)) and (m := re.fullmatch(r"(q|qd|tau)_(.+)", h.group(1)))]
+    if not named or not joint_names:
+        return {}
+    given = list(dict.fromkeys(m.group(2) for m in named))
+    found = match_names(given, joint_names)
+    number = {given[k]: j + 1 for j, k in enumerate(found) if k is not None}
+    return {m.group(0): f"{m.group(1)}{number[m.group(2)]}" for m in named if m.group(2) in number}
 
 
-def match_joint(name: str, joint_names: list[str]) -> int | None:
-    """The index of the model joint a log's joint name means: the same name, else the one name that differs only
-    by a robot's prefix (``panda_joint1`` for ``joint1``, ``arm/joint1`` for ``joint1``, or the other way)."""
-    if name in joint_names:
-        return joint_names.index(name)
+#: What may stand between a robot's prefix and a joint's name (``panda_joint1``, ``ur5e/joint1``).
+SEPARATORS = "_/:.-"
 
-    def prefixed(long: str, short: str) -> bool:
-        return long.endswith(short) and len(long) > len(short) and long[-len(short) - 1] in "_/:.-"
 
-    hits = [j for j, jn in enumerate(joint_names) if prefixed(name, jn) or prefixed(jn, name)]
-    return hits[0] if len(hits) == 1 else None
+def _prefixes(given: Sequence[str], model_names: Sequence[str]) -> list[tuple[str, str]]:
+    """Every ``(given prefix, model prefix)`` (one of them empty) that some given name and model name differ by."""
+    out: dict[tuple[str, str], None] = {("", ""): None}
+    for b in given:
+        for m in model_names:
+            if len(b) > len(m) and b.endswith(m) and b[-len(m) - 1] in SEPARATORS:
+                out[(b[: -len(m)], "")] = None
+            elif len(m) > len(b) and m.endswith(b) and m[-len(b) - 1] in SEPARATORS:
+                out[("", m[: -len(b)])] = None
+    return list(out)
+
+
+def match_names(given: Sequence[str], model_names: Sequence[str]) -> list[int | None]:
+    """The index in ``given`` of each model joint (``None`` where none matches): by the same name, or with one
+    robot prefix the same for every joint, on the log's side (``panda_joint1`` for ``joint1``) or on the
+    model's; the exact names first, then the prefix that matches every model joint (so
+    ``panda_finger_joint1`` does not take ``joint1`` from ``panda_joint1``), else the rule that matches most."""
+    where = {b: k for k, b in enumerate(given)}
+    best: list[int | None] = [None] * len(model_names)
+    for gp, mp in _prefixes(given, model_names):
+        found = [where.get(gp + m[len(mp) :]) if m.startswith(mp) else None for m in model_names]
+        if all(k is not None for k in found):
+            return found
+        if sum(k is not None for k in found) > sum(k is not None for k in best):
+            best = found
+    return best
 
 
 def _read_csv(
@@ -209,11 +231,12 @@ def _read_csv(
     joint_names: list[str] | None = None,
 ) -> Log:  # fmt: skip
     columns: list[tuple[str, float]] = []
+    renamed = _joint_columns(header, joint_names)
     for cell in header:
         m = _HEADER.match(cell)
         if not m:
             raise InputError(file, "<header>", cell, "columns named with their unit in brackets, e.g. 't [s]', 'q1 [rad]', 'tau1 [N*m]'")
-        name, unit = _joint_column(m.group(1), joint_names), m.group(2)
+        name, unit = renamed.get(m.group(1), m.group(1)), m.group(2)
         if any(name == c for c, _ in columns):
             raise InputError(file, f"column {name}", cell, "each column once")
         if name == "t":
