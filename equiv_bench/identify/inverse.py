@@ -68,15 +68,15 @@ def kinematics(log: Log, smoothing: float = SMOOTHING_SECONDS, *, smooth_torque:
     if width <= POLYORDER:
         raise ValueError("a log too short to differentiate")
     if smooth_torque:
-        # one smoother for every signal: the torque, the angles and both derivatives seen through the same kernel
-        # (module docstring), so that tau = M(q) qdd + ... holds after filtering as before it
-        smooth, slope, curve = consistent_kernels(width, h)
-        qs, qd, qdd = (scipy.ndimage.correlate1d(q, c, axis=0, mode="nearest") for c in (smooth, slope, curve))
-        tau_raw = np.stack([np.interp(t, log.tau.t, log.tau.values[:, j]) for j in range(log.n_joints)], axis=1)
-        tau = scipy.ndimage.correlate1d(tau_raw, smooth, axis=0, mode="nearest")
+        # parallel filtering: the states lightly smoothed, then every signal (the torque, the angles, the model's
+        # terms evaluated at the light states) through the one smoother g
+        smooth = torque_smoother(width, h)
         short = max(POLYORDER + 2, (width // 9) | 1)
         light = tuple(scipy.signal.savgol_filter(q, short, POLYORDER, deriv=d, delta=h, axis=0) for d in (0, 1, 2))
-        width += 2  # the slope kernel's reach
+        qs, qd, qdd = (scipy.ndimage.correlate1d(x, smooth, axis=0, mode="nearest") for x in (q, light[1], light[2]))
+        tau_raw = np.stack([np.interp(t, log.tau.t, log.tau.values[:, j]) for j in range(log.n_joints)], axis=1)
+        tau = scipy.ndimage.correlate1d(tau_raw, smooth, axis=0, mode="nearest")
+        width += 2  # the smoother's zero-padded reach
     else:
         qs = scipy.signal.savgol_filter(q, width, POLYORDER, axis=0)
         qd = scipy.signal.savgol_filter(q, width, POLYORDER, deriv=1, delta=h, axis=0)
@@ -97,24 +97,18 @@ def kinematics(log: Log, smoothing: float = SMOOTHING_SECONDS, *, smooth_torque:
     return Kinematics(t[keep], qs[keep], qd[keep], qdd[keep], tau[keep], tau_raw[keep], sign, light, filtered)
 
 
-def consistent_kernels(width: int, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(smooth, slope, curve)``: correlation kernels of one smoother ``g`` and of its first and second
-    derivatives, for measured torques.
+def torque_smoother(width: int, h: float) -> np.ndarray:
+    """The correlation kernel ``g`` (zero-padded to ``width + 2``) that measured torques are filtered by.
 
-    ``curve`` is the Savitzky-Golay second-derivative filter (cubic, ``width`` samples); ``g`` is the
-    smoother it is the second difference of (``g[k-1] - 2 g[k] + g[k+1] = curve[k] h^2``, zero outside the
-    window: a bell of unit sum), ``slope`` its central first difference. Filtering the measured torque
-    by ``g`` and taking the angles, velocities and accelerations through ``g`` as well keeps the
-    inverse dynamics consistent (``g * (M qdd) = M (g * qdd)`` for slowly varying ``M``); the
-    Savitzky-Golay smoother of the torque beside its second-derivative filter of the angles is not
-    (their responses differ in the band, which showed as a rotor inertia of 0.008 kg m^2 that was not there)."""
+    ``g`` is the smoother whose second difference is the Savitzky-Golay second-derivative filter (cubic,
+    ``width`` samples): ``g[k-1] - 2 g[k] + g[k+1] = curve[k] h^2``, zero outside the window, a bell of unit
+    sum. The measured torque and the model's terms at the lightly smoothed states both go through it
+    (parallel filtering), so the inverse dynamics holds after filtering as before it; the Savitzky-Golay
+    smoother of the torque beside its second-derivative filter of the angles did not (their responses
+    differ in the band, which showed as a rotor inertia of 0.008 kg m^2 that was not there)."""
     curve = scipy.signal.savgol_coeffs(width, POLYORDER, deriv=2, delta=h, use="dot")
     A = np.diag(np.full(width, -2.0)) + np.diag(np.ones(width - 1), 1) + np.diag(np.ones(width - 1), -1)
-    g = np.linalg.solve(A, curve * h * h)
-    padded = np.concatenate([[0.0], g, [0.0]])
-    slope = (padded[:-2] - padded[2:]) / (2 * h)  # correlation: sum_k slope[k] q[i + k - m] = g * (central difference of q)
-    smooth = np.concatenate([[0.0], g, [0.0]])
-    return smooth, np.concatenate([[0.0], slope, [0.0]]), np.concatenate([[0.0], curve, [0.0]])
+    return np.concatenate([[0.0], np.linalg.solve(A, curve * h * h), [0.0]])
 
 
 def filter_width(smoothing: float, h: float) -> int:

@@ -214,13 +214,13 @@ class TorqueProblem:
         smoothed states and filtered as the measured torque was (parallel filtering, :mod:`inverse`), so that
         the smoothing does not bias what is proportional to the acceleration or the velocity."""
         kin = [kinematics(lg, self.smoothing, smooth_torque=True) for lg in logs]
-        q, tau = (np.concatenate([getattr(k, a) for k in kin]) for a in ("q", "tau"))
+        q, qd, qdd, tau = (np.concatenate([getattr(k, a) for k in kin]) for a in ("q", "qd", "qdd", "tau"))  # qd, qdd: filtered light ones
         m = _copy(self._base)
         m.dof_armature[:] = 0.0
         m.dof_damping[:] = 0.0
         m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT  # friction loss, contacts, limits: not the link's dynamics
         d = mujoco.MjData(m)
-        tau0s, Ys, qds, qdds = [], [], [], []
+        tau0s, Ys = [], []
         for k in kin:
             lq, lqd, lqdd = k.light
             t0 = self._link_torque(m, d, lq, lqd, lqdd)
@@ -236,16 +236,14 @@ class TorqueProblem:
                 set_body_pi(m, b, pi)
             tau0s.append(k.filtered(t0))
             Ys.append(np.stack(cols, axis=-1) if cols else np.zeros((len(k.t), self.n, 0)))
-            qds.append(k.filtered(lqd))
-            qdds.append(k.filtered(lqdd))
         tau0, Y = np.concatenate(tau0s), np.concatenate(Ys)
-        data = Data(kin, q, np.concatenate(qds), np.concatenate(qdds), tau, tau0, Y)
+        data = Data(kin, q, qd, qdd, tau, tau0, Y)
         if hasattr(self, "knee"):
             data.friction = self._friction(data)
         return data
 
     def _friction(self, data: Data) -> np.ndarray:
-        return np.concatenate([k.sign(self.knee) if k.sign is not None else np.tanh(k.qd / self.knee) for k in data.kin])
+        return np.concatenate([k.sign(self.knee) for k in data.kin])
 
     def _link_torque(self, model: mujoco.MjModel, d: mujoco.MjData, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         qi = np.arange(model.nq)[self.joints.qpos_index]
