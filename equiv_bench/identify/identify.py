@@ -309,12 +309,15 @@ def correlation_inflation(problem: Problem, r: np.ndarray, lags: int = MAX_LAG) 
     error is not (it stays put while a joint barely moves), so the variance is multiplied by
     this long-run factor (the effective sample count is N over it; largest over the joints),
     estimated from the residual's autocorrelation inside the windows. At least 1."""
-    n = problem.n
-    sizes = problem.chunk_sizes()
-    chunks = np.split(r.reshape(-1, n), np.cumsum(sizes)[:-1])
-    var = np.mean(r.reshape(-1, n) ** 2, axis=0)
+    rows = r.reshape(-1, problem.n)
+    return long_run_inflation(np.split(rows, np.cumsum(problem.chunk_sizes())[:-1]), lags)
+
+
+def long_run_inflation(chunks: Sequence[np.ndarray], lags: int = MAX_LAG) -> float:
+    """:func:`correlation_inflation` of residual pieces ``(N_i, n)`` (lags taken inside each piece)."""
+    var = np.mean(np.concatenate(chunks) ** 2, axis=0)
     worst = 1.0
-    for j in range(n):
+    for j in range(len(var)):
         total = 1.0
         for k in range(1, lags + 1):
             pairs = [(c[:-k, j], c[k:, j]) for c in chunks if len(c) > k]

@@ -248,18 +248,13 @@ def _decimated_inflation(problem: Any, r: np.ndarray) -> float:
     """Measured torques: the residual's correlation inflation at samples one smoothing window apart. The
     smoothing filter alone correlates the residual over its window (white noise through it has an
     inflation of tens); samples a window apart are nearly independent unless the residual has structure."""
-    from types import SimpleNamespace
-
-    from equiv_bench.identify.identify import MAX_LAG, correlation_inflation
+    from equiv_bench.identify.identify import MAX_LAG, long_run_inflation
 
     stride = max(1, int(problem.filter_stride))
     rows = r.reshape(-1, problem.n)
-    sizes = problem.chunk_sizes()
-    pieces = np.split(rows, np.cumsum(sizes)[:-1])
-    kept = [p[::stride] for p in pieces]
+    kept = [p[::stride] for p in np.split(rows, np.cumsum(problem.chunk_sizes())[:-1])]
     count = sum(len(p) for p in kept)
-    shim = SimpleNamespace(n=problem.n, chunk_sizes=lambda: [len(p) for p in kept])
-    return correlation_inflation(shim, np.concatenate(kept).ravel(), lags=max(1, min(MAX_LAG, count // 10)))
+    return long_run_inflation(kept, lags=max(1, min(MAX_LAG, count // 10)))
 
 
 def _likely_cause(ident: Any, candidates: dict[str, Any], r: np.ndarray) -> str | None:
