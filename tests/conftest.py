@@ -30,3 +30,27 @@ def arm_design() -> Design:
 @pytest.fixture(scope="session")
 def link_design() -> Design:
     return load_design(EXPERIMENTS / "designs" / "flexible_link_moon.yaml")
+
+
+def absolute_sides(data: dict) -> dict:
+    """An experiment's YAML with its system references made absolute (a copy written elsewhere still finds them)."""
+    for label in ("system1", "system2"):
+        side = data[label]
+        if isinstance(side, str):
+            data[label] = str(EXPERIMENTS / side)
+        else:
+            data[label] = side | {k: str((EXPERIMENTS / side[k]).resolve()) for k in ("design", "model") if k in side}
+    return data
+
+
+def cli_stdout(argv: list[str]) -> tuple[int, str]:
+    """``equiv-bench ARGV`` in this process: its exit status and what it printed on stdout."""
+    import contextlib
+    import io
+
+    from equiv_bench.cli import main
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        rc = main(argv)
+    return rc, out.getvalue()

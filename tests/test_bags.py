@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import EXPERIMENTS
+from conftest import EXPERIMENTS, cli_stdout
 
 from equiv_bench.cli import main
 from equiv_bench.errors import InputError
@@ -67,20 +67,13 @@ def test_a_bag_gives_the_csv_log(logs: dict[str, Path], bag: str) -> None:
         assert meta["ignored_joints"] == [] and meta["time_from"] == "header.stamp"
 
 
-def _cli(argv: list[str]) -> tuple[int, str]:
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        rc = main(argv)
-    return rc, out.getvalue()
-
-
 @pytest.fixture(scope="module")
 def identified(logs: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, list[str], list[str]]:
     """``identify`` of the CSV with ``--experiment`` (JSON, stderr's warnings), and the arguments for the bag."""
     base = ["identify", str(EARTH), "--unknowns", UNKNOWNS, "--results", str(tmp_path_factory.mktemp("results")), "--json", "--no-progress"]
     err = io.StringIO()
     with contextlib.redirect_stderr(err):
-        rc, out = _cli([*base[:2], str(logs["csv"]), *base[2:], "--experiment", str(PROTOTYPE_PD)])
+        rc, out = cli_stdout([*base[:2], str(logs["csv"]), *base[2:], "--experiment", str(PROTOTYPE_PD)])
     assert rc == 0
     return json.loads(out), [line for line in err.getvalue().splitlines() if line.startswith("WARNING")], base
 
@@ -88,7 +81,7 @@ def identified(logs: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) 
 def test_identify_gives_the_same_parameters_from_the_bag(logs: dict[str, Path], identified: tuple[dict, list[str], list[str]],
                                                          capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
     csv, _, base = identified
-    rc, out = _cli([*base[:2], str(logs["sqlite3"]), *base[2:], "--topic", "/joint_states"])
+    rc, out = cli_stdout([*base[:2], str(logs["sqlite3"]), *base[2:], "--topic", "/joint_states"])
     assert rc == 0
     bag = json.loads(out)
     assert "(not in the model, or held) ignored: panda_finger_joint1, panda_finger_joint2" in capsys.readouterr().err
@@ -112,7 +105,7 @@ def test_identify_and_predict_report_the_unstable_loop(identified: tuple[dict, l
     assert len(warned) == 2 and "UNSTABLE" in warned[0] and "earth_arm" in warned[0] and "moon_arm" in warned[1]
     recipe = load_recipe(EXPERIMENTS / "prototype_logs" / "rigid_arm_earth_pd_run.yaml")
     run_log = write_log(tmp_path / "run.csv", make_log(recipe.model_copy(update={"delay": "5 ms", "substeps": 1})).log)
-    rc, out = _cli(["predict", str(PROTOTYPE_PD), str(run_log), "--identified", csv["run_dir"], "--samples", "1",
+    rc, out = cli_stdout(["predict", str(PROTOTYPE_PD), str(run_log), "--identified", csv["run_dir"], "--samples", "1",
                     "--results", str(tmp_path / "results"), "--json", "--no-progress"])  # fmt: skip
     assert rc == 0
     pred = json.loads(out)

@@ -10,15 +10,13 @@ the predicted Moon trajectory are checked by simulation, each with its negative 
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
-import io
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import EXPERIMENTS
+from conftest import EXPERIMENTS, cli_stdout
 
 from equiv_bench.cli import main
 from equiv_bench.experiment.files import load_experiment
@@ -39,13 +37,6 @@ TRUE_DELAY = 0.002
 DURATION = "8 s"
 
 
-def _cli(argv: list[str]) -> tuple[int, str]:
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        rc = main(argv)
-    return rc, out.getvalue()
-
-
 @pytest.fixture(scope="module")
 def excitation(tmp_path_factory: pytest.TempPathFactory) -> tuple[Synthetic, Path]:
     recipe = load_recipe(RECIPES / "rigid_arm_earth_excitation.yaml").model_copy(update={"duration": DURATION})
@@ -59,7 +50,7 @@ def identified(excitation: tuple[Synthetic, Path], tmp_path_factory: pytest.Temp
     """``identify EARTH LOG --experiment rigid_arm_prototype_pd.yaml`` through the command line."""
     _, log = excitation
     results = tmp_path_factory.mktemp("results")
-    rc, out = _cli(["identify", str(EARTH), str(log), "--experiment", str(PROTOTYPE_PD), "--results", str(results), "--json", "--no-progress"])
+    rc, out = cli_stdout(["identify", str(EARTH), str(log), "--experiment", str(PROTOTYPE_PD), "--results", str(results), "--json", "--no-progress"])
     assert rc == 0
     folder = Path(json.loads(out)["run_dir"])
     return folder, json.loads((folder / "identification.json").read_text())
@@ -282,7 +273,7 @@ def offset_log(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_an_offset_the_fit_lacks_is_named_not_reported_as_identified(offset_log: Path, tmp_path: Path) -> None:
     """Without the offset among the unknowns the model cannot explain the log, and the banner says why."""
-    rc, out = _cli(["identify", str(EARTH), str(offset_log), "--results", str(tmp_path), "--json", "--no-progress"])
+    rc, out = cli_stdout(["identify", str(EARTH), str(offset_log), "--results", str(tmp_path), "--json", "--no-progress"])
     assert rc == 0
     a = json.loads(out)["assessment"]
     assert not a["explained"], a
@@ -291,7 +282,7 @@ def test_an_offset_the_fit_lacks_is_named_not_reported_as_identified(offset_log:
 
 def test_an_offset_among_the_unknowns_is_identified(offset_log: Path, tmp_path: Path) -> None:
     """The negative control of the one above: with q2_offset free the same log is explained and the offset found."""
-    rc, out = _cli(["identify", str(EARTH), str(offset_log), "--unknowns", "auto,q2_offset", "--results", str(tmp_path), "--json", "--no-progress"])
+    rc, out = cli_stdout(["identify", str(EARTH), str(offset_log), "--unknowns", "auto,q2_offset", "--results", str(tmp_path), "--json", "--no-progress"])
     assert rc == 0
     data = json.loads(out)
     assert data["assessment"]["explained"], data["assessment"]

@@ -19,7 +19,7 @@ from pathlib import Path
 import mujoco
 import pytest
 import yaml
-from conftest import EXPERIMENTS
+from conftest import EXPERIMENTS, absolute_sides
 from pages import browser_fixture
 
 from equiv_bench import __version__
@@ -33,13 +33,7 @@ FIRST_SCREEN = 900  #: px: what a 1280 x 900 window shows without scrolling
 
 
 def _trimmed(dest: Path, src: str, name: str, **extra: object) -> Path:
-    data = yaml.safe_load((EXPERIMENTS / src).read_text())
-    for label in ("system1", "system2"):
-        side = data[label]
-        if isinstance(side, str):
-            data[label] = str(EXPERIMENTS / side)
-        else:
-            data[label] = side | {k: str((EXPERIMENTS / side[k]).resolve()) for k in ("design", "model") if k in side}
+    data = absolute_sides(yaml.safe_load((EXPERIMENTS / src).read_text()))
     data.update(name=name, duration={"tau": 8}, **extra)
     path = dest / f"{name}.yaml"
     path.write_text(yaml.safe_dump(data))

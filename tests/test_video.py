@@ -46,6 +46,7 @@ import mujoco
 import numpy as np
 import pytest
 import yaml
+from conftest import EXPERIMENTS, absolute_sides
 from PIL import Image
 
 from equiv_bench.cli import build_parser, main
@@ -58,7 +59,6 @@ from equiv_bench.output.frames import GHOST_RGB, SOLID_RGB, Layout, overlay
 from equiv_bench.output.report import write_run
 from equiv_bench.similitude.system import load_system
 
-EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 OPTIONS = video.VideoOptions(fps=10, seconds=1, width=640, height=360, keyframes=3, progress=False)
 LAYOUT = OPTIONS.frame_layout
 VIDEO_ARGS = ["--fps", "10", "--seconds", "1", "--width", "640", "--height", "360", "--keyframes", "3"]
@@ -81,13 +81,7 @@ def gl_backend() -> str:
 def trimmed(src: str, dest: Path, name: str, duration: dict, errors: dict | None = None, video_on: bool = False) -> Path:
     """A shipped experiment cut to ``duration``, with absolute paths (and other as-built errors);
     with ``video_on``, ``output.video`` is set and no trajectories are written."""
-    data = yaml.safe_load((EXPERIMENTS / src).read_text())
-    for label in ("system1", "system2"):
-        side = data[label]
-        if isinstance(side, str):
-            data[label] = str(EXPERIMENTS / side)
-        else:
-            data[label] = side | {k: str((EXPERIMENTS / side[k]).resolve()) for k in ("design", "model") if k in side}
+    data = absolute_sides(yaml.safe_load((EXPERIMENTS / src).read_text()))
     if errors is not None:
         data["system2"]["errors"] = errors
     data.update(name=name, duration=duration, output={"plots": False, "trajectories": not video_on, "video": video_on})
