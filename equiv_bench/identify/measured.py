@@ -607,16 +607,12 @@ class LinearFit:
     x: np.ndarray  #: the linear model's vector
     sigma: float  #: the residual's noise (residual units), widened by the correlation
     inflation: float
-    seconds_reduce: float
 
 
 def fit_linear(problem: TorqueProblem, chosen: set[str]) -> LinearFit:
     """The MAP estimate and its posterior covariance (module docstring)."""
-    import time
-
     from equiv_bench.identify.identify import correlation_inflation
 
-    t0 = time.perf_counter()
     A, _ = problem.columns()
     w = problem.weights[0]
     b = ((problem.tau - problem.data.tau0) * w).ravel()
@@ -624,7 +620,6 @@ def fit_linear(problem: TorqueProblem, chosen: set[str]) -> LinearFit:
     scale = np.linalg.norm(Aw, axis=0)
     scale[scale == 0] = 1.0
     red = reduce(Aw / scale[None, :], b)  # columns normalised: the QR of a matrix whose columns differ by decades
-    seconds_reduce = time.perf_counter() - t0
     par = Parameterisation(problem, chosen)
     names, _ = par.quantities(par.v0)
     mean, width = _prior(problem, names)
@@ -651,7 +646,7 @@ def fit_linear(problem: TorqueProblem, chosen: set[str]) -> LinearFit:
     H = J.T @ J
     d = 1.0 / np.sqrt(np.maximum(np.diag(H), 1e-300))  # equilibrated: one stiff column must not set the cutoff for all
     cov = d[:, None] * np.linalg.pinv(d[:, None] * H * d[None, :], rcond=1e-12, hermitian=True) * d[None, :]
-    return LinearFit(names, q, cov, width, x, sigma, inflation, seconds_reduce)
+    return LinearFit(names, q, cov, width, x, sigma, inflation)
 
 
 def par_theta(par: Parameterisation) -> frozenset[str]:
@@ -701,16 +696,7 @@ def _gauss_newton(par: Parameterisation, v: np.ndarray, c: np.ndarray, Rs: np.nd
 def _quantity_jacobian(par: Parameterisation, v: np.ndarray, red: Reduced, scale: np.ndarray, sigma: float, width: np.ndarray) -> np.ndarray:
     """The whitened residual's Jacobian with respect to the physical quantities (data rows, then the prior's
     identity rows): the linear model's ``x`` moves with them as the chain rule through ``v`` says."""
-    _, q = par.quantities(v)
-    Jq = np.empty((len(q), len(v)))
-    Jx = np.empty((len(par.x0), len(v)))
-    x = par.x(v)
-    for k in range(len(v)):
-        h = float(par.steps[k])
-        moved = v.copy()
-        moved[k] += h
-        Jq[:, k] = (par.quantities(moved)[1] - q) / h
-        Jx[:, k] = (par.x(moved) - x) / h
+    _, _, Jx, Jq = par.jacobians(v)
     rows = 1.0 / np.maximum(np.linalg.norm(Jq, axis=1), 1e-300)  # equilibrated, as the covariance's inverse
     cols = 1.0 / np.maximum(np.linalg.norm(Jq, axis=0), 1e-300)
     inverse = cols[:, None] * np.linalg.pinv(rows[:, None] * Jq * cols[None, :], rcond=1e-12) * rows[None, :]
