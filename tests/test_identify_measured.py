@@ -126,6 +126,11 @@ def test_link_side_sensors_hold_the_truth_within_the_intervals(link_side: tuple[
     missed = [(p["parameter"], p["identified"], _true_value(p["parameter"], truth, model, biases), p["interval"])
               for p in resolved if abs(p["identified"] - _true_value(p["parameter"], truth, model, biases)) > p["interval"]]  # fmt: skip
     assert not missed, missed
+    # the negative control: the design itself is far outside what the log says (its armature and damping, which a
+    # link-side sensor does not see, and the changed masses): a fit that returned the design would fail above
+    design_out = [p["parameter"] for p in resolved if abs(p["design"] - _true_value(p["parameter"], truth, model, biases)) > p["interval"]
+                  and abs(p["identified"] - p["design"]) > p["interval"]]  # fmt: skip
+    assert len(design_out) >= 5, design_out
     # the four mass errors are among what the log resolves, or explicitly flagged as not resolved
     by_name = {p["parameter"]: p for p in data["parameters"]}
     for name in ("body.link2.mass", "body.link4.mass", "body.link6.mass", "body.link7.mass"):
